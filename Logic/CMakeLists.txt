@@ -1,0 +1,12 @@
+# One library per pipeline stage, lowest first (see docs/architecture.md).
+add_subdirectory(Geometry)
+add_subdirectory(Sequence)
+add_subdirectory(Capture)
+add_subdirectory(Simulation)
+add_subdirectory(Detection)
+add_subdirectory(Recognition)
+add_subdirectory(Reconstruction)
+add_subdirectory(Calibration)
+add_subdirectory(Tracking)
+add_subdirectory(Streaming)
+add_subdirectory(Evaluation)

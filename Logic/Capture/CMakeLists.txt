@@ -1,0 +1,1 @@
+# Capture: not yet built

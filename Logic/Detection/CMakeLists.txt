@@ -1,0 +1,1 @@
+# Detection: not yet built

@@ -1,0 +1,28 @@
+// The value types that leave the pipeline: one tool's pose in one frame, and one tracked frame.
+// Their JSON form is the tracking output of docs/interfaces.md (Sequence/tracking_jsonl.h).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace nir {
+
+struct ToolPose {
+  std::string name;
+  bool visible = false;
+  Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();  // only meaningful if visible
+  std::optional<Eigen::Vector3d> tip;                                   // tracker frame
+  double fre_mm = 0.0;
+  std::vector<std::optional<Eigen::Vector3d>> markers;                  // tracker frame, definition order
+};
+
+struct TrackedFrame {
+  std::string frame;        // image name without extension
+  double timestamp = 0.0;   // seconds
+  std::vector<ToolPose> tools;            // every configured tool, in configuration order
+  std::vector<Eigen::Vector3d> stray_markers;
+};
+
+}  // namespace nir

@@ -1,0 +1,1 @@
+# Recognition: not yet built

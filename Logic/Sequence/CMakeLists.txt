@@ -1,0 +1,1 @@
+# Sequence: not yet built

@@ -1,0 +1,1 @@
+# Simulation: not yet built

@@ -1,0 +1,1 @@
+# Streaming: not yet built

@@ -1,0 +1,1 @@
+# Tracking: not yet built

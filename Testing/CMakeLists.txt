@@ -1,0 +1,1 @@
+# Integration tests (Python peers, end-to-end) are added here.
