@@ -1,0 +1,71 @@
+// The synchronous per-frame pipeline: StereoFrame -> marker detections in both views -> recognition
+// -> pose -> TrackedFrame, with the time each stage took. Owns no threads: the threaded pipeline
+// (nirtrack serve) runs one FrameProcessor per worker, or one behind a queue.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "Detection/marker_detector.h"
+#include "Detection/marker_observation.h"
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Geometry/tool_pose.h"
+#include "Reconstruction/tool_pose_estimation.h"
+#include "Recognition/recognizer.h"
+#include "Recognition/tool_match.h"
+#include "Sequence/stereo_frame.h"
+
+namespace nir {
+
+struct FrameProcessorOptions {
+  std::string detector = "default";     // MakeMarkerDetector name: "default" or "paper"
+  std::string recognizer = "default";   // MakeRecognizer name: "default" or "paper"
+  PoseOptions pose;                     // pose method, gates, reference tool
+};
+
+// Wall-clock milliseconds per stage (steady_clock), for metrics and `nirtrack bench`.
+struct StageTimings {
+  double detect_left_ms = 0.0;
+  double detect_right_ms = 0.0;
+  double recognize_ms = 0.0;
+  double pose_ms = 0.0;
+  double total_ms = 0.0;  // the whole Process call
+};
+
+struct ProcessedFrame {
+  TrackedFrame tracked;         // every configured tool, in configuration order
+  ViewDetections left, right;   // what the detector reported
+  FrameMatches matches;         // what the recognizer reported
+  StageTimings timings;
+};
+
+class FrameProcessor {
+ public:
+  // Throws std::invalid_argument for an unknown detector or recognizer name, an empty tool list, or a
+  // reference tool that is not configured.
+  FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
+                 FrameProcessorOptions options = {});
+  ~FrameProcessor();
+  FrameProcessor(FrameProcessor&&) noexcept;
+  FrameProcessor& operator=(FrameProcessor&&) noexcept;
+
+  // Detects, recognizes and estimates poses for one frame. tracked.frame = frame.name,
+  // tracked.timestamp = frame.timestamp(). Throws std::invalid_argument (from the detector) when an
+  // image does not match the rig's camera size or type. Call from one thread at a time.
+  ProcessedFrame Process(const StereoFrame& frame);
+  // The same from detections already made (skips detection; detect timings are 0).
+  ProcessedFrame ProcessDetections(const ViewDetections& left, const ViewDetections& right,
+                                   const std::string& frame_name = "", double timestamp = 0.0);
+
+  const StereoRig& rig() const;
+  const std::vector<ToolDefinition>& tools() const;
+  const FrameProcessorOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace nir
