@@ -17,14 +17,18 @@ struct RigidCoincidence {
   Eigen::Isometry3d second_from_first;     // maps first's markers onto second's
   std::vector<int> permutation;            // first marker i lands on second marker permutation[i]
   double rms_mm = 0.0;
-  // Whether the facing directions tell the two apart (facing of first, moved, differs from second's).
+  // Angle between first's facing direction, moved, and second's (NaN when either tool has none).
+  double facing_angle_deg = 0.0;
+  // Whether the facing directions tell the two apart: markers seen from opposite hemispheres (> 90 deg).
   bool facing_distinguishes = false;
 };
 
 struct ToolPairReport {
   std::string first, second;
-  // Smallest difference between the two sorted inter-marker distance lists that tells them apart,
-  // in mm (0 when they are congruent).
+  // How far apart the two tools' inter-marker distance sets are: the largest, over every segment of
+  // either tool, of its length's distance to the nearest segment length of the other tool (mm). A
+  // recognizer matching segment lengths tells the two apart when its tolerance is below this; 0 when
+  // every segment length of one occurs in the other.
   double smallest_distinguishing_difference_mm = 0.0;
   bool congruent = false;
 };

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <string>
 
 #include "Geometry/stereo_rig.h"
 
@@ -29,6 +30,9 @@ struct TriangulatedPoint {
 TriangulatedPoint Triangulate(const Eigen::Vector2d& left_normalized,
                               const Eigen::Vector2d& right_normalized,
                               const Eigen::Isometry3d& right_from_left, TriangulationMethod method);
+
+// Essential matrix E = [t]x R with x_r^T E x_l = 0 (Hartley & Zisserman 9.6).
+Eigen::Matrix3d EssentialMatrix(const Eigen::Isometry3d& right_from_left);
 
 // Signed distance (normalized right-image units) of right_normalized to the epipolar line of
 // left_normalized, for essential matrix E.

@@ -1,0 +1,258 @@
+// Stereo rig file I/O and validation. Format: docs/interfaces.md (OpenCV FileStorage YAML, or JSON with
+// the same keys). Nearest rotation by SVD: Higham, "Matrix nearness problems", 1989.
+#include "Geometry/stereo_rig.h"
+
+#include <Eigen/SVD>
+#include <cmath>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <sstream>
+
+#include "Geometry/triangulation.h"
+
+
+namespace nir {
+
+RigFileError::RigFileError(const std::string& file, const std::string& key, const std::string& what)
+    : std::runtime_error(file + (key.empty() ? "" : ": key '" + key + "'") + ": " + what),
+      file_(file), key_(key) {}
+
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+Eigen::Matrix3d StereoRig::essential() const { return EssentialMatrix(right_from_left); }
+
+double StereoRig::epipolar_tolerance_px(double floor_px) const {
+  // A matched pair's epipolar distance combines both centres' errors and the calibration's: 4 sigma of
+  // the calibration's reprojection RMS (each view) covers it with margin.
+  const double from_calibration = rms_reprojection_px ? 4.0 * std::sqrt(2.0) * *rms_reprojection_px : 0.0;
+  return std::max(floor_px, from_calibration);
+}
+
+namespace {
+
+// Reads a matrix node: an OpenCV matrix, a {rows, cols, data} map, a flat sequence, or a sequence of rows.
+Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (node.empty() || node.isNone()) throw RigFileError(file, key, "missing");
+  Eigen::MatrixXd out;
+  if (node.isMap()) {
+    cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+    if (rows.empty() || cols.empty() || data.empty() || !data.isSeq()) {
+      throw RigFileError(file, key, "expected a matrix (rows, cols, data)");
+    }
+    const int r = static_cast<int>(rows), c = static_cast<int>(cols);
+    if (r <= 0 || c <= 0 || static_cast<int>(data.size()) != r * c) {
+      throw RigFileError(file, key, "matrix data has " + std::to_string(data.size()) +
+                                        " values, rows x cols = " + std::to_string(r * c));
+    }
+    out.resize(r, c);
+    for (int i = 0; i < r * c; ++i) {
+      if (!data[i].isReal() && !data[i].isInt()) throw RigFileError(file, key, "non-numeric value");
+      out(i / c, i % c) = static_cast<double>(data[i]);
+    }
+  } else if (node.isSeq()) {
+    const int n = static_cast<int>(node.size());
+    if (n == 0) throw RigFileError(file, key, "empty");
+    if (node[0].isSeq()) {
+      const int c = static_cast<int>(node[0].size());
+      out.resize(n, c);
+      for (int i = 0; i < n; ++i) {
+        if (!node[i].isSeq() || static_cast<int>(node[i].size()) != c) {
+          throw RigFileError(file, key, "rows of different lengths");
+        }
+        for (int j = 0; j < c; ++j) {
+          if (!node[i][j].isReal() && !node[i][j].isInt()) throw RigFileError(file, key, "non-numeric value");
+          out(i, j) = static_cast<double>(node[i][j]);
+        }
+      }
+    } else {
+      out.resize(1, n);
+      for (int i = 0; i < n; ++i) {
+        if (!node[i].isReal() && !node[i].isInt()) throw RigFileError(file, key, "non-numeric value");
+        out(0, i) = static_cast<double>(node[i]);
+      }
+    }
+  } else {
+    throw RigFileError(file, key, "expected a matrix");
+  }
+  if (!out.allFinite()) throw RigFileError(file, key, "contains NaN or infinite values");
+  return out;
+}
+
+Eigen::Matrix3d Read3x3(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  Eigen::MatrixXd m = ReadMatrix(node, file, key);
+  if (m.size() == 9 && (m.rows() == 1 || m.cols() == 1)) {
+    Eigen::Matrix3d r;  // flat lists are row-major
+    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = m.rows() == 1 ? m(0, i) : m(i, 0);
+    return r;
+  }
+  if (m.rows() != 3 || m.cols() != 3) {
+    throw RigFileError(file, key, "expected 3x3, got " + std::to_string(m.rows()) + "x" +
+                                      std::to_string(m.cols()));
+  }
+  return m;
+}
+
+std::vector<double> ReadVector(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  Eigen::MatrixXd m = ReadMatrix(node, file, key);
+  if (m.rows() != 1 && m.cols() != 1) throw RigFileError(file, key, "expected a vector");
+  std::vector<double> v(m.size());
+  for (int i = 0; i < m.size(); ++i) v[i] = m.rows() == 1 ? m(0, i) : m(i, 0);
+  return v;
+}
+
+int ReadPositiveInt(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (node.empty() || node.isNone()) throw RigFileError(file, key, "missing");
+  if (!node.isInt() && !node.isReal()) throw RigFileError(file, key, "expected an integer");
+  const double v = static_cast<double>(node);
+  if (!(v >= 1 && v <= 100000) || v != std::floor(v)) {
+    throw RigFileError(file, key, "expected a positive integer, got " + std::to_string(v));
+  }
+  return static_cast<int>(v);
+}
+
+CameraModel ReadCamera(const cv::FileStorage& fs, const std::string& file, const std::string& k_key,
+                       const std::string& d_key, int width, int height) {
+  const Eigen::Matrix3d k = Read3x3(fs[k_key], file, k_key);
+  std::vector<double> d = ReadVector(fs[d_key], file, d_key);
+  try {
+    return CameraModel(k, d, width, height);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    throw RigFileError(file, what.find("distortion") != std::string::npos ? d_key : k_key, what);
+  }
+}
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
+  {
+    std::ifstream probe(path);
+    if (!probe) throw RigFileError(path, "", "cannot open rig file");
+  }
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) throw RigFileError(path, "", "cannot parse rig file");
+  } catch (const cv::Exception& e) {
+    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
+  }
+  const int width = ReadPositiveInt(fs["image_width"], path, "image_width");
+  const int height = ReadPositiveInt(fs["image_height"], path, "image_height");
+  StereoRig rig;
+  rig.left = ReadCamera(fs, path, "K1", "D1", width, height);
+  rig.right = ReadCamera(fs, path, "K2", "D2", width, height);
+
+  Eigen::Matrix3d r = Read3x3(fs["R"], path, "R");
+  const double off = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (off >= 1e-2) {
+    throw RigFileError(path, "R", "not a rotation: max |R^T R - I| = " + std::to_string(off) +
+                                      " (at most 1e-2 is re-orthonormalised)");
+  }
+  if (r.determinant() <= 0) throw RigFileError(path, "R", "is a reflection (det < 0)");
+  if (off > 1e-9) {
+    r = NearestRotation(r);
+    if (report) {
+      std::ostringstream msg;
+      msg << path << ": R re-orthonormalised (max |R^T R - I| was " << off << ")";
+      report->warnings.push_back(msg.str());
+    }
+  }
+  std::vector<double> t = ReadVector(fs["T"], path, "T");
+  if (t.size() != 3) throw RigFileError(path, "T", "expected 3 values, got " + std::to_string(t.size()));
+  const Eigen::Vector3d translation(t[0], t[1], t[2]);
+  if (translation.norm() < 1.0) {
+    throw RigFileError(path, "T", "baseline below 1 mm: T is in millimetres and the cameras must be apart");
+  }
+  rig.right_from_left.linear() = r;
+  rig.right_from_left.translation() = translation;
+
+  if (cv::FileNode n = fs["rms_reprojection"]; !n.empty() && !n.isNone()) {
+    if (!n.isReal() && !n.isInt()) throw RigFileError(path, "rms_reprojection", "expected a number");
+    const double rms = static_cast<double>(n);
+    if (!(rms >= 0.0) || !std::isfinite(rms)) {
+      throw RigFileError(path, "rms_reprojection", "must be a finite non-negative number");
+    }
+    rig.rms_reprojection_px = rms;
+  }
+  if (cv::FileNode n = fs["calibrated_at"]; !n.empty() && !n.isNone()) {
+    if (!n.isString()) throw RigFileError(path, "calibrated_at", "expected an ISO date string");
+    rig.calibrated_at = static_cast<std::string>(n);
+  }
+  if (cv::FileNode n = fs["camera_serials"]; !n.empty() && !n.isNone()) {
+    if (!n.isSeq() || n.size() != 2) throw RigFileError(path, "camera_serials", "expected [left, right]");
+    for (int i = 0; i < 2; ++i) {
+      if (n[i].isString()) {
+        rig.camera_serials.push_back(static_cast<std::string>(n[i]));
+      } else if (n[i].isInt()) {
+        rig.camera_serials.push_back(std::to_string(static_cast<int>(n[i])));
+      } else {
+        throw RigFileError(path, "camera_serials", "expected strings");
+      }
+    }
+  }
+  return rig;
+}
+
+void SaveRig(const StereoRig& rig, const std::string& path) {
+  cv::FileStorage fs;
+  const int flags = cv::FileStorage::WRITE | (EndsWith(path, ".json") ? cv::FileStorage::FORMAT_JSON
+                                                                      : cv::FileStorage::FORMAT_YAML);
+  try {
+    if (!fs.open(path, flags)) throw RigFileError(path, "", "cannot write rig file");
+  } catch (const cv::Exception& e) {
+    throw RigFileError(path, "", std::string("cannot write rig file: ") + e.err);
+  }
+  auto to_cv = [](const Eigen::MatrixXd& m) {
+    cv::Mat out;
+    cv::eigen2cv(m, out);
+    return out;
+  };
+  auto distortion_row = [](const CameraModel& c) {
+    std::vector<double> d = c.distortion();
+    // Write the shortest OpenCV vector that holds every non-zero coefficient.
+    std::size_t n = 5;
+    for (std::size_t i = 5; i < d.size(); ++i) {
+      if (d[i] != 0.0) n = i < 8 ? 8 : 12;
+    }
+    d.resize(n);
+    return cv::Mat(d, true).reshape(1, 1);
+  };
+  fs << "image_width" << rig.left.width() << "image_height" << rig.left.height();
+  fs << "K1" << to_cv(rig.left.camera_matrix()) << "D1" << distortion_row(rig.left);
+  fs << "K2" << to_cv(rig.right.camera_matrix()) << "D2" << distortion_row(rig.right);
+  fs << "R" << to_cv(rig.right_from_left.linear()) << "T"
+     << to_cv(Eigen::MatrixXd(rig.right_from_left.translation()));
+  if (rig.rms_reprojection_px) fs << "rms_reprojection" << *rig.rms_reprojection_px;
+  if (!rig.calibrated_at.empty()) fs << "calibrated_at" << rig.calibrated_at;
+  if (rig.camera_serials.size() == 2) {
+    fs << "camera_serials" << "[" << rig.camera_serials[0] << rig.camera_serials[1] << "]";
+  }
+  fs.release();
+}
+
+StereoRig PaperRig() {
+  // Eq. (24)-(28) of the paper; extrinsics converted as described in Resources/Rigs/paper_rig.yml.
+  Eigen::Matrix3d k;
+  k << 1751.783, 0.3731, 641.047, 0, 1749.971, 495.806, 0, 0, 1;
+  StereoRig rig;
+  rig.left = CameraModel(k, {-0.094, 0.34, -5.412e-4, -0.007, -0.05}, 1280, 1024);
+  rig.right = CameraModel(k, {-0.054, 1.197, -7.05e-4, -7.7e-4, -10.305}, 1280, 1024);
+  Eigen::Matrix3d left_from_right;
+  left_from_right << 0.998, -0.016, -0.056, 0.013, 0.998, -0.043, 0.057, 0.042, 0.997;
+  const Eigen::Matrix3d r = NearestRotation(left_from_right).transpose();
+  rig.right_from_left.linear() = r;
+  rig.right_from_left.translation() = -r * Eigen::Vector3d(429.585, 4.763, 2.711);
+  rig.calibrated_at = "2022-01-01";
+  return rig;
+}
+
+}  // namespace nir
