@@ -1,1 +1,1 @@
-# Calibration: not yet built
+nir_add_stage(nir_calibration DEPS nir_geometry nir_sequence ${OpenCV_LIBS})
