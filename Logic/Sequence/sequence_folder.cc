@@ -1,0 +1,247 @@
+// Stereo image sequence folders (docs/interfaces.md, "Stereo image sequence"): file listing, pairing by
+// name, timestamps.csv, and the simulated sequence's rig, tools and truth. Images via OpenCV imgcodecs.
+#include "Sequence/sequence_folder.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "Sequence/tracking_jsonl.h"
+
+namespace nir {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kTimestampsHeader = "name,left_timestamp_s,right_timestamp_s";
+
+bool IsImageFile(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".png" || ext == ".tif" || ext == ".tiff";
+}
+
+// name (stem) -> file path, for one side. Two files with the same stem are an error.
+std::map<std::string, std::string> ListImages(const fs::path& dir) {
+  if (!fs::is_directory(dir)) throw SequenceError(dir.string() + ": missing folder");
+  std::map<std::string, std::string> images;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (!entry.is_regular_file() || !IsImageFile(entry.path())) continue;
+    const std::string stem = entry.path().stem().string();
+    if (!images.emplace(stem, entry.path().string()).second)
+      throw SequenceError(dir.string() + ": two images named '" + stem + "' (different extensions)");
+  }
+  return images;
+}
+
+std::string Trim(std::string s) {
+  const auto first = s.find_first_not_of(" \t\r");
+  if (first == std::string::npos) return "";
+  const auto last = s.find_last_not_of(" \t\r");
+  return s.substr(first, last - first + 1);
+}
+
+bool ParseDouble(const std::string& text, double* value) {
+  const std::string t = Trim(text);
+  if (t.empty()) return false;
+  std::size_t used = 0;
+  try {
+    *value = std::stod(t, &used);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return used == t.size() && std::isfinite(*value);
+}
+
+cv::Mat ReadMono(const std::string& path) {
+  cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (image.empty()) throw SequenceError(path + ": cannot read image");
+  if (image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U))
+    throw SequenceError(path + ": not a mono 8- or 16-bit image (channels " +
+                        std::to_string(image.channels()) + ", depth " + std::to_string(image.depth()) +
+                        ")");
+  return image;
+}
+
+}  // namespace
+
+SequenceReader::SequenceReader(const std::string& folder) : folder_(folder) {
+  const fs::path root(folder);
+  if (!fs::is_directory(root)) throw SequenceError(folder + ": not a sequence folder (missing)");
+  const auto left = ListImages(root / "left");
+  const auto right = ListImages(root / "right");
+  for (const auto& [name, path] : left)
+    if (!right.count(name))
+      throw SequenceError(path + ": no partner image '" + name + ".*' in " + (root / "right").string());
+  for (const auto& [name, path] : right)
+    if (!left.count(name))
+      throw SequenceError(path + ": no partner image '" + name + ".*' in " + (root / "left").string());
+  std::map<std::string, std::size_t> index_of;
+  for (const auto& [name, path] : left) {  // std::map: lexicographic order
+    index_of[name] = names_.size();
+    names_.push_back(name);
+    left_files_.push_back(path);
+    right_files_.push_back(right.at(name));
+  }
+  timestamps_.assign(names_.size(), std::nullopt);
+
+  const fs::path csv = root / "timestamps.csv";
+  if (!fs::exists(csv)) return;
+  std::ifstream in(csv);
+  if (!in) throw SequenceError(csv.string() + ": cannot open");
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (Trim(line).empty()) continue;
+    const std::string where = csv.string() + ":" + std::to_string(number) + ": ";
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    for (std::string field; std::getline(ss, field, ',');) fields.push_back(Trim(field));
+    if (number == 1 && !fields.empty() && fields[0] == "name") continue;  // header
+    if (fields.size() != 3)
+      throw SequenceError(where + "expected 3 fields '" + kTimestampsHeader + "', got " +
+                          std::to_string(fields.size()));
+    double t_left = 0, t_right = 0;
+    if (!ParseDouble(fields[1], &t_left)) throw SequenceError(where + "left_timestamp_s is not a number");
+    if (!ParseDouble(fields[2], &t_right))
+      throw SequenceError(where + "right_timestamp_s is not a number");
+    std::string name = fields[0];
+    if (!index_of.count(name)) name = fs::path(name).stem().string();  // "0007.png" is accepted too
+    auto it = index_of.find(name);
+    if (it == index_of.end())
+      throw SequenceError(where + "frame '" + fields[0] + "' is not in left/ and right/");
+    timestamps_[it->second] = std::make_pair(t_left, t_right);
+  }
+}
+
+StereoFrame SequenceReader::Read(std::size_t i) const {
+  if (i >= names_.size())
+    throw SequenceError(folder_ + ": frame " + std::to_string(i) + " out of range (" +
+                        std::to_string(names_.size()) + " frames)");
+  StereoFrame frame;
+  frame.name = names_[i];
+  frame.index = static_cast<std::int64_t>(i);
+  frame.left = ReadMono(left_files_[i]);
+  frame.right = ReadMono(right_files_[i]);
+  if (frame.left.size() != frame.right.size() || frame.left.type() != frame.right.type())
+    throw SequenceError(right_files_[i] + ": size or depth differs from " + left_files_[i] + " (" +
+                        std::to_string(frame.right.cols) + "x" + std::to_string(frame.right.rows) +
+                        " vs " + std::to_string(frame.left.cols) + "x" +
+                        std::to_string(frame.left.rows) + ")");
+  if (timestamps_[i]) {
+    frame.timestamp_left = timestamps_[i]->first;
+    frame.timestamp_right = timestamps_[i]->second;
+  }
+  return frame;
+}
+
+bool SequenceReader::has_rig() const {
+  return fs::exists(fs::path(folder_) / "rig.yml") || fs::exists(fs::path(folder_) / "rig.json");
+}
+
+StereoRig SequenceReader::LoadRig() const {
+  const fs::path yml = fs::path(folder_) / "rig.yml";
+  const fs::path json = fs::path(folder_) / "rig.json";
+  if (fs::exists(yml)) return ::nir::LoadRig(yml.string());
+  if (fs::exists(json)) return ::nir::LoadRig(json.string());
+  throw SequenceError(folder_ + ": no rig.yml or rig.json");
+}
+
+bool SequenceReader::has_tools() const { return fs::is_directory(fs::path(folder_) / "tools"); }
+
+std::vector<ToolDefinition> SequenceReader::LoadTools() const {
+  const fs::path dir = fs::path(folder_) / "tools";
+  if (!fs::is_directory(dir)) throw SequenceError(folder_ + ": no tools/ folder");
+  return LoadToolDefinitions({dir.string()});
+}
+
+bool SequenceReader::has_truth() const { return fs::exists(fs::path(folder_) / "truth.jsonl"); }
+
+std::vector<TrackedFrame> SequenceReader::LoadTruth() const {
+  const fs::path path = fs::path(folder_) / "truth.jsonl";
+  if (!fs::exists(path)) throw SequenceError(folder_ + ": no truth.jsonl");
+  try {
+    return ReadTrackedFrames(path.string());
+  } catch (const std::runtime_error& e) {
+    throw SequenceError(e.what());
+  }
+}
+
+struct SequenceWriter::Files {
+  std::ofstream timestamps;
+  std::ofstream truth;
+};
+
+SequenceWriter::SequenceWriter(const std::string& folder) : folder_(folder), files_(new Files) {
+  std::error_code error;
+  for (const char* side : {"left", "right"}) {
+    fs::create_directories(fs::path(folder) / side, error);
+    if (error)
+      throw SequenceError((fs::path(folder) / side).string() + ": cannot create (" + error.message() +
+                          ")");
+  }
+}
+
+SequenceWriter::~SequenceWriter() = default;
+
+void SequenceWriter::Write(const StereoFrame& frame) {
+  for (const cv::Mat* image : {&frame.left, &frame.right})
+    if (image->empty() || image->channels() != 1 ||
+        (image->depth() != CV_8U && image->depth() != CV_16U))
+      throw SequenceError(folder_ + ": frame '" + frame.name + "' is not a mono 8- or 16-bit pair");
+  std::string name = frame.name;
+  if (name.empty()) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%06lld", static_cast<long long>(frame.index));
+    name = buffer;
+  }
+  const fs::path root(folder_);
+  for (const auto& [side, image] : {std::pair<const char*, const cv::Mat*>{"left", &frame.left},
+                                    {"right", &frame.right}}) {
+    const std::string path = (root / side / (name + ".png")).string();
+    bool ok = false;
+    try {
+      ok = cv::imwrite(path, *image);
+    } catch (const cv::Exception& e) {
+      throw SequenceError(path + ": cannot write (" + e.what() + ")");
+    }
+    if (!ok) throw SequenceError(path + ": cannot write");
+  }
+  if (!files_->timestamps.is_open()) {
+    const fs::path csv = root / "timestamps.csv";
+    files_->timestamps.open(csv);
+    if (!files_->timestamps) throw SequenceError(csv.string() + ": cannot write");
+    files_->timestamps << kTimestampsHeader << "\n";
+  }
+  char line[160];
+  std::snprintf(line, sizeof line, ",%.9f,%.9f\n", frame.timestamp_left, frame.timestamp_right);
+  files_->timestamps << name << line;
+  files_->timestamps.flush();
+}
+
+void SequenceWriter::WriteRig(const StereoRig& rig) {
+  SaveRig(rig, (fs::path(folder_) / "rig.yml").string());
+}
+
+void SequenceWriter::WriteTools(const std::vector<ToolDefinition>& tools) {
+  const fs::path dir = fs::path(folder_) / "tools";
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error) throw SequenceError(dir.string() + ": cannot create (" + error.message() + ")");
+  for (const ToolDefinition& tool : tools)
+    SaveToolDefinition(tool, (dir / (tool.name + ".json")).string());
+}
+
+void SequenceWriter::AppendTruth(const TrackedFrame& truth) {
+  if (!files_->truth.is_open()) {
+    const fs::path path = fs::path(folder_) / "truth.jsonl";
+    files_->truth.open(path);
+    if (!files_->truth) throw SequenceError(path.string() + ": cannot write");
+  }
+  files_->truth << TrackedFrameToJsonLine(truth) << "\n";
+  files_->truth.flush();
+}
+
+}  // namespace nir
