@@ -1,0 +1,79 @@
+// Rigid fit recovers random motions, never returns a reflection, refuses degenerate input.
+#include "Geometry/rigid_fit.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace nir {
+namespace {
+
+Eigen::Isometry3d RandomMotion(std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  q.normalize();
+  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+  m.linear() = q.toRotationMatrix();
+  m.translation() = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 500.0;
+  return m;
+}
+
+TEST(RigidFit, RecoversRandomMotionsExactly) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-80, 80);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Isometry3d truth = RandomMotion(rng);
+    std::vector<Eigen::Vector3d> source, target;
+    for (int i = 0; i < 3 + trial % 6; ++i) {
+      source.emplace_back(u(rng), u(rng), u(rng));
+      target.push_back(truth * source.back());
+    }
+    const RigidFitResult fit = FitRigid(source, target);
+    EXPECT_LT((fit.target_from_source.matrix() - truth.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT(fit.rms_mm, 1e-9);
+    EXPECT_NEAR(fit.target_from_source.linear().determinant(), 1.0, 1e-12);
+  }
+}
+
+TEST(RigidFit, MirroredTargetGivesARotationWithLargeResidual) {
+  std::vector<Eigen::Vector3d> source = {{0, 0, 0}, {100, 0, 0}, {0, 60, 0}, {0, 0, 40}};
+  std::vector<Eigen::Vector3d> target;
+  for (auto p : source) target.emplace_back(-p.x(), p.y(), p.z());  // a reflection
+  const RigidFitResult fit = FitRigid(source, target);
+  EXPECT_NEAR(fit.target_from_source.linear().determinant(), 1.0, 1e-12);
+  EXPECT_GT(fit.rms_mm, 5.0);
+}
+
+TEST(RigidFit, WeightsDownweightAnOutlier) {
+  std::mt19937 rng(5);
+  const Eigen::Isometry3d truth = RandomMotion(rng);
+  std::vector<Eigen::Vector3d> source = {{0, 0, 0}, {70, 0, 0}, {0, 70, 0}, {-70, 0, 0}, {20, 40, 10}};
+  std::vector<Eigen::Vector3d> target;
+  for (auto p : source) target.push_back(truth * p);
+  target[4] += Eigen::Vector3d(5, 0, 0);
+  const RigidFitResult weighted = FitRigid(source, target, {1, 1, 1, 1, 0});
+  EXPECT_LT((weighted.target_from_source.matrix() - truth.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NEAR(weighted.residuals[4], 5.0, 1e-9);
+  const RigidFitResult plain = FitRigid(source, target);
+  EXPECT_GT(plain.rms_mm, 1.0);
+}
+
+TEST(RigidFit, RefusesDegenerateInput) {
+  const std::vector<Eigen::Vector3d> collinear = {{0, 0, 0}, {10, 0, 0}, {20, 0, 0}, {35, 0, 0}};
+  EXPECT_THROW(FitRigid(collinear, collinear), std::invalid_argument);
+  const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {10, 0, 0}};
+  EXPECT_THROW(FitRigid(two, two), std::invalid_argument);
+  const std::vector<Eigen::Vector3d> triangle = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}};
+  const std::vector<Eigen::Vector3d> coincident = {{1, 1, 1}, {1, 1, 1}, {1, 1, 1}};
+  EXPECT_THROW(FitRigid(triangle, coincident), std::invalid_argument);
+  std::vector<Eigen::Vector3d> nan = triangle;
+  nan[1].x() = std::nan("");
+  EXPECT_THROW(FitRigid(triangle, nan), std::invalid_argument);
+  EXPECT_THROW(FitRigid(triangle, two), std::invalid_argument);
+  EXPECT_THROW(FitRigid(triangle, triangle, {1, 1}), std::invalid_argument);
+  EXPECT_THROW(FitRigid(triangle, triangle, {1, 1, -1}), std::invalid_argument);
+  EXPECT_THROW(FitRigid(triangle, triangle, {1, 1, 0}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nir
