@@ -1,0 +1,476 @@
+// OpenIGTLink server over POSIX sockets (libopenigtlink 1.11's ServerSocket binds every interface and
+// cannot report a bound port of 0, so the sockets are our own; every message is packed by the
+// library, header v2 added by igtl_header_v2). Behaviour modelled on PlusServer
+// (PlusLib vtkPlusOpenIGTLinkServer): per-client header version, keep-alive, TDATA on request.
+#include "Streaming/openigtlink_server.h"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <igtlMessageHeader.h>
+#include <igtlTrackingDataMessage.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <deque>
+
+#include "Streaming/igtl_header_v2.h"
+
+namespace nir {
+namespace {
+
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(SteadyClock::now().time_since_epoch()).count();
+}
+
+void Wake(int fd) {
+  const std::uint64_t one = 1;
+  [[maybe_unused]] ssize_t n = ::write(fd, &one, sizeof(one));
+}
+void Drain(int fd) {
+  std::uint64_t value;
+  [[maybe_unused]] ssize_t n = ::read(fd, &value, sizeof(value));
+}
+
+std::string PeerName(const sockaddr_in& addr) {
+  char buf[INET_ADDRSTRLEN] = {};
+  ::inet_ntop(AF_INET, &addr.sin_addr, buf, sizeof(buf));
+  return std::string(buf) + ":" + std::to_string(ntohs(addr.sin_port));
+}
+
+// The content of STT_TDATA, read by libopenigtlink from a header-v1 rendering of the message.
+int TrackingResolutionMs(const igtl2::MessageHeader& header, const igtl2::ParsedBody& body) {
+  const std::string v1 = igtl2::AsHeaderV1(header, body.content, body.content_size);
+  auto igtl_header = igtl::MessageHeader::New();
+  igtl_header->InitPack();
+  std::memcpy(igtl_header->GetPackPointer(), v1.data(), igtl2::kHeaderSize);
+  igtl_header->Unpack();
+  auto start = igtl::StartTrackingDataMessage::New();
+  start->SetMessageHeader(igtl_header);
+  start->AllocatePack();
+  if (body.content_size > 0)
+    std::memcpy(start->GetPackBodyPointer(), body.content, body.content_size);
+  if (!(start->Unpack(0) & igtl::MessageHeader::UNPACK_BODY)) return 0;
+  return std::max(0, static_cast<int>(start->GetResolution()));
+}
+
+}  // namespace
+
+struct OpenIGTLinkServer::Client {
+  struct Batch {
+    std::shared_ptr<const std::string> bytes;
+    bool is_frame = false;
+    std::int64_t frame_index = 0;
+    SteadyClock::time_point available;
+  };
+  int id = 0;
+  int fd = -1;
+  int wake_fd = -1;
+  std::string peer;
+  std::atomic<int> header_version{1};
+  std::atomic<bool> tdata_requested{false};
+  std::atomic<int> tdata_resolution_ms{0};
+  SteadyClock::time_point last_tdata{};
+  std::mutex mutex;  // guards queue
+  std::deque<Batch> queue;
+  std::atomic<bool> finished{false};
+  std::atomic<std::int64_t> last_enqueue_ns{0};
+  std::uint64_t missing_sent_for_seq = ~0ULL;
+  std::thread thread;
+  // Receive state (client thread only).
+  std::string inbox;
+};
+
+OpenIGTLinkServer::OpenIGTLinkServer(const std::vector<ToolDefinition>& tools,
+                                     std::optional<std::string> reference_tool, ServerOptions options)
+    : messages_(tools, std::move(reference_tool)), options_(std::move(options)) {}
+
+OpenIGTLinkServer::~OpenIGTLinkServer() { Stop(); }
+
+void OpenIGTLinkServer::Start() {
+  if (listen_fd_ >= 0) return;
+  if (options_.port < 0 || options_.port > 65535)
+    throw ServerError("port " + std::to_string(options_.port) + " is not a TCP port (0..65535)");
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(options_.port));
+  const std::string host = options_.host.empty() ? "127.0.0.1" : options_.host;
+  if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1) {
+    addrinfo hints{}, *found = nullptr;
+    hints.ai_family = AF_INET;
+    hints.ai_socktype = SOCK_STREAM;
+    if (::getaddrinfo(host.c_str(), nullptr, &hints, &found) != 0 || !found)
+      throw ServerError("cannot resolve host '" + host + "' (give an IPv4 address or a host name)");
+    addr.sin_addr = reinterpret_cast<sockaddr_in*>(found->ai_addr)->sin_addr;
+    ::freeaddrinfo(found);
+  }
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw ServerError(std::string("cannot create a socket: ") + std::strerror(errno));
+  const int yes = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    const int err = errno;
+    ::close(fd);
+    if (err == EADDRINUSE)
+      throw ServerError("port " + std::to_string(options_.port) + " on " + host +
+                        " is already in use (another nirtrack serve or PlusServer?); choose another "
+                        "with --port");
+    throw ServerError("cannot bind " + host + ":" + std::to_string(options_.port) + ": " +
+                      std::strerror(err));
+  }
+  if (::listen(fd, 16) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw ServerError(std::string("cannot listen: ") + std::strerror(err));
+  }
+  sockaddr_in bound{};
+  socklen_t len = sizeof(bound);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
+  bound_port_ = ntohs(bound.sin_port);
+  listen_fd_ = fd;
+  stop_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  stopping_ = false;
+  accept_thread_ = std::thread([this] { AcceptLoop(); });
+}
+
+void OpenIGTLinkServer::Stop() {
+  if (listen_fd_ < 0) return;
+  stopping_ = true;
+  Wake(stop_fd_);
+  if (accept_thread_.joinable()) accept_thread_.join();
+  std::vector<std::unique_ptr<Client>> clients;
+  {
+    std::lock_guard<std::mutex> lock(clients_mutex_);
+    clients.swap(clients_);
+  }
+  for (auto& c : clients) Wake(c->wake_fd);
+  for (auto& c : clients) {
+    if (c->thread.joinable()) c->thread.join();
+    ::close(c->wake_fd);
+  }
+  ::close(listen_fd_);
+  ::close(stop_fd_);
+  listen_fd_ = stop_fd_ = -1;
+}
+
+void OpenIGTLinkServer::ReapFinishedClients() {
+  std::vector<std::unique_ptr<Client>> finished;
+  {
+    std::lock_guard<std::mutex> lock(clients_mutex_);
+    auto it = std::stable_partition(clients_.begin(), clients_.end(),
+                                    [](const auto& c) { return !c->finished.load(); });
+    for (auto i = it; i != clients_.end(); ++i) finished.push_back(std::move(*i));
+    clients_.erase(it, clients_.end());
+  }
+  for (auto& c : finished) {
+    if (c->thread.joinable()) c->thread.join();
+    ::close(c->wake_fd);
+  }
+}
+
+void OpenIGTLinkServer::AcceptLoop() {
+  while (!stopping_) {
+    pollfd fds[2] = {{listen_fd_, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
+    const int n = ::poll(fds, 2, 200);
+    ReapFinishedClients();
+    if (n <= 0 || stopping_) continue;
+    if (!(fds[0].revents & POLLIN)) continue;
+    sockaddr_in peer{};
+    socklen_t len = sizeof(peer);
+    const int fd = ::accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC | SOCK_NONBLOCK);
+    if (fd < 0) continue;
+    if (client_count() >= options_.max_clients) {
+      spdlog::warn("OpenIGTLink: refusing {}: {} clients already connected", PeerName(peer), options_.max_clients);
+      ::close(fd);
+      continue;
+    }
+    const int yes = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
+    auto client = std::make_unique<Client>();
+    client->fd = fd;
+    client->wake_fd = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+    client->peer = PeerName(peer);
+    client->last_enqueue_ns = NowNs();
+    Client* raw = client.get();
+    {
+      std::lock_guard<std::mutex> lock(clients_mutex_);
+      client->id = next_client_id_++;
+      // Tips are sent on connect, before any frame.
+      const std::string tips = messages_.TipTransforms(1);
+      if (!tips.empty())
+        client->queue.push_back({std::make_shared<const std::string>(tips), false, 0, {}});
+      clients_.push_back(std::move(client));
+    }
+    ++accepted_;
+    spdlog::info("OpenIGTLink: client {} connected from {}", raw->id, raw->peer);
+    raw->thread = std::thread([this, raw] { ClientLoop(*raw); });
+  }
+}
+
+void OpenIGTLinkServer::Enqueue(Client& client, std::shared_ptr<const std::string> bytes,
+                                bool is_frame, std::int64_t frame_index,
+                                SteadyClock::time_point available) {
+  {
+    std::lock_guard<std::mutex> lock(client.mutex);
+    if (is_frame) {
+      // Bounded: drop the oldest queued frame (the one being written has left the queue already).
+      std::size_t frames = 0;
+      for (const auto& b : client.queue) frames += b.is_frame;
+      if (frames >= options_.client_queue_frames) {
+        for (auto it = client.queue.begin(); it != client.queue.end(); ++it) {
+          if (it->is_frame) {
+            client.queue.erase(it);
+            ++dropped_;
+            break;
+          }
+        }
+      }
+      ++queued_;
+    }
+    client.queue.push_back({std::move(bytes), is_frame, frame_index, available});
+  }
+  client.last_enqueue_ns = NowNs();
+  Wake(client.wake_fd);
+}
+
+void OpenIGTLinkServer::Publish(const TrackedFrame& frame, std::int64_t frame_index,
+                                SteadyClock::time_point available) {
+  ++published_;
+  last_frame_timestamp_ = frame.timestamp;
+  last_publish_ns_ = NowNs();
+  const std::uint64_t seq = ++publish_seq_;
+  std::shared_ptr<const std::string> by_version[3];
+  std::shared_ptr<const std::string> tdata_by_version[3];
+  std::lock_guard<std::mutex> lock(clients_mutex_);
+  for (auto& c : clients_) {
+    if (c->finished) continue;
+    const int v = c->header_version.load();
+    if (!by_version[v])
+      by_version[v] = std::make_shared<const std::string>(
+          messages_.FrameTransforms(frame, v, static_cast<std::uint32_t>(seq)));
+    std::shared_ptr<const std::string> bytes = by_version[v];
+    if (c->tdata_requested) {
+      const auto now = SteadyClock::now();
+      if (now - c->last_tdata >= std::chrono::milliseconds(c->tdata_resolution_ms.load())) {
+        c->last_tdata = now;
+        if (!tdata_by_version[v])
+          tdata_by_version[v] = std::make_shared<const std::string>(messages_.TrackingData(frame, v));
+        bytes = std::make_shared<const std::string>(*bytes + *tdata_by_version[v]);
+      }
+    }
+    if (bytes->empty()) continue;  // v1 client, nothing visible
+    Enqueue(*c, std::move(bytes), true, frame_index, available);
+  }
+}
+
+void OpenIGTLinkServer::SetStatusText(const std::string& text) {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  status_text_ = text;
+}
+
+void OpenIGTLinkServer::SetFrameWrittenObserver(std::function<void(const FrameWritten&)> observer) {
+  observer_ = std::move(observer);
+}
+
+std::size_t OpenIGTLinkServer::client_count() const {
+  std::lock_guard<std::mutex> lock(clients_mutex_);
+  std::size_t n = 0;
+  for (const auto& c : clients_) n += !c->finished;
+  return n;
+}
+
+ServerStats OpenIGTLinkServer::stats() const {
+  ServerStats s;
+  s.clients_connected = client_count();
+  s.clients_accepted = accepted_;
+  s.clients_rejected_garbage = garbage_;
+  s.clients_rejected_stalled = stalled_;
+  s.frames_published = published_;
+  s.frames_queued = queued_;
+  s.frames_written = written_;
+  s.frames_dropped = dropped_;
+  s.bytes_written = bytes_;
+  return s;
+}
+
+// Parses every complete message in the inbox. False (with a reason) when the client must go.
+bool OpenIGTLinkServer::HandleIncoming(Client& client, std::string& reason) {
+  std::size_t offset = 0;
+  const auto* data = reinterpret_cast<const std::uint8_t*>(client.inbox.data());
+  while (client.inbox.size() - offset >= igtl2::kHeaderSize) {
+    const igtl2::MessageHeader header = igtl2::ParseHeader(data + offset);
+    reason = igtl2::CheckHeader(header, options_.max_body_bytes);
+    if (!reason.empty()) return false;
+    if (client.inbox.size() - offset - igtl2::kHeaderSize < header.body_size) break;  // wait for the rest
+    const std::uint8_t* body = data + offset + igtl2::kHeaderSize;
+    const std::size_t body_size = static_cast<std::size_t>(header.body_size);
+    if (igtl2::Crc64(body, body_size) != header.crc) {
+      reason = "CRC mismatch in a " + header.type + " message";
+      return false;
+    }
+    igtl2::ParsedBody parsed;
+    try {
+      parsed = igtl2::ParseBody(header.version, body, body_size);
+    } catch (const igtl2::ProtocolError& e) {
+      reason = e.what();
+      return false;
+    }
+    offset += igtl2::kHeaderSize + body_size;
+
+    // The highest header version the client has sent is the one it is answered with (PlusServer).
+    const int version = std::min<int>(header.version, options_.max_header_version);
+    if (version > client.header_version) {
+      client.header_version = version;
+      spdlog::info("OpenIGTLink: client {} speaks header v{}", client.id, version);
+      const std::string tips = messages_.TipTransforms(version);
+      if (!tips.empty()) Enqueue(client, std::make_shared<const std::string>(tips), false, 0, {});
+    }
+    const int v = client.header_version;
+    if (header.type == "STT_TDATA") {
+      client.tdata_resolution_ms = TrackingResolutionMs(header, parsed);
+      client.last_tdata = {};
+      client.tdata_requested = true;
+      Enqueue(client, std::make_shared<const std::string>(TrackerMessages::TrackingDataReply(0, v)), false, 0, {});
+    } else if (header.type == "STP_TDATA") {
+      client.tdata_requested = false;
+      Enqueue(client, std::make_shared<const std::string>(TrackerMessages::TrackingDataReply(0, v)), false, 0, {});
+    } else if (header.type == "GET_STATUS") {
+      std::string text;
+      {
+        std::lock_guard<std::mutex> lock(status_mutex_);
+        text = status_text_;
+      }
+      Enqueue(client, std::make_shared<const std::string>(TrackerMessages::Status(1, text, v)), false, 0, {});
+    }
+    // Anything else that is well-formed (STATUS, GET_CAPABIL, ...) is accepted and ignored.
+  }
+  client.inbox.erase(0, offset);
+  return true;
+}
+
+void OpenIGTLinkServer::ClientLoop(Client& client) {
+  std::string reason = "closed by the client";
+  std::shared_ptr<const std::string> sending;  // the batch being written
+  Client::Batch current;
+  std::size_t sent = 0;
+  auto last_progress = SteadyClock::now();
+  const auto keepalive = std::chrono::duration<double>(options_.keepalive_s);
+  const auto stale_ns = static_cast<std::int64_t>(options_.stale_after_s * 1e9);
+  bool stop_client = false;
+  char buffer[4096];
+
+  while (!stopping_ && !stop_client) {
+    // Frames stopped arriving: v2 clients are told that no tool is valid any more.
+    const std::uint64_t seq = publish_seq_;
+    if (client.header_version >= 2 && client.missing_sent_for_seq != seq &&
+        NowNs() - last_publish_ns_.load() > stale_ns) {
+      client.missing_sent_for_seq = seq;
+      const std::string missing = messages_.MissingTransforms(last_frame_timestamp_, 2);
+      if (!missing.empty()) Enqueue(client, std::make_shared<const std::string>(missing), false, 0, {});
+    }
+    // Keep-alive when idle.
+    if (!sending && NowNs() - client.last_enqueue_ns.load() > keepalive.count() * 1e9) {
+      std::lock_guard<std::mutex> lock(client.mutex);
+      if (client.queue.empty()) {
+        std::string text;
+        {
+          std::lock_guard<std::mutex> status_lock(status_mutex_);
+          text = status_text_;
+        }
+        client.queue.push_back(
+            {std::make_shared<const std::string>(TrackerMessages::Status(1, text, client.header_version)),
+             false, 0, {}});
+        client.last_enqueue_ns = NowNs();
+      }
+    }
+    // Write as much as the socket takes.
+    bool would_block = false;
+    while (!would_block && !stop_client) {
+      if (!sending) {
+        std::lock_guard<std::mutex> lock(client.mutex);
+        if (client.queue.empty()) break;
+        current = std::move(client.queue.front());
+        client.queue.pop_front();
+        sending = current.bytes;
+        sent = 0;
+      }
+      const ssize_t n = ::send(client.fd, sending->data() + sent, sending->size() - sent,
+                               MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (n < 0) {
+        if (errno == EAGAIN || errno == EWOULDBLOCK) {
+          would_block = true;
+        } else if (errno != EINTR) {
+          reason = std::string("send failed: ") + std::strerror(errno);
+          stop_client = true;
+        }
+        break;
+      }
+      sent += static_cast<std::size_t>(n);
+      bytes_ += static_cast<std::uint64_t>(n);
+      last_progress = SteadyClock::now();
+      if (sent == sending->size()) {
+        if (current.is_frame) {
+          ++written_;
+          if (observer_) observer_({current.frame_index, current.available, last_progress, client.id});
+        }
+        sending.reset();
+      }
+    }
+    if (stop_client) break;
+    bool pending = static_cast<bool>(sending);
+    if (!pending) {
+      std::lock_guard<std::mutex> lock(client.mutex);
+      pending = !client.queue.empty();
+    }
+    if (pending && SteadyClock::now() - last_progress > std::chrono::duration<double>(options_.stall_timeout_s)) {
+      reason = "stalled: took no data for " + std::to_string(options_.stall_timeout_s) + " s";
+      ++stalled_;
+      break;
+    }
+    if (pending && !would_block) continue;  // more to write right away
+
+    pollfd fds[2] = {{client.fd, static_cast<short>(POLLIN | (pending ? POLLOUT : 0)), 0},
+                     {client.wake_fd, POLLIN, 0}};
+    const int timeout_ms = static_cast<int>(std::max(1.0, std::min(options_.keepalive_s, options_.stale_after_s) * 500));
+    if (::poll(fds, 2, timeout_ms) < 0 && errno != EINTR) break;
+    if (fds[1].revents & POLLIN) Drain(client.wake_fd);
+    if (fds[0].revents & (POLLIN | POLLHUP | POLLERR)) {
+      const ssize_t n = ::recv(client.fd, buffer, sizeof(buffer), MSG_DONTWAIT);
+      if (n == 0) {
+        break;  // orderly close
+      } else if (n < 0) {
+        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+          reason = std::string("receive failed: ") + std::strerror(errno);
+          break;
+        }
+      } else {
+        client.inbox.append(buffer, static_cast<std::size_t>(n));
+        std::string why;
+        if (!HandleIncoming(client, why)) {
+          reason = "sent data that is not OpenIGTLink (" + why + ")";
+          ++garbage_;
+          spdlog::warn("OpenIGTLink: client {} ({}) disconnected: {}", client.id, client.peer, reason);
+          reason.clear();
+          break;
+        }
+      }
+    }
+  }
+  if (stopping_) reason = "server stopping";
+  if (!reason.empty()) spdlog::info("OpenIGTLink: client {} ({}) disconnected: {}", client.id, client.peer, reason);
+  ::shutdown(client.fd, SHUT_RDWR);
+  ::close(client.fd);
+  client.fd = -1;
+  client.finished = true;
+}
+
+}  // namespace nir

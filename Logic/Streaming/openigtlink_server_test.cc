@@ -1,0 +1,369 @@
+// The server against a real peer: a client built from libopenigtlink 1.11 (igtl::ClientSocket and the
+// library's message classes), plus raw sockets for garbage and stalled clients.
+#include "Streaming/openigtlink_server.h"
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <igtlClientSocket.h>
+#include <igtlMessageHeader.h>
+#include <igtlStatusMessage.h>
+#include <igtlTrackingDataMessage.h>
+#include <igtlTransformMessage.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <map>
+#include <thread>
+
+namespace nir {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::vector<ToolDefinition> TestTools() {
+  ToolDefinition a;
+  a.name = "ToolA";
+  a.markers = {{0, 0, 0}, {70, 0, 0}, {0, 70, 0}, {-40, 20, 0}};
+  a.tip = Eigen::Vector3d(0, 214.14, -13.77);
+  ToolDefinition b;
+  b.name = "ToolB";
+  b.markers = {{0, 0, 0}, {50, 0, 0}, {0, 90, 0}, {30, 30, 0}};
+  return {a, b};
+}
+
+TrackedFrame Frame(double t, bool a_visible, bool b_visible) {
+  TrackedFrame f;
+  f.timestamp = t;
+  ToolPose a;
+  a.name = "ToolA";
+  a.visible = a_visible;
+  a.tracker_from_tool = Eigen::Translation3d(10 + t, 20, 1500) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
+  ToolPose b;
+  b.name = "ToolB";
+  b.visible = b_visible;
+  b.tracker_from_tool = Eigen::Translation3d(-100, 5, 1400 + t) * Eigen::Isometry3d::Identity();
+  f.tools = {a, b};
+  return f;
+}
+
+struct Received {
+  std::string type, device;
+  igtl::Matrix4x4 matrix;
+  std::vector<std::string> tdata_names;
+  int rts_status = -1;
+  int status_code = -1;
+  double timestamp = 0;
+};
+
+// A client of the OpenIGTLink library, as any C++ application would write it.
+class LibraryClient {
+ public:
+  explicit LibraryClient(int port) : socket_(igtl::ClientSocket::New()) {
+    connected_ = socket_->ConnectToServer("127.0.0.1", port) == 0;
+    socket_->SetReceiveTimeout(200);
+  }
+  bool connected() const { return connected_; }
+
+  void Send(igtl::MessageBase::Pointer msg) {
+    msg->Pack();
+    socket_->Send(msg->GetPackPointer(), msg->GetPackSize());
+  }
+
+  // Next message within `timeout`, or nullopt.
+  std::optional<Received> Next(std::chrono::milliseconds timeout = 2000ms) {
+    auto header = igtl::MessageHeader::New();
+    header->InitPack();
+    if (!ReadFully(header->GetPackPointer(), header->GetPackSize(), timeout)) return std::nullopt;
+    header->Unpack();
+    Received r;
+    r.type = header->GetDeviceType();
+    r.device = header->GetDeviceName();
+    igtl::TimeStamp::Pointer ts = igtl::TimeStamp::New();
+    header->GetTimeStamp(ts);
+    r.timestamp = ts->GetTimeStamp();
+    igtl::MessageBase::Pointer body;
+    if (r.type == "TRANSFORM") body = igtl::TransformMessage::New();
+    else if (r.type == "TDATA") body = igtl::TrackingDataMessage::New();
+    else if (r.type == "RTS_TDATA") body = igtl::RTSTrackingDataMessage::New();
+    else if (r.type == "STATUS") body = igtl::StatusMessage::New();
+    if (!body) {
+      std::vector<char> skip(header->GetBodySizeToRead());
+      ReadFully(skip.data(), skip.size(), timeout);
+      return r;
+    }
+    body->SetMessageHeader(header);
+    body->AllocatePack();
+    if (!ReadFully(body->GetPackBodyPointer(), body->GetPackBodySize(), timeout)) return std::nullopt;
+    EXPECT_TRUE(body->Unpack(1) & igtl::MessageHeader::UNPACK_BODY) << "CRC or body error in " << r.type;
+    if (auto* t = dynamic_cast<igtl::TransformMessage*>(body.GetPointer())) t->GetMatrix(r.matrix);
+    if (auto* td = dynamic_cast<igtl::TrackingDataMessage*>(body.GetPointer())) {
+      for (int i = 0; i < td->GetNumberOfTrackingDataElements(); ++i) {
+        igtl::TrackingDataElement::Pointer e;
+        td->GetTrackingDataElement(i, e);
+        r.tdata_names.push_back(e->GetName());
+      }
+    }
+    if (auto* rts = dynamic_cast<igtl::RTSTrackingDataMessage*>(body.GetPointer())) r.rts_status = rts->GetStatus();
+    if (auto* st = dynamic_cast<igtl::StatusMessage*>(body.GetPointer())) r.status_code = st->GetCode();
+    return r;
+  }
+
+  // Messages until one of `type` arrives (returned), skipping others.
+  std::optional<Received> NextOfType(const std::string& type, std::chrono::milliseconds timeout = 3000ms) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto r = Next(timeout);
+      if (!r) return std::nullopt;
+      if (r->type == type) return r;
+    }
+    return std::nullopt;
+  }
+
+ private:
+  bool ReadFully(void* data, std::size_t size, std::chrono::milliseconds timeout) {
+    auto* p = static_cast<char*>(data);
+    std::size_t got = 0;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (got < size) {
+      const int n = socket_->Receive(p + got, static_cast<int>(size - got));
+      if (n > 0) got += static_cast<std::size_t>(n);
+      else if (n == 0) return false;
+      if (std::chrono::steady_clock::now() > deadline) return false;
+    }
+    return true;
+  }
+  igtl::ClientSocket::Pointer socket_;
+  bool connected_ = false;
+};
+
+ServerOptions TestOptions() {
+  ServerOptions o;
+  o.port = 0;
+  o.keepalive_s = 0.2;
+  return o;
+}
+
+void WaitForClients(const OpenIGTLinkServer& server, std::size_t n) {
+  for (int i = 0; i < 300 && server.client_count() != n; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(server.client_count(), n);
+}
+
+TEST(OpenIGTLinkServer, LibraryClientReceivesTipsThenTransformsOfVisibleTools) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  ASSERT_GT(server.port(), 0);
+  LibraryClient client(server.port());
+  ASSERT_TRUE(client.connected());
+  WaitForClients(server, 1);
+
+  auto tip = client.NextOfType("TRANSFORM");
+  ASSERT_TRUE(tip);
+  EXPECT_EQ(tip->device, "ToolATipToToolA");
+  EXPECT_FLOAT_EQ(tip->matrix[1][3], 214.14f);
+  EXPECT_FLOAT_EQ(tip->matrix[2][3], -13.77f);
+  EXPECT_FLOAT_EQ(tip->matrix[0][0], 1.0f);
+
+  // ToolB not visible: a header-v1 client does not get it at all.
+  server.Publish(Frame(3.5, true, false), 0, SteadyClock::now());
+  auto a = client.NextOfType("TRANSFORM");
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->device, "ToolAToTracker");
+  EXPECT_NEAR(a->timestamp, 3.5, 1e-6);
+  const Eigen::Isometry3d expected = Frame(3.5, true, false).tools[0].tracker_from_tool;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(a->matrix[r][c], expected.matrix()(r, c), 1e-4);
+  server.Publish(Frame(4.0, true, true), 1, SteadyClock::now());
+  std::map<std::string, double> seen;
+  for (int i = 0; i < 2; ++i) {
+    auto m = client.NextOfType("TRANSFORM");
+    ASSERT_TRUE(m);
+    seen[m->device] = m->matrix[2][3];
+  }
+  EXPECT_NEAR(seen.at("ToolAToTracker"), 1500, 1e-3);
+  EXPECT_NEAR(seen.at("ToolBToTracker"), 1404, 1e-3);
+  server.Stop();
+}
+
+TEST(OpenIGTLinkServer, TrackingDataOnlyBetweenStartAndStop) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  LibraryClient client(server.port());
+  WaitForClients(server, 1);
+
+  server.Publish(Frame(1, true, true), 0, SteadyClock::now());
+  // Before STT_TDATA: transforms, but no TDATA.
+  for (int i = 0; i < 3; ++i) {
+    auto m = client.Next();
+    ASSERT_TRUE(m);
+    EXPECT_NE(m->type, "TDATA");
+  }
+  auto start = igtl::StartTrackingDataMessage::New();
+  start->SetDeviceName("TestClient");
+  start->SetResolution(0);
+  start->SetCoordinateName("");
+  client.Send(start.GetPointer());
+  auto rts = client.NextOfType("RTS_TDATA");
+  ASSERT_TRUE(rts);
+  EXPECT_EQ(rts->rts_status, 0);
+  server.Publish(Frame(2, true, false), 1, SteadyClock::now());
+  auto td = client.NextOfType("TDATA");
+  ASSERT_TRUE(td);
+  EXPECT_EQ(td->tdata_names, std::vector<std::string>{"ToolAToTracker"});  // invisible not included
+  server.Publish(Frame(3, true, true), 2, SteadyClock::now());
+  td = client.NextOfType("TDATA");
+  ASSERT_TRUE(td);
+  EXPECT_EQ(td->tdata_names, (std::vector<std::string>{"ToolAToTracker", "ToolBToTracker"}));
+
+  auto stop = igtl::StopTrackingDataMessage::New();
+  stop->SetDeviceName("TestClient");
+  client.Send(stop.GetPointer());
+  ASSERT_TRUE(client.NextOfType("RTS_TDATA"));
+  for (int f = 0; f < 5; ++f) server.Publish(Frame(4 + f, true, true), 3 + f, SteadyClock::now());
+  int transforms = 0;
+  while (auto m = client.Next(500ms)) {
+    EXPECT_NE(m->type, "TDATA");
+    if (m->type == "STATUS") break;  // keep-alive: the frames are all through
+    transforms += m->type == "TRANSFORM";
+  }
+  EXPECT_EQ(transforms, 10);
+}
+
+TEST(OpenIGTLinkServer, KeepAliveStatusWhenIdleAndStatusOnRequest) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.SetStatusText("fps 0");
+  server.Start();
+  LibraryClient client(server.port());
+  auto status = client.NextOfType("STATUS", 2000ms);
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->status_code, 1);
+  auto get = igtl::GetStatusMessage::New();
+  get->SetDeviceName("Q");
+  client.Send(get.GetPointer());
+  EXPECT_TRUE(client.NextOfType("STATUS", 1000ms));
+}
+
+int RawConnect(int port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+TEST(OpenIGTLinkServer, GarbageClientIsDisconnectedOthersGoOn) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  LibraryClient good(server.port());
+  const int bad = RawConnect(server.port());
+  ASSERT_GE(bad, 0);
+  WaitForClients(server, 2);
+  const std::string garbage = "GET / HTTP/1.1\r\nHost: x\r\n\r\n" + std::string(64, '\x7f');
+  ASSERT_EQ(::send(bad, garbage.data(), garbage.size(), MSG_NOSIGNAL), static_cast<ssize_t>(garbage.size()));
+  WaitForClients(server, 1);
+  EXPECT_EQ(server.stats().clients_rejected_garbage, 1u);
+  // The server closed the bad socket: reading ends (after whatever was already queued to it).
+  char buf[4096];
+  ssize_t n;
+  while ((n = ::recv(bad, buf, sizeof(buf), 0)) > 0) {
+  }
+  EXPECT_EQ(n, 0);
+  ::close(bad);
+  server.Publish(Frame(1, true, true), 0, SteadyClock::now());
+  auto m = good.NextOfType("TRANSFORM");
+  ASSERT_TRUE(m);
+  // A header with a bad CRC is garbage too.
+  const int bad_crc = RawConnect(server.port());
+  WaitForClients(server, 2);
+  auto msg = igtl::StatusMessage::New();
+  msg->SetDeviceName("X");
+  msg->SetCode(1);
+  msg->Pack();
+  std::string bytes(static_cast<const char*>(msg->GetPackPointer()), msg->GetPackSize());
+  bytes[60] ^= 0x55;  // a body byte
+  ::send(bad_crc, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+  WaitForClients(server, 1);
+  EXPECT_EQ(server.stats().clients_rejected_garbage, 2u);
+  ::close(bad_crc);
+}
+
+TEST(OpenIGTLinkServer, StalledClientDropsItsOldestFramesWithoutDelayingOthers) {
+  ServerOptions options = TestOptions();
+  options.client_queue_frames = 4;
+  OpenIGTLinkServer server(TestTools(), std::nullopt, options);
+  server.Start();
+  const int stalled = RawConnect(server.port());  // never reads
+  const int small = 4096;
+  ::setsockopt(stalled, SOL_SOCKET, SO_RCVBUF, &small, sizeof(small));
+  LibraryClient reader(server.port());
+  WaitForClients(server, 2);
+  // Enough frames to fill the stalled client's socket buffers and its queue many times over.
+  const int frames = 20000;
+  for (int i = 0; i < frames; ++i) server.Publish(Frame(i, true, true), i, SteadyClock::now());
+  EXPECT_GT(server.stats().frames_dropped, 0u);
+  // The reader still gets the newest frame.
+  double last = -1;
+  while (auto m = reader.Next(500ms)) {
+    if (m->type == "TRANSFORM" && m->device == "ToolAToTracker") last = m->timestamp;
+    if (last == frames - 1) break;
+  }
+  EXPECT_EQ(last, frames - 1);
+  ::close(stalled);
+}
+
+TEST(OpenIGTLinkServer, ReconnectingClientIsServedAgain) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  for (int round = 0; round < 3; ++round) {
+    LibraryClient client(server.port());
+    WaitForClients(server, 1);
+    ASSERT_TRUE(client.NextOfType("TRANSFORM"));  // the tip
+    server.Publish(Frame(round, true, false), round, SteadyClock::now());
+    auto m = client.NextOfType("TRANSFORM");
+    ASSERT_TRUE(m);
+    EXPECT_EQ(m->device, "ToolAToTracker");
+    EXPECT_NEAR(m->timestamp, round, 1e-6);
+  }  // each client closes here
+  WaitForClients(server, 0);
+  EXPECT_EQ(server.stats().clients_accepted, 3u);
+}
+
+TEST(OpenIGTLinkServer, PortInUseIsAClearError) {
+  OpenIGTLinkServer first(TestTools(), std::nullopt, TestOptions());
+  first.Start();
+  ServerOptions options = TestOptions();
+  options.port = first.port();
+  OpenIGTLinkServer second(TestTools(), std::nullopt, options);
+  try {
+    second.Start();
+    FAIL() << "bound a port in use";
+  } catch (const ServerError& e) {
+    EXPECT_NE(std::string(e.what()).find("already in use"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(std::to_string(first.port())), std::string::npos);
+  }
+}
+
+TEST(OpenIGTLinkServer, BindsLoopbackByDefault) {
+  EXPECT_EQ(ServerOptions{}.host, "127.0.0.1");
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  EXPECT_EQ(server.host(), "127.0.0.1");
+}
+
+TEST(OpenIGTLinkServer, RejectsDeviceNamesOverTwentyCharacters) {
+  auto tools = TestTools();
+  tools[1].name = "LongToolName";  // "LongToolNameToToolA" fits (19), "ToolAToLongToolName" too
+  EXPECT_NO_THROW(OpenIGTLinkServer(tools, std::string("ToolA")));
+  tools[0].name = "ToolAlpha12";
+  EXPECT_THROW(OpenIGTLinkServer(tools, std::string("ToolAlpha12")), std::invalid_argument);  // 25 chars
+  EXPECT_THROW(OpenIGTLinkServer(tools, std::string("Nope")), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nir

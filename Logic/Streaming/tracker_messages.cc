@@ -1,0 +1,166 @@
+// PLUS-convention TRANSFORM / TDATA / STATUS messages (see tracker_messages.h), packed with
+// libopenigtlink and given header v2 by igtl_header_v2.
+#include "Streaming/tracker_messages.h"
+
+#include <igtlStatusMessage.h>
+#include <igtlTimeStamp.h>
+#include <igtlTrackingDataMessage.h>
+#include <igtlTransformMessage.h>
+
+#include <stdexcept>
+
+#include "Streaming/igtl_header_v2.h"
+
+namespace nir {
+namespace {
+
+void ToIgtlMatrix(const Eigen::Isometry3d& m, igtl::Matrix4x4 out) {
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) out[r][c] = static_cast<float>(m.matrix()(r, c));
+}
+
+igtl::TimeStamp::Pointer Stamp(double seconds) {
+  auto ts = igtl::TimeStamp::New();
+  ts->SetTime(seconds < 0 ? 0.0 : seconds);
+  return ts;
+}
+
+std::string TransformMessage(const std::string& device, const Eigen::Isometry3d& matrix,
+                             double timestamp, int header_version, TransformStatus status,
+                             std::uint32_t message_id) {
+  auto msg = igtl::TransformMessage::New();
+  msg->SetDeviceName(device.c_str());
+  igtl::Matrix4x4 m;
+  ToIgtlMatrix(matrix, m);
+  msg->SetMatrix(m);
+  auto ts = Stamp(timestamp);
+  msg->SetTimeStamp(ts);
+  msg->Pack();
+  if (header_version < 2) return igtl2::Encode(*msg, 1);
+  const bool valid = status == TransformStatus::kOk;
+  return igtl2::Encode(*msg, 2,
+                       {{"TransformStatus", ToString(status)}, {"TransformValid", valid ? "1" : "0"}},
+                       message_id);
+}
+
+}  // namespace
+
+const char* ToString(TransformStatus status) {
+  switch (status) {
+    case TransformStatus::kOk: return "OK";
+    case TransformStatus::kMissing: return "MISSING";
+    case TransformStatus::kOutOfView: return "OUT_OF_VIEW";
+  }
+  return "MISSING";
+}
+
+TrackerMessages::TrackerMessages(const std::vector<ToolDefinition>& tools,
+                                 std::optional<std::string> reference_tool) {
+  if (reference_tool) {
+    bool found = false;
+    for (const auto& t : tools) found = found || t.name == *reference_tool;
+    if (!found) throw std::invalid_argument("reference tool '" + *reference_tool + "' is not a configured tool");
+  }
+  auto check = [](const std::string& name) {
+    if (name.size() > kMaxDeviceNameLength)
+      throw std::invalid_argument("OpenIGTLink device name '" + name + "' has " +
+                                  std::to_string(name.size()) + " characters (at most 20)");
+  };
+  for (const auto& tool : tools) {
+    if (reference_tool && tool.name == *reference_tool) continue;
+    const std::string device = tool.name + "To" + (reference_tool ? *reference_tool : "Tracker");
+    check(device);
+    streamed_.push_back({tool.name, device});
+    transform_names_.push_back(device);
+  }
+  for (const auto& tool : tools) {
+    if (!tool.tip) continue;
+    const std::string device = tool.name + "TipTo" + tool.name;
+    check(device);
+    tips_.push_back(tool);
+    tip_names_.push_back(device);
+  }
+}
+
+std::string TrackerMessages::FrameTransforms(const TrackedFrame& frame, int header_version,
+                                             std::uint32_t message_id) const {
+  std::string out;
+  for (const auto& s : streamed_) {
+    const ToolPose* pose = nullptr;
+    for (const auto& p : frame.tools)
+      if (p.name == s.tool) pose = &p;
+    const TransformStatus status = !pose ? TransformStatus::kMissing
+                                   : pose->visible ? TransformStatus::kOk
+                                                   : TransformStatus::kOutOfView;
+    if (status != TransformStatus::kOk && header_version < 2) continue;
+    // A pose that is not valid is never sent with its (meaningless or stale) matrix.
+    const Eigen::Isometry3d matrix =
+        status == TransformStatus::kOk ? pose->tracker_from_tool : Eigen::Isometry3d::Identity();
+    out += TransformMessage(s.device_name, matrix, frame.timestamp, header_version, status, message_id);
+  }
+  return out;
+}
+
+std::string TrackerMessages::MissingTransforms(double timestamp, int header_version) const {
+  if (header_version < 2) return "";
+  std::string out;
+  for (const auto& s : streamed_)
+    out += TransformMessage(s.device_name, Eigen::Isometry3d::Identity(), timestamp, header_version,
+                            TransformStatus::kMissing, 0);
+  return out;
+}
+
+std::string TrackerMessages::TipTransforms(int header_version) const {
+  std::string out;
+  igtl::TimeStamp::Pointer now = igtl::TimeStamp::New();
+  now->GetTime();
+  for (std::size_t i = 0; i < tips_.size(); ++i) {
+    Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
+    tool_from_tip.translation() = *tips_[i].tip;
+    out += TransformMessage(tip_names_[i], tool_from_tip, now->GetTimeStamp(), header_version,
+                            TransformStatus::kOk, 0);
+  }
+  return out;
+}
+
+std::string TrackerMessages::TrackingData(const TrackedFrame& frame, int header_version) const {
+  auto msg = igtl::TrackingDataMessage::New();
+  msg->SetDeviceName(kTrackerDeviceName);
+  auto ts = Stamp(frame.timestamp);
+  msg->SetTimeStamp(ts);
+  for (const auto& s : streamed_) {
+    for (const auto& p : frame.tools) {
+      if (p.name != s.tool || !p.visible) continue;
+      auto element = igtl::TrackingDataElement::New();
+      element->SetName(s.device_name.c_str());
+      element->SetType(igtl::TrackingDataElement::TYPE_6D);
+      igtl::Matrix4x4 m;
+      ToIgtlMatrix(p.tracker_from_tool, m);
+      element->SetMatrix(m);
+      msg->AddTrackingDataElement(element);
+    }
+  }
+  msg->Pack();
+  return igtl2::Encode(*msg, header_version >= 2 ? 2 : 1);
+}
+
+std::string TrackerMessages::TrackingDataReply(int status, int header_version) {
+  auto msg = igtl::RTSTrackingDataMessage::New();
+  msg->SetDeviceName(kTrackerDeviceName);
+  msg->SetStatus(static_cast<igtlUint8>(status));
+  msg->Pack();
+  return igtl2::Encode(*msg, header_version >= 2 ? 2 : 1);
+}
+
+std::string TrackerMessages::Status(int code, const std::string& status_string, int header_version) {
+  auto msg = igtl::StatusMessage::New();
+  msg->SetDeviceName(kTrackerDeviceName);
+  msg->SetCode(code);
+  msg->SetSubCode(0);
+  msg->SetErrorName("");
+  msg->SetStatusString(status_string.c_str());
+  msg->Pack();
+  return igtl2::Encode(*msg, header_version >= 2 ? 2 : 1);
+}
+
+}  // namespace nir
