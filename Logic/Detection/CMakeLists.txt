@@ -1,1 +1,1 @@
-# Detection: not yet built
+nir_add_stage(nir_detection DEPS nir_geometry ${OpenCV_LIBS})

@@ -1,0 +1,423 @@
+// Default marker detector (see blob_marker_detector.h).
+// - Seeding and region growing: a sparse threshold scan and 8-connected flood fill, touching only
+//   the pixels of bright regions (no full-image filter).
+// - Centre: background-subtracted, intensity-weighted centre of gravity ("thresholded centre of
+//   gravity"; Shortis, Clarke & Short 1994, "A comparison of some techniques for the subpixel location
+//   of discrete target images"), chosen over the binary centroid by the measurements in
+//   docs/detection.md.
+// - Lens bias: the centroid of the distorted blob is not the distorted image of the disc's centre;
+//   to second order it is shifted by the lens's curvature and area change over the blob. We predict
+//   that shift with the unscented transform (Julier & Uhlmann 1997) of the blob's second moments
+//   through CameraModel::NormalizedToPixel and subtract it.
+// - Uncertainty: propagation of independent pixel noise through the weighted centroid.
+#include "Detection/blob_marker_detector.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "Detection/detector_input.h"
+#include "Detection/marker_size.h"
+
+namespace nir {
+namespace {
+
+struct RegionPixel {
+  int x, y;
+  float value;
+};
+
+// Visited flags reused across calls on the same thread; only the pixels that were set are cleared.
+std::vector<std::uint8_t>& VisitedBuffer(std::size_t size) {
+  thread_local std::vector<std::uint8_t> visited;
+  if (visited.size() < size) visited.assign(size, 0);
+  return visited;
+}
+
+template <typename T>
+float Pixel(const cv::Mat& image, int x, int y) {
+  return static_cast<float>(image.ptr<T>(y)[x]);
+}
+
+// Flood fill of the pixels above `threshold`, 8-connected, from (x0, y0). Stops collecting beyond
+// max_pixels (the rest of a huge region is still marked visited so it does not seed again).
+template <typename T>
+bool GrowRegion(const cv::Mat& image, int x0, int y0, double threshold, std::size_t max_pixels,
+                std::vector<std::uint8_t>& visited, std::vector<int>& marked,
+                std::vector<RegionPixel>& region) {
+  const int w = image.cols, h = image.rows;
+  region.clear();
+  std::vector<int> stack;
+  stack.push_back(y0 * w + x0);
+  visited[y0 * w + x0] = 1;
+  marked.push_back(y0 * w + x0);
+  bool overflow = false;
+  while (!stack.empty()) {
+    const int index = stack.back();
+    stack.pop_back();
+    const int x = index % w, y = index / w;
+    if (region.size() < max_pixels) {
+      region.push_back({x, y, Pixel<T>(image, x, y)});
+    } else {
+      overflow = true;
+    }
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int ny = y + dy;
+      if (ny < 0 || ny >= h) continue;
+      const T* row = image.ptr<T>(ny);
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = x + dx;
+        if (nx < 0 || nx >= w) continue;
+        const int n = ny * w + nx;
+        if (visited[n] || row[nx] <= threshold) continue;
+        visited[n] = 1;
+        marked.push_back(n);
+        stack.push_back(n);
+      }
+    }
+  }
+  return !overflow;
+}
+
+// First x >= x_begin in the row with a value above threshold, or -1. Tests blocks of 32 pixels
+// with a vectorisable maximum first: almost all of a tracker image is dark.
+template <typename T>
+int NextAbove(const T* row, int x_begin, int width, T threshold) {
+  constexpr int kBlock = 32;
+  int x = x_begin;
+  while (x < width) {
+    const int end = std::min(width, x + kBlock);
+    T block_max = 0;
+    for (int i = x; i < end; ++i) block_max = std::max(block_max, row[i]);
+    if (block_max > threshold) {
+      for (int i = x; i < end; ++i)
+        if (row[i] > threshold) return i;
+    }
+    x = end;
+  }
+  return -1;
+}
+
+struct Moments {
+  double n = 0.0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+};
+
+template <typename T>
+ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
+                           const BlobDetectorOptions& options) {
+  ViewDetections result;
+  const int w = image.cols, h = image.rows;
+  const double full_scale = MaxGreyLevel(image);
+  const BackgroundEstimate background = EstimateBackground(image);
+  const double contrast =
+      std::max(options.threshold_sigmas * background.noise, options.min_contrast_fraction * full_scale);
+  const double threshold = background.level + contrast;
+  if (threshold >= full_scale) return result;  // nothing can stand out of a saturated frame
+  const T scan_threshold = static_cast<T>(std::floor(threshold));
+
+  const MarkerSizeRange size = ExpectedMarkerDiameterPx(
+      camera, options.sphere_diameter_mm, options.near_mm, options.far_mm, options.size_tolerance);
+  // Regions larger than a few merged markers are not analysed pixel by pixel.
+  const std::size_t max_pixels =
+      static_cast<std::size_t>(4.0 * M_PI / 4.0 * std::pow(size.max_diameter_px + 4.0, 2));
+
+  std::vector<std::uint8_t>& visited = VisitedBuffer(static_cast<std::size_t>(w) * h);
+  std::vector<int> marked;
+  std::vector<RegionPixel> region;
+  const double noise = std::max(background.noise, 0.5);  // quantisation floor for noiseless images
+
+  auto reject = [&](const cv::Rect& box, const Eigen::Vector2d& pixel, RejectReason reason) {
+    RejectedRegion r;
+    r.bounding_box = box;
+    r.pixel = pixel;
+    r.reason = reason;
+    result.rejected.push_back(r);
+  };
+
+  const int step = std::max(1, options.seed_row_step);
+  for (int y = step / 2; y < h; y += step) {
+    const T* row = image.ptr<T>(y);
+    for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
+         x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
+      if (visited[y * w + x] || row[x] <= threshold) continue;
+      const bool complete = GrowRegion<T>(image, x, y, threshold, max_pixels, visited, marked, region);
+
+      int x_min = w, x_max = -1, y_min = h, y_max = -1;
+      float peak = 0.0f;
+      for (const RegionPixel& p : region) {
+        x_min = std::min(x_min, p.x);
+        x_max = std::max(x_max, p.x);
+        y_min = std::min(y_min, p.y);
+        y_max = std::max(y_max, p.y);
+        peak = std::max(peak, p.value);
+      }
+      const cv::Rect box(x_min, y_min, x_max - x_min + 1, y_max - y_min + 1);
+      const Eigen::Vector2d box_centre(0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
+      if (!complete) {
+        reject(box, box_centre, RejectReason::kTooLarge);
+        continue;
+      }
+
+      // Local background: mean of the ring just outside the window, excluding other bright pixels.
+      const int margin = static_cast<int>(std::ceil(options.window_margin_px)) + 1;
+      if (x_min - margin < 0 || y_min - margin < 0 || x_max + margin >= w || y_max + margin >= h) {
+        reject(box, box_centre, RejectReason::kTouchesBorder);
+        continue;
+      }
+      double ring_sum = 0.0;
+      int ring_count = 0;
+      auto add_ring = [&](int rx, int ry) {
+        const double v = Pixel<T>(image, rx, ry);
+        if (v <= threshold) {
+          ring_sum += v;
+          ++ring_count;
+        }
+      };
+      for (int rx = x_min - margin; rx <= x_max + margin; ++rx) {
+        add_ring(rx, y_min - margin);
+        add_ring(rx, y_max + margin);
+      }
+      for (int ry = y_min - margin + 1; ry < y_max + margin; ++ry) {
+        add_ring(x_min - margin, ry);
+        add_ring(x_max + margin, ry);
+      }
+      const double local_background = ring_count > 0 ? ring_sum / ring_count : background.level;
+
+      // Shape from the pixels above half maximum: independent of brightness and exposure.
+      const double half = local_background + 0.5 * (peak - local_background);
+      Moments shape;
+      for (const RegionPixel& p : region) {
+        if (p.value < half) continue;
+        shape.n += 1.0;
+        shape.mean += Eigen::Vector2d(p.x, p.y);
+      }
+      if (shape.n < 1.0) {
+        reject(box, box_centre, RejectReason::kOther);
+        continue;
+      }
+      shape.mean /= shape.n;
+      for (const RegionPixel& p : region) {
+        if (p.value < half) continue;
+        const Eigen::Vector2d d = Eigen::Vector2d(p.x, p.y) - shape.mean;
+        shape.cov += d * d.transpose();
+      }
+      shape.cov /= shape.n;
+      shape.cov += Eigen::Matrix2d::Identity() / 12.0;  // each pixel is a unit square, not a point
+
+      // Shape is judged in undistorted pixel units: the lens maps a round marker to an ellipse (the
+      // paper's right lens squeezes the corners radially by 20 %). `to_undistorted` is the inverse of
+      // the local lens Jacobian, scaled to pixels.
+      const auto shape_normalized = camera.PixelToNormalized(shape.mean);
+      if (!shape_normalized) {
+        reject(box, shape.mean, RejectReason::kNotInLensDomain);
+        continue;
+      }
+      const Eigen::Matrix2d pixel_from_normalized =
+          camera.camera_matrix().topLeftCorner<2, 2>() * camera.DistortJacobian(*shape_normalized);
+      Eigen::Matrix2d to_undistorted = camera.focal_px() * pixel_from_normalized.inverse();
+      // A sphere off the axis images as an ellipse stretched radially by 1 / cos(field angle) (the
+      // cone's section by the image plane); compress that direction back so true markers are round.
+      const double field_radius = shape_normalized->norm();
+      if (field_radius > 1e-9) {
+        const Eigen::Vector2d radial = *shape_normalized / field_radius;
+        const double cos_field = 1.0 / std::sqrt(1.0 + field_radius * field_radius);
+        to_undistorted = (Eigen::Matrix2d::Identity() - (1.0 - cos_field) * radial * radial.transpose()) *
+                         to_undistorted;
+      }
+      const Eigen::Matrix2d cov_undistorted = to_undistorted * shape.cov * to_undistorted.transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(cov_undistorted);
+      const double lambda_min = std::max(eigen.eigenvalues()(0), 1e-12);
+      const double lambda_max = std::max(eigen.eigenvalues()(1), 1e-12);
+      const double axis_ratio = std::sqrt(lambda_min / lambda_max);
+      const double diameter = 2.0 * std::sqrt(shape.n * std::abs(to_undistorted.determinant()) / M_PI);
+
+      // Boundary radii: pixels above half maximum with a 4-neighbour below it.
+      double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius = 0.0;
+      int boundary = 0;
+      for (const RegionPixel& p : region) {
+        if (p.value < half) continue;
+        const bool edge = Pixel<T>(image, p.x - 1, p.y) < half || Pixel<T>(image, p.x + 1, p.y) < half ||
+                          Pixel<T>(image, p.x, p.y - 1) < half || Pixel<T>(image, p.x, p.y + 1) < half;
+        if (!edge) continue;
+        const Eigen::Vector2d offset = Eigen::Vector2d(p.x, p.y) - shape.mean;
+        const double r = (to_undistorted * offset).norm();
+        radius_sum += r;
+        radius_sq_sum += r * r;
+        max_radius = std::max(max_radius, offset.norm());
+        ++boundary;
+      }
+      const double mean_radius = boundary > 0 ? radius_sum / boundary : 0.0;
+      const double radial_rmse =
+          mean_radius > 0.0
+              ? std::sqrt(std::max(0.0, radius_sq_sum / boundary - mean_radius * mean_radius)) / mean_radius
+              : 1.0;
+      const Eigen::Vector2d shape_centre = shape.mean;
+
+      if (diameter < size.min_diameter_px) {
+        reject(box, shape_centre, RejectReason::kTooSmall);
+        continue;
+      }
+      const bool round = axis_ratio >= options.min_axis_ratio && radial_rmse <= options.max_radial_rmse;
+      if (!round) {
+        // Two touching discs: narrow in the middle of the major axis, and as wide as one marker.
+        const Eigen::Vector2d major = eigen.eigenvectors().col(1);
+        const double half_length = 2.0 * std::sqrt(lambda_max) + 1.0;
+        const int bins = static_cast<int>(std::ceil(2.0 * half_length)) + 1;
+        std::vector<int> width(bins, 0);
+        for (const RegionPixel& p : region) {
+          if (p.value < half) continue;
+          const double t = (to_undistorted * (Eigen::Vector2d(p.x, p.y) - shape.mean)).dot(major) + half_length;
+          const int bin = std::clamp(static_cast<int>(std::floor(t)), 0, bins - 1);
+          ++width[bin];
+        }
+        const int centre_bin = static_cast<int>(std::floor(half_length));
+        const int third = std::max(1, bins / 6);
+        int central_min = width[centre_bin], outer_max = 0;
+        for (int b = std::max(0, centre_bin - third / 2); b <= std::min(bins - 1, centre_bin + third / 2); ++b)
+          central_min = std::min(central_min, width[b]);
+        for (int b = 0; b < bins; ++b)
+          if (std::abs(b - centre_bin) > third / 2) outer_max = std::max(outer_max, width[b]);
+        const double minor_diameter = 4.0 * std::sqrt(lambda_min);
+        const bool waisted = central_min < options.merged_waist_ratio * outer_max;
+        const bool marker_wide = minor_diameter >= size.min_diameter_px && minor_diameter <= size.max_diameter_px;
+        reject(box, shape_centre, waisted && marker_wide ? RejectReason::kMerged : RejectReason::kNotRound);
+        continue;
+      }
+      if (diameter > size.max_diameter_px) {
+        reject(box, shape_centre, RejectReason::kTooLarge);
+        continue;
+      }
+
+      // Sub-pixel centre.
+      MarkerObservation marker;
+      marker.area_px = shape.n;
+      marker.circularity = axis_ratio;
+      marker.peak = peak;
+      marker.saturated = peak >= options.saturation_fraction * full_scale;
+      Eigen::Vector2d centre = shape_centre;
+      Eigen::Matrix2d spread = shape.cov;  // second moments of the weights, for the lens correction
+      double sigma2 = 0.0;
+      if (options.centroid == CentroidMethod::kWeighted) {
+        const double disc_radius = max_radius + 0.5 + options.window_margin_px;
+        const double cut = local_background + options.weight_cut_sigmas * noise;
+        const int wx0 = std::max(0, static_cast<int>(std::floor(shape_centre.x() - disc_radius)));
+        const int wx1 = std::min(w - 1, static_cast<int>(std::ceil(shape_centre.x() + disc_radius)));
+        const int wy0 = std::max(0, static_cast<int>(std::floor(shape_centre.y() - disc_radius)));
+        const int wy1 = std::min(h - 1, static_cast<int>(std::ceil(shape_centre.y() + disc_radius)));
+        double sw = 0.0, swx = 0.0, swy = 0.0, swxx = 0.0, swyy = 0.0, swxy = 0.0;
+        double count = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0;  // unweighted, for the noise
+        for (int yy = wy0; yy <= wy1; ++yy) {
+          const T* wrow = image.ptr<T>(yy);
+          const double dy = yy - shape_centre.y();
+          for (int xx = wx0; xx <= wx1; ++xx) {
+            const double dx = xx - shape_centre.x();
+            if (dx * dx + dy * dy > disc_radius * disc_radius) continue;
+            const double weight = static_cast<double>(wrow[xx]) - cut;
+            if (weight <= 0.0) continue;
+            sw += weight;
+            swx += weight * dx;
+            swy += weight * dy;
+            swxx += weight * dx * dx;
+            swyy += weight * dy * dy;
+            swxy += weight * dx * dy;
+            count += 1.0;
+            sx += dx;
+            sy += dy;
+            sxx += dx * dx;
+            syy += dy * dy;
+          }
+        }
+        if (sw <= 0.0) {
+          reject(box, shape_centre, RejectReason::kOther);
+          continue;
+        }
+        const double mx = swx / sw, my = swy / sw;
+        centre = shape_centre + Eigen::Vector2d(mx, my);
+        spread << swxx / sw - mx * mx, swxy / sw - mx * my, swxy / sw - mx * my, swyy / sw - my * my;
+        spread += Eigen::Matrix2d::Identity() / 12.0;
+        // var(centre_x) = noise^2 * sum (x - cx)^2 / (sum w)^2 over the weighted pixels; the mean
+        // of both axes is reported.
+        const double sum_sq_x = sxx - 2.0 * mx * sx + count * mx * mx;
+        const double sum_sq_y = syy - 2.0 * my * sy + count * my * my;
+        sigma2 = noise * noise * 0.5 * (sum_sq_x + sum_sq_y) / (sw * sw);
+      } else {
+        sigma2 = (1.0 / 12.0) / shape.n;  // quantisation of a binary centroid
+      }
+      marker.sigma_px = std::sqrt(std::max(sigma2, 0.0));
+
+      std::optional<Eigen::Vector2d> normalized = camera.PixelToNormalized(centre);
+      if (normalized && options.correct_distortion_bias) {
+        // Unscented transform of the blob's spread (in normalized coordinates) through the lens and
+        // K, each sigma point weighted by the local area magnification of the lens.
+        const Eigen::Matrix2d k_linear = camera.camera_matrix().topLeftCorner<2, 2>();
+        const Eigen::Matrix2d pixel_from_normalized = k_linear * camera.DistortJacobian(*normalized);
+        const Eigen::Matrix2d inverse = pixel_from_normalized.inverse();
+        const Eigen::Matrix2d spread_normalized = inverse * spread * inverse.transpose();
+        Eigen::LLT<Eigen::Matrix2d> llt(spread_normalized);
+        if (llt.info() == Eigen::Success) {
+          const Eigen::Matrix2d root = llt.matrixL();
+          const Eigen::Vector2d image_of_centre = camera.NormalizedToPixel(*normalized);
+          Eigen::Vector2d predicted = Eigen::Vector2d::Zero();
+          double weight_sum = 0.0;
+          for (int axis = 0; axis < 2; ++axis) {
+            for (double sign : {-1.0, 1.0}) {
+              const Eigen::Vector2d point = *normalized + sign * std::sqrt(2.0) * root.col(axis);
+              const double area = std::abs(camera.DistortJacobian(point).determinant());
+              predicted += area * camera.NormalizedToPixel(point);
+              weight_sum += area;
+            }
+          }
+          predicted /= weight_sum;
+          const Eigen::Vector2d bias = predicted - image_of_centre;
+          centre -= bias;
+          normalized = camera.PixelToNormalized(centre);
+        }
+      }
+      if (!normalized) {
+        reject(box, centre, RejectReason::kNotInLensDomain);
+        continue;
+      }
+      marker.pixel = centre;
+      marker.normalized = *normalized;
+      result.markers.push_back(marker);
+    }
+  }
+  for (int index : marked) visited[index] = 0;
+  return result;
+}
+
+}  // namespace
+
+BackgroundEstimate EstimateBackground(const cv::Mat& image) {
+  std::vector<float> samples;
+  samples.reserve(static_cast<std::size_t>(image.rows / 16 + 1) * (image.cols / 8 + 1));
+  for (int y = 8; y < image.rows; y += 16) {
+    for (int x = 4; x < image.cols; x += 8) {
+      samples.push_back(image.depth() == CV_16U ? image.ptr<std::uint16_t>(y)[x] : image.ptr<std::uint8_t>(y)[x]);
+    }
+  }
+  BackgroundEstimate estimate;
+  if (samples.empty()) return estimate;
+  auto middle = samples.begin() + samples.size() / 2;
+  std::nth_element(samples.begin(), middle, samples.end());
+  estimate.level = *middle;
+  for (float& s : samples) s = std::abs(s - static_cast<float>(estimate.level));
+  std::nth_element(samples.begin(), middle, samples.end());
+  estimate.noise = 1.4826 * *middle;  // MAD of a Gaussian
+  return estimate;
+}
+
+BlobMarkerDetector::BlobMarkerDetector(BlobDetectorOptions options) : options_(options) {}
+
+ViewDetections BlobMarkerDetector::Detect(const cv::Mat& image, const CameraModel& camera) const {
+  CheckDetectorInput(image, camera);
+  if (image.depth() == CV_16U) return DetectTyped<std::uint16_t>(image, camera, options_);
+  return DetectTyped<std::uint8_t>(image, camera, options_);
+}
+
+}  // namespace nir

@@ -1,0 +1,60 @@
+// The default marker detector: bright regions found by a sparse threshold scan, then analysed only in
+// small windows around them (no full-image filter). Sub-pixel centre by a background-subtracted,
+// intensity-weighted centroid, corrected for the lens's second-order bias, then undistorted.
+// The choice of centroid and its measured accuracy are in docs/detection.md.
+#pragma once
+
+#include "Detection/marker_detector.h"
+
+namespace nir {
+
+enum class CentroidMethod {
+  kWeighted,  // sum (I - b - cut) x / sum (I - b - cut) over a disc around the blob (default)
+  kBinary,    // mean position of the pixels above half maximum
+};
+
+struct BlobDetectorOptions {
+  // Marker and working range: the accepted image sizes follow from the camera's focal length.
+  double sphere_diameter_mm = 11.5;
+  double near_mm = 1200.0;
+  double far_mm = 2000.0;
+  double size_tolerance = 0.35;  // relative widening of the diameter range (distortion, blur)
+  // Seeding: every seed_row_step-th row is scanned; blobs shorter than that may be missed, which is
+  // far below the smallest marker (about 10 px at 2 m for the paper's cameras).
+  int seed_row_step = 3;
+  // Detection threshold above the background: max(threshold_sigmas * noise, min_contrast * full scale).
+  double threshold_sigmas = 10.0;
+  double min_contrast_fraction = 0.08;
+  // Centroid weights: intensity minus local background minus weight_cut_sigmas * noise, clipped at 0.
+  CentroidMethod centroid = CentroidMethod::kWeighted;
+  double weight_cut_sigmas = 3.0;
+  double window_margin_px = 2.5;  // centroid disc radius beyond the half-maximum boundary
+  // Shape tests, on the pixels above half maximum.
+  double min_axis_ratio = 0.8;     // sqrt(lambda_min / lambda_max) of the second moments
+  double max_radial_rmse = 0.15;   // normalised RMSE of boundary radii (the paper's circularity)
+  double merged_waist_ratio = 0.85;  // merged: narrowest central width < this * widest width
+  // Saturated when the peak reaches this fraction of the type's full scale.
+  double saturation_fraction = 0.995;
+  // Correct the centroid for the lens's curvature over the blob (second order; see docs).
+  bool correct_distortion_bias = true;
+};
+
+class BlobMarkerDetector : public MarkerDetector {
+ public:
+  explicit BlobMarkerDetector(BlobDetectorOptions options = {});
+  ViewDetections Detect(const cv::Mat& image, const CameraModel& camera) const override;
+  std::string name() const override { return "default"; }
+  const BlobDetectorOptions& options() const { return options_; }
+
+ private:
+  BlobDetectorOptions options_;
+};
+
+// Background level and noise (1 sigma) of a mostly dark image from a sparse sample (median, MAD).
+struct BackgroundEstimate {
+  double level = 0.0;
+  double noise = 0.0;
+};
+BackgroundEstimate EstimateBackground(const cv::Mat& image);
+
+}  // namespace nir

@@ -1,0 +1,244 @@
+// Default detector against exactly rendered spheres (test_marker_image.h): accuracy, every rejection
+// reason, saturation, 16-bit input, bad input, concurrent calls.
+#include "Detection/blob_marker_detector.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "Detection/test_marker_image.h"
+#include "Geometry/stereo_rig.h"
+
+namespace nir {
+namespace {
+
+using testing::AddGlint;
+using testing::AddSphere;
+using testing::FinishImage;
+using testing::PointBehindPixel;
+using testing::TestImageStyle;
+
+constexpr double kRadiusMm = 5.75;
+
+struct Scene {
+  cv::Mat image;
+  std::vector<Eigen::Vector2d> truth;  // projections of the sphere centres
+};
+
+// A grid of spheres at `depth_mm`, jittered by a sub-pixel amount, over the whole frame.
+Scene SphereGrid(const CameraModel& camera, double depth_mm, const TestImageStyle& style, unsigned seed,
+                 int columns = 6, int rows = 5) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.5, 0.5);
+  cv::Mat canvas = cv::Mat::zeros(camera.height(), camera.width(), CV_32F);
+  Scene scene;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < columns; ++c) {
+      const Eigen::Vector2d pixel(60.0 + c * (camera.width() - 120.0) / (columns - 1) + jitter(rng),
+                                  60.0 + r * (camera.height() - 120.0) / (rows - 1) + jitter(rng));
+      const Eigen::Vector3d centre = PointBehindPixel(camera, pixel, depth_mm);
+      if (AddSphere(canvas, camera, centre, kRadiusMm, style.amplitude, style.supersampling)) {
+        scene.truth.push_back(camera.NormalizedToPixel(centre.head<2>() / centre.z()));
+      }
+    }
+  }
+  scene.image = FinishImage(canvas, style, rng);
+  return scene;
+}
+
+// Distances from each truth point to the nearest detection (inf when none within 3 px).
+std::vector<double> Errors(const ViewDetections& detections, const std::vector<Eigen::Vector2d>& truth) {
+  std::vector<double> errors;
+  for (const auto& t : truth) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& m : detections.markers) best = std::min(best, (m.pixel - t).norm());
+    errors.push_back(best < 3.0 ? best : std::numeric_limits<double>::infinity());
+  }
+  return errors;
+}
+
+double Rms(const std::vector<double>& errors) {
+  double sum = 0.0;
+  for (double e : errors) sum += e * e;
+  return std::sqrt(sum / errors.size());
+}
+
+class BlobDetectorTest : public ::testing::Test {
+ protected:
+  StereoRig rig_ = PaperRig();
+  BlobMarkerDetector detector_;
+};
+
+TEST_F(BlobDetectorTest, FindsEverySphereAccuratelyOverTheWorkingRange) {
+  for (const CameraModel* camera : {&rig_.left, &rig_.right}) {
+    for (double depth : {1200.0, 1600.0, 2000.0}) {
+      const Scene scene = SphereGrid(*camera, depth, TestImageStyle{}, 7);
+      const ViewDetections detections = detector_.Detect(scene.image, *camera);
+      const std::vector<double> errors = Errors(detections, scene.truth);
+      EXPECT_EQ(detections.markers.size(), scene.truth.size()) << "depth " << depth;
+      for (double e : errors) ASSERT_TRUE(std::isfinite(e)) << "missed a sphere at depth " << depth;
+      // Noise sigma 2 grey levels on a 200-level sphere; the documented target is 0.03 px RMS.
+      EXPECT_LT(Rms(errors), 0.03) << "depth " << depth;
+      for (const auto& m : detections.markers) {
+        EXPECT_GT(m.sigma_px, 0.0);
+        EXPECT_LT(m.sigma_px, 0.05);
+        EXPECT_GT(m.circularity, 0.9);
+        EXPECT_FALSE(m.saturated);
+        // Undistorted and distorted centres agree through the camera model.
+        EXPECT_LT((camera->NormalizedToPixel(m.normalized) - m.pixel).norm(), 1e-6);
+      }
+    }
+  }
+}
+
+TEST_F(BlobDetectorTest, NoiselessCentresAreExactToAFewThousandthsOfAPixel) {
+  TestImageStyle style;
+  style.noise_sigma = 0.0;
+  style.supersampling = 8;
+  const CameraModel& camera = rig_.right;  // the strongly distorted lens (k3 = -10.3)
+  const Scene scene = SphereGrid(camera, 1200.0, style, 3);
+  const std::vector<double> errors = Errors(detector_.Detect(scene.image, camera), scene.truth);
+  EXPECT_LT(Rms(errors), 0.015);
+}
+
+TEST_F(BlobDetectorTest, LensBiasCorrectionHelpsInTheCorners) {
+  TestImageStyle style;
+  style.noise_sigma = 0.0;
+  style.supersampling = 8;
+  const CameraModel& camera = rig_.right;
+  const Scene scene = SphereGrid(camera, 1200.0, style, 5);
+  BlobDetectorOptions uncorrected;
+  uncorrected.correct_distortion_bias = false;
+  const double with = Rms(Errors(detector_.Detect(scene.image, camera), scene.truth));
+  const double without = Rms(Errors(BlobMarkerDetector(uncorrected).Detect(scene.image, camera), scene.truth));
+  EXPECT_LT(with, without);
+}
+
+TEST_F(BlobDetectorTest, RejectsEachKindOfNonMarkerWithItsReason) {
+  const CameraModel& camera = rig_.left;
+  cv::Mat canvas = cv::Mat::zeros(camera.height(), camera.width(), CV_32F);
+  const double amplitude = 200.0;
+  // One good marker.
+  AddSphere(canvas, camera, PointBehindPixel(camera, {640, 500}, 1500), kRadiusMm, amplitude, 4);
+  // Too small: a sphere far beyond the working range (5 m, 4 px).
+  AddSphere(canvas, camera, PointBehindPixel(camera, {300, 200}, 5000), kRadiusMm, amplitude, 4);
+  // Too large: a sphere at 0.6 m (34 px).
+  AddSphere(canvas, camera, PointBehindPixel(camera, {950, 250}, 600), kRadiusMm, amplitude, 4);
+  // Touching the border.
+  AddSphere(canvas, camera, PointBehindPixel(camera, {2, 700}, 1500), kRadiusMm, amplitude, 4);
+  // Two spheres side by side, touching: one blob.
+  AddSphere(canvas, camera, PointBehindPixel(camera, {400, 800}, 1500), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {413.4, 800}, 1500), kRadiusMm, amplitude, 4);
+  // A glint: a thin streak.
+  AddGlint(canvas, {900, 800}, 14, 2.5, 0.4, amplitude);
+  // A sphere with its lower third hidden behind an edge.
+  const Eigen::Vector3d hide_below(0.0, 1.0, -(600.0 + 3.0));  // v > 603 dark
+  AddSphere(canvas, camera, PointBehindPixel(camera, {1000, 600}, 1500), kRadiusMm, amplitude, 4,
+            &hide_below);
+  std::mt19937 rng(11);
+  const cv::Mat image = FinishImage(canvas, TestImageStyle{}, rng);
+  const ViewDetections detections = detector_.Detect(image, camera);
+
+  ASSERT_EQ(detections.markers.size(), 1u);
+  EXPECT_LT((detections.markers[0].pixel - Eigen::Vector2d(640, 500)).norm(), 0.1);
+  auto reason_at = [&](const Eigen::Vector2d& where) -> std::string {
+    for (const auto& r : detections.rejected)
+      if ((r.pixel - where).norm() < 12.0) return ToString(r.reason);
+    return "none";
+  };
+  EXPECT_EQ(reason_at({300, 200}), "too_small");
+  EXPECT_EQ(reason_at({950, 250}), "too_large");
+  EXPECT_EQ(reason_at({3, 700}), "touches_border");
+  EXPECT_EQ(reason_at({406.7, 800}), "merged");
+  EXPECT_EQ(reason_at({900, 800}), "not_round");
+  EXPECT_EQ(reason_at({1000, 599}), "not_round");
+}
+
+TEST_F(BlobDetectorTest, FlagsSaturatedMarkersAndStillCentresThem) {
+  const CameraModel& camera = rig_.left;
+  TestImageStyle style;
+  style.amplitude = 400.0;  // clipped at 255
+  const Scene scene = SphereGrid(camera, 1600.0, style, 9, 3, 3);
+  const ViewDetections detections = detector_.Detect(scene.image, camera);
+  ASSERT_EQ(detections.markers.size(), scene.truth.size());
+  for (const auto& m : detections.markers) {
+    EXPECT_TRUE(m.saturated);
+    EXPECT_EQ(m.peak, 255.0);
+  }
+  EXPECT_LT(Rms(Errors(detections, scene.truth)), 0.05);
+}
+
+TEST_F(BlobDetectorTest, SixteenBitImagesGiveTheSameCentres) {
+  const CameraModel& camera = rig_.left;
+  const Scene scene = SphereGrid(camera, 1600.0, TestImageStyle{}, 13, 4, 3);
+  cv::Mat image16;
+  scene.image.convertTo(image16, CV_16U, 257.0);
+  const ViewDetections d8 = detector_.Detect(scene.image, camera);
+  const ViewDetections d16 = detector_.Detect(image16, camera);
+  ASSERT_EQ(d8.markers.size(), scene.truth.size());
+  ASSERT_EQ(d16.markers.size(), d8.markers.size());
+  for (std::size_t i = 0; i < d8.markers.size(); ++i) {
+    EXPECT_LT((d8.markers[i].pixel - d16.markers[i].pixel).norm(), 1e-3);
+    EXPECT_NEAR(d16.markers[i].peak, 257.0 * d8.markers[i].peak, 1e-9);
+  }
+}
+
+TEST_F(BlobDetectorTest, WrongSizeOrTypeIsAnErrorNamingBoth) {
+  const CameraModel& camera = rig_.left;
+  try {
+    detector_.Detect(cv::Mat::zeros(480, 640, CV_8UC1), camera);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("640x480"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1280x1024"), std::string::npos) << e.what();
+  }
+  try {
+    detector_.Detect(cv::Mat::zeros(1024, 1280, CV_32FC1), camera);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("CV_32F"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(detector_.Detect(cv::Mat::zeros(1024, 1280, CV_8UC3), camera), std::invalid_argument);
+  EXPECT_THROW(detector_.Detect(cv::Mat(), camera), std::invalid_argument);
+}
+
+TEST_F(BlobDetectorTest, DarkAndUniformImagesHaveNoMarkers) {
+  const CameraModel& camera = rig_.left;
+  std::mt19937 rng(1);
+  const cv::Mat dark = FinishImage(cv::Mat::zeros(camera.height(), camera.width(), CV_32F), TestImageStyle{}, rng);
+  EXPECT_TRUE(detector_.Detect(dark, camera).markers.empty());
+  EXPECT_TRUE(detector_.Detect(cv::Mat(camera.height(), camera.width(), CV_8UC1, cv::Scalar(255)), camera)
+                  .markers.empty());
+}
+
+TEST_F(BlobDetectorTest, ConcurrentCallsGiveTheSameResults) {
+  const CameraModel& camera = rig_.left;
+  const Scene a = SphereGrid(camera, 1300.0, TestImageStyle{}, 21);
+  const Scene b = SphereGrid(camera, 1900.0, TestImageStyle{}, 22);
+  const ViewDetections expected_a = detector_.Detect(a.image, camera);
+  const ViewDetections expected_b = detector_.Detect(b.image, camera);
+  ViewDetections got_a, got_b;
+  std::thread t1([&] { for (int i = 0; i < 20; ++i) got_a = detector_.Detect(a.image, camera); });
+  std::thread t2([&] { for (int i = 0; i < 20; ++i) got_b = detector_.Detect(b.image, camera); });
+  t1.join();
+  t2.join();
+  ASSERT_EQ(got_a.markers.size(), expected_a.markers.size());
+  ASSERT_EQ(got_b.markers.size(), expected_b.markers.size());
+  for (std::size_t i = 0; i < got_a.markers.size(); ++i)
+    EXPECT_EQ(got_a.markers[i].pixel, expected_a.markers[i].pixel);
+  for (std::size_t i = 0; i < got_b.markers.size(); ++i)
+    EXPECT_EQ(got_b.markers[i].pixel, expected_b.markers[i].pixel);
+}
+
+TEST(MarkerDetectorFactory, MakesBothDetectorsByName) {
+  EXPECT_EQ(MakeMarkerDetector("default")->name(), "default");
+  EXPECT_EQ(MakeMarkerDetector("paper")->name(), "paper");
+  EXPECT_THROW(MakeMarkerDetector("canny"), std::invalid_argument);
+  EXPECT_STREQ(ToString(RejectReason::kMerged), "merged");
+  EXPECT_STREQ(ToString(RejectReason::kTouchesBorder), "touches_border");
+}
+
+}  // namespace
+}  // namespace nir
