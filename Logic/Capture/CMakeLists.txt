@@ -1,1 +1,1 @@
-# Capture: not yet built
+nir_add_stage(nir_capture DEPS nir_sequence)

@@ -1,0 +1,38 @@
+// A FrameSource replaying a recorded sequence folder (Sequence/sequence_folder.h), optionally paced at a
+// frame rate (as a live camera would deliver it) and optionally looping.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "Capture/frame_source.h"
+#include "Sequence/sequence_folder.h"
+
+namespace nir {
+
+struct SequenceSourceOptions {
+  double rate_hz = 0.0;  // 0: as fast as the consumer pulls; > 0: one frame every 1/rate_hz seconds
+  bool loop = false;     // start again after the last frame (timestamps keep increasing)
+};
+
+class SequenceSource : public FrameSource {
+ public:
+  // Throws SequenceError if the folder is not a valid sequence; SourceError if it has no frames.
+  explicit SequenceSource(const std::string& folder, SequenceSourceOptions options = {});
+
+  std::optional<StereoFrame> Next() override;
+  std::string Describe() const override;
+  const SequenceReader& reader() const { return reader_; }
+
+ private:
+  SequenceReader reader_;
+  SequenceSourceOptions options_;
+  std::size_t next_ = 0;
+  std::int64_t delivered_ = 0;
+  double loop_offset_s_ = 0.0;   // added to timestamps on each pass after the first
+  std::optional<std::chrono::steady_clock::time_point> start_;
+};
+
+}  // namespace nir

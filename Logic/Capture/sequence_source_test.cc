@@ -1,0 +1,62 @@
+#include "Capture/sequence_source.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+
+namespace nir {
+namespace {
+
+std::string WriteSequence(const std::string& name, int frames) {
+  const auto folder = std::filesystem::path(NIR_TEST_TMP_DIR) / "capture" / name;
+  std::filesystem::remove_all(folder);
+  SequenceWriter writer(folder.string());
+  for (int i = 0; i < frames; ++i) {
+    StereoFrame frame;
+    frame.index = i;
+    frame.timestamp_left = frame.timestamp_right = 10.0 + 0.1 * i;
+    frame.left = cv::Mat(4, 6, CV_8UC1, cv::Scalar(i));
+    frame.right = cv::Mat(4, 6, CV_8UC1, cv::Scalar(100 + i));
+    writer.Write(frame);
+  }
+  return folder.string();
+}
+
+TEST(SequenceSource, ReplaysEveryFrameInOrderThenEnds) {
+  SequenceSource source(WriteSequence("replay", 3));
+  for (int i = 0; i < 3; ++i) {
+    auto frame = source.Next();
+    ASSERT_TRUE(frame.has_value());
+    EXPECT_EQ(frame->index, i);
+    EXPECT_EQ(frame->left.at<std::uint8_t>(0, 0), i);
+    EXPECT_EQ(frame->right.at<std::uint8_t>(3, 5), 100 + i);
+    EXPECT_NEAR(frame->timestamp(), 10.0 + 0.1 * i, 1e-9);
+  }
+  EXPECT_FALSE(source.Next().has_value());
+  EXPECT_NE(source.Describe().find("3 frames"), std::string::npos);
+}
+
+TEST(SequenceSource, LoopsWithIncreasingTimestamps) {
+  SequenceSource source(WriteSequence("loop", 2), {0.0, true});
+  std::vector<double> times;
+  for (int i = 0; i < 5; ++i) times.push_back(source.Next()->timestamp());
+  for (int i = 1; i < 5; ++i) EXPECT_NEAR(times[i] - times[i - 1], 0.1, 1e-9) << i;
+}
+
+TEST(SequenceSource, PacesAtTheRequestedRate) {
+  SequenceSource source(WriteSequence("paced", 4), {50.0, false});
+  const auto start = std::chrono::steady_clock::now();
+  while (source.Next()) {
+  }
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(elapsed, 3.0 / 50.0 - 1e-3);  // frames 1..3 wait 20 ms each
+}
+
+TEST(SequenceSource, RejectsEmptyAndMissingSequences) {
+  EXPECT_THROW(SequenceSource(WriteSequence("empty", 0)), SourceError);
+  EXPECT_THROW(SequenceSource("/nonexistent/sequence"), SequenceError);
+}
+
+}  // namespace
+}  // namespace nir
