@@ -1,0 +1,76 @@
+// Renders a planar checkerboard calibration target through a camera model: every pixel's footprint is
+// found by casting rays through its corners (CameraModel::PixelToRay, so the lens distortion is the
+// exact inverse of the one the calibration estimates) onto the board plane; pixels whose four corners
+// fall in one square take its shade, the others are supersampled (bilinear in board coordinates
+// between the corners) to integrate the square edges' area coverage. The signal is Lambertian under
+// illuminators beside the lens: irradiance falls as 1/d^2 and the radiance seen goes as the cosine of
+// the incidence. Pharr, Jakob & Humphreys, "Physically Based Rendering" (3rd ed.), ch. 7 (sampling).
+// Noise and background come from the sensor model (Simulation/sensor_model.h).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "Geometry/camera_model.h"
+
+namespace nir {
+
+// A checkerboard of (inner_cols + 1) x (inner_rows + 1) squares with a white border. Board frame:
+// origin at the first inner corner, x along a row of inner corners, y down the columns, z into the
+// board (the printed face looks along -z), so inner corner (i, j) is at (i s, j s, 0): OpenCV's
+// object points, in the order findChessboardCorners returns them (row by row).
+struct Checkerboard {
+  int inner_cols = 9;
+  int inner_rows = 6;
+  double square_mm = 40.0;
+  double border_mm = 40.0;  // white margin around the squares
+
+  std::vector<Eigen::Vector3d> InnerCorners() const;
+  // The four outer corners of the board (border included), board frame.
+  std::vector<Eigen::Vector3d> OuterCorners() const;
+  // 0 black, 1 white, -1 off the board, at board-frame point (x, y). Square (0, 0), the one whose
+  // inner corner is the origin, is black.
+  int ShadeAt(double x, double y) const;
+};
+
+struct CheckerboardExposure {
+  // Electrons of a white square facing the camera at reference_distance_mm (before the PSF).
+  double white_electrons = 6000.0;
+  double reference_distance_mm = 1500.0;
+  double black_reflectance = 0.06;  // relative to white (printed black under 850 nm)
+  int supersampling = 8;            // samples per pixel side in edge pixels
+  double blur_sigma_px = 0.5;       // Gaussian PSF of the lens, pixels (0: none)
+};
+
+class CheckerboardRenderer {
+ public:
+  // Precomputes the rays through every pixel corner (u - 0.5, v - 0.5) of the camera.
+  explicit CheckerboardRenderer(const CameraModel& camera);
+  const CameraModel& camera() const { return camera_; }
+
+  // Board signal in electrons (CV_32FC1, camera size), zero off the board; background is the sensor
+  // model's. camera_from_board maps board-frame points into the camera frame (mm).
+  cv::Mat RenderSignal(const Checkerboard& board, const Eigen::Isometry3d& camera_from_board,
+                       const CheckerboardExposure& exposure = {}) const;
+
+ private:
+  CameraModel camera_;
+  // (width + 1) x (height + 1) unit rays, row-major; zero where the pixel corner has no preimage.
+  std::vector<Eigen::Vector3f> corner_rays_;
+};
+
+// True projections of the inner corners (pixel coordinates, OpenCV convention), nullopt where a corner
+// is behind the camera, folded by the lens, or outside the image by more than margin_px.
+std::vector<std::optional<Eigen::Vector2d>> ProjectBoardCorners(
+    const CameraModel& camera, const Checkerboard& board, const Eigen::Isometry3d& camera_from_board);
+
+// True if the whole board, border included, is in front of the camera, faces it, and projects inside
+// the image at least margin_px from the border.
+bool BoardFullyVisible(const CameraModel& camera, const Checkerboard& board,
+                       const Eigen::Isometry3d& camera_from_board, double margin_px);
+
+}  // namespace nir

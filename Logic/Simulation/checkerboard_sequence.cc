@@ -1,0 +1,132 @@
+// Checkerboard calibration sequences: board poses spread through the working volume as Zhang's method
+// needs (non-parallel planes, Zhang 2000 sec. 3.3; image coverage for the distortion terms), rendered
+// with checkerboard_renderer and the sensor model. See checkerboard_sequence.h.
+#include "Simulation/checkerboard_sequence.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <stdexcept>
+
+#include "Sequence/sequence_folder.h"
+
+namespace nir {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+}  // namespace
+
+std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
+                                                const BoardSequenceOptions& options) {
+  if (options.views < 1) throw std::invalid_argument("board sequence: views must be positive");
+  if (!(options.min_depth_mm > 0.0) || options.max_depth_mm < options.min_depth_mm) {
+    throw std::invalid_argument("board sequence: depth range must be positive and ordered");
+  }
+  std::mt19937_64 random(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const Checkerboard& board = options.board;
+  const Eigen::Vector3d board_centre((board.inner_cols - 1) * board.square_mm / 2.0,
+                                     (board.inner_rows - 1) * board.square_mm / 2.0, 0.0);
+  std::vector<Eigen::Isometry3d> poses;
+  constexpr int kAttemptsPerView = 20000;
+  for (int view = 0; view < options.views; ++view) {
+    bool accepted = false;
+    for (int attempt = 0; attempt < kAttemptsPerView && !accepted; ++attempt) {
+      // Depth stratified so that the views spread evenly over the range.
+      const double depth = options.min_depth_mm + (options.max_depth_mm - options.min_depth_mm) *
+                                                      (view + unit(random)) / options.views;
+      const Eigen::Vector2d pixel(unit(random) * rig.left.width(), unit(random) * rig.left.height());
+      const auto ray = rig.left.PixelToRay(pixel);
+      if (!ray || ray->z() <= 0.0) continue;
+      const Eigen::Vector3d centre = *ray * (depth / ray->z());
+      const double tilt =
+          (options.min_tilt_deg + (options.max_tilt_deg - options.min_tilt_deg) * unit(random)) *
+          kDegToRad;
+      const double axis_angle = 2.0 * M_PI * unit(random);
+      const Eigen::Vector3d tilt_axis(std::cos(axis_angle), std::sin(axis_angle), 0.0);
+      const double roll = (2.0 * unit(random) - 1.0) * options.max_roll_deg * kDegToRad;
+      Eigen::Isometry3d left_from_board = Eigen::Isometry3d::Identity();
+      left_from_board.linear() = (Eigen::AngleAxisd(tilt, tilt_axis) *
+                                  Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+                                     .toRotationMatrix();
+      left_from_board.translation() = centre - left_from_board.linear() * board_centre;
+      if (!BoardFullyVisible(rig.left, board, left_from_board, options.margin_px)) continue;
+      if (!BoardFullyVisible(rig.right, board, rig.right_from_left * left_from_board,
+                             options.margin_px)) {
+        continue;
+      }
+      poses.push_back(left_from_board);
+      accepted = true;
+    }
+    if (!accepted) {
+      throw std::runtime_error("board sequence: no pose of the board at view " +
+                               std::to_string(view) + " is fully visible in both cameras; use a " +
+                               "smaller board or a larger depth");
+    }
+  }
+  return poses;
+}
+
+BoardSequenceRenderer::BoardSequenceRenderer(const StereoRig& rig,
+                                             const BoardSequenceOptions& options)
+    : rig_(rig),
+      options_(options),
+      left_(rig.left),
+      right_(rig.right),
+      left_sensor_(options.sensor, rig.left.width(), rig.left.height()),
+      right_sensor_(options.sensor, rig.right.width(), rig.right.height()) {}
+
+StereoFrame BoardSequenceRenderer::Render(const Eigen::Isometry3d& left_from_board,
+                                          int index) const {
+  StereoFrame frame;
+  frame.index = index;
+  char name[16];
+  std::snprintf(name, sizeof(name), "%06d", index);
+  frame.name = name;
+  frame.timestamp_left = frame.timestamp_right = index;  // one board placement per second
+  const cv::Mat left_signal = left_.RenderSignal(options_.board, left_from_board, options_.exposure);
+  const cv::Mat right_signal = right_.RenderSignal(
+      options_.board, rig_.right_from_left * left_from_board, options_.exposure);
+  frame.left = left_sensor_.ExposeFull(left_signal, MixSeed(options_.seed, 2 * index));
+  frame.right = right_sensor_.ExposeFull(right_signal, MixSeed(options_.seed, 2 * index + 1));
+  return frame;
+}
+
+std::vector<Eigen::Isometry3d> WriteBoardSequence(const StereoRig& rig,
+                                                  const BoardSequenceOptions& options,
+                                                  const std::string& folder) {
+  const std::vector<Eigen::Isometry3d> poses = SampleBoardPoses(rig, options);
+  SequenceWriter writer(folder);
+  writer.WriteRig(rig);
+  const Checkerboard& board = options.board;
+  {
+    std::ofstream board_file(folder + "/board.json");
+    board_file << nlohmann::json{{"type", "checkerboard"},
+                                 {"inner_cols", board.inner_cols},
+                                 {"inner_rows", board.inner_rows},
+                                 {"square_mm", board.square_mm},
+                                 {"border_mm", board.border_mm}}
+                      .dump(2)
+               << "\n";
+    if (!board_file) throw SequenceError(folder + "/board.json: cannot be written");
+  }
+  BoardSequenceRenderer renderer(rig, options);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const StereoFrame frame = renderer.Render(poses[i], static_cast<int>(i));
+    writer.Write(frame);
+    TrackedFrame truth;
+    truth.frame = frame.name;
+    truth.timestamp = frame.timestamp();
+    ToolPose pose;
+    pose.name = "Board";
+    pose.visible = true;
+    pose.tracker_from_tool = poses[i];
+    truth.tools.push_back(pose);
+    writer.AppendTruth(truth);
+  }
+  return poses;
+}
+
+}  // namespace nir

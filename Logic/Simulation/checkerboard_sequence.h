@@ -1,0 +1,57 @@
+// Rendered checkerboard calibration sequences: N stereo views of a planar board with poses spread
+// through the working volume of a rig (depths stratified over [min, max], board centres anywhere in
+// the left image, tilts about random in-plane axes), each accepted only if the whole board is seen
+// by both cameras. Written as a sequence folder (docs/interfaces.md) with rig.yml (the true rig),
+// board.json (the board, extension of the format) and truth.jsonl (tool "Board": left_from_board).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "Geometry/stereo_rig.h"
+#include "Sequence/stereo_frame.h"
+#include "Simulation/checkerboard_renderer.h"
+#include "Simulation/sensor_model.h"
+
+namespace nir {
+
+struct BoardSequenceOptions {
+  Checkerboard board;
+  int views = 20;
+  std::uint64_t seed = 1;
+  double min_depth_mm = 1200.0;  // board centre depth in the left camera
+  double max_depth_mm = 1800.0;
+  double min_tilt_deg = 10.0;    // board normal away from the left camera's axis
+  double max_tilt_deg = 45.0;
+  double max_roll_deg = 20.0;    // in-plane rotation (kept small: corner order stays unambiguous)
+  double margin_px = 12.0;       // whole board at least this far inside both images
+  CheckerboardExposure exposure;
+  SensorParameters sensor;
+};
+
+// left_from_board poses; throws std::runtime_error if the rig cannot see the board fully at the
+// requested depths (after many attempts per view).
+std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
+                                                const BoardSequenceOptions& options);
+
+// Renders views with the renderers' cameras (left, right of `rig`), noise seeded per view.
+class BoardSequenceRenderer {
+ public:
+  BoardSequenceRenderer(const StereoRig& rig, const BoardSequenceOptions& options);
+  StereoFrame Render(const Eigen::Isometry3d& left_from_board, int index) const;
+
+ private:
+  StereoRig rig_;
+  BoardSequenceOptions options_;
+  CheckerboardRenderer left_, right_;
+  SensorModel left_sensor_, right_sensor_;
+};
+
+// Samples poses, renders and writes the sequence folder; returns the poses (left_from_board).
+std::vector<Eigen::Isometry3d> WriteBoardSequence(const StereoRig& rig,
+                                                  const BoardSequenceOptions& options,
+                                                  const std::string& folder);
+
+}  // namespace nir
