@@ -1,1 +1,1 @@
-# Simulation: not yet built
+nir_add_stage(nir_simulation DEPS nir_capture nir_sequence nir_geometry)
