@@ -1,1 +1,5 @@
 nir_add_stage(nir_capture DEPS nir_sequence)
+if(NIR_WITH_ARAVIS)
+  target_link_libraries(nir_capture PUBLIC PkgConfig::ARAVIS)
+  target_compile_definitions(nir_capture PUBLIC NIR_HAVE_ARAVIS)
+endif()

@@ -1,0 +1,390 @@
+// Aravis 0.8 camera wrapper (API: https://aravisproject.github.io/docs/aravis-0.8/). Pixel format
+// codes: GenICam PFNC 2.x; Mono10/12/14 are widened to the top of 16 bits.
+#ifdef NIR_HAVE_ARAVIS
+
+#include "Capture/aravis_camera.h"
+
+#include <arv.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace nir {
+namespace {
+
+// Throws SourceError "<what>: <glib message>" and frees the error, if there is one.
+void ThrowIfError(GError* error, const std::string& what) {
+  if (error == nullptr) return;
+  std::string message = what + ": " + (error->message ? error->message : "unknown Aravis error");
+  g_error_free(error);
+  throw SourceError(message);
+}
+
+std::string OrEmpty(const char* text) { return text ? std::string(text) : std::string(); }
+
+bool StartsWith(const std::string& text, const std::string& prefix) {
+  return text.rfind(prefix, 0) == 0;
+}
+
+std::string ListForMessage(const std::vector<AravisDeviceInfo>& cameras) {
+  if (cameras.empty()) return "no cameras seen";
+  std::ostringstream out;
+  out << "cameras seen: ";
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (i) out << ", ";
+    out << cameras[i].id << " (serial " << cameras[i].serial;
+    if (!cameras[i].address.empty() && cameras[i].address != "0.0.0.0")
+      out << ", " << cameras[i].address;
+    out << ")";
+  }
+  return out.str();
+}
+
+}  // namespace
+
+std::vector<AravisDeviceInfo> ListAravisCameras(bool include_fake_interface) {
+  if (include_fake_interface) arv_enable_interface("Fake");
+  arv_update_device_list();
+  std::vector<AravisDeviceInfo> cameras;
+  const unsigned count = arv_get_n_devices();
+  for (unsigned i = 0; i < count; ++i) {
+    AravisDeviceInfo info;
+    info.id = OrEmpty(arv_get_device_id(i));
+    info.protocol = OrEmpty(arv_get_device_protocol(i));
+    info.vendor = OrEmpty(arv_get_device_vendor(i));
+    info.model = OrEmpty(arv_get_device_model(i));
+    info.serial = OrEmpty(arv_get_device_serial_nbr(i));
+    info.address = OrEmpty(arv_get_device_address(i));
+    info.physical_id = OrEmpty(arv_get_device_physical_id(i));
+    if (info.protocol == "Fake" && !include_fake_interface) continue;
+    cameras.push_back(std::move(info));
+  }
+  return cameras;
+}
+
+std::optional<AravisDeviceInfo> FindAravisCamera(const std::vector<AravisDeviceInfo>& cameras,
+                                                 const std::string& query) {
+  // Exact device ids win over the other keys, which may coincide across vendors.
+  for (const auto& camera : cameras)
+    if (camera.id == query) return camera;
+  std::vector<AravisDeviceInfo> matches;
+  for (const auto& camera : cameras) {
+    if (camera.serial == query || (!camera.address.empty() && camera.address == query) ||
+        (!camera.physical_id.empty() && camera.physical_id == query))
+      matches.push_back(camera);
+  }
+  if (matches.size() > 1)
+    throw SourceError("camera '" + query + "' is ambiguous: " + ListForMessage(matches));
+  if (matches.empty()) return std::nullopt;
+  return matches.front();
+}
+
+const char* ToString(TriggerMode mode) {
+  switch (mode) {
+    case TriggerMode::kFreeRun: return "free-run";
+    case TriggerMode::kSoftware: return "software";
+    case TriggerMode::kHardware: return "hardware";
+  }
+  return "free-run";
+}
+
+TriggerMode TriggerModeFromString(const std::string& name) {
+  if (name == "free-run") return TriggerMode::kFreeRun;
+  if (name == "software") return TriggerMode::kSoftware;
+  if (name == "hardware") return TriggerMode::kHardware;
+  throw std::invalid_argument("unknown trigger mode '" + name +
+                              "' (expected free-run, software or hardware)");
+}
+
+std::string PixelFormatName(std::uint32_t format) {
+  switch (format) {
+    case ARV_PIXEL_FORMAT_MONO_8: return "Mono8";
+    case ARV_PIXEL_FORMAT_MONO_10: return "Mono10";
+    case ARV_PIXEL_FORMAT_MONO_12: return "Mono12";
+    case ARV_PIXEL_FORMAT_MONO_14: return "Mono14";
+    case ARV_PIXEL_FORMAT_MONO_16: return "Mono16";
+    case ARV_PIXEL_FORMAT_MONO_10_PACKED: return "Mono10Packed";
+    case ARV_PIXEL_FORMAT_MONO_12_PACKED: return "Mono12Packed";
+    case ARV_PIXEL_FORMAT_RGB_8_PACKED: return "RGB8";
+    case ARV_PIXEL_FORMAT_BAYER_BG_8: return "BayerBG8";
+    case ARV_PIXEL_FORMAT_BAYER_GB_8: return "BayerGB8";
+    case ARV_PIXEL_FORMAT_BAYER_GR_8: return "BayerGR8";
+    case ARV_PIXEL_FORMAT_BAYER_RG_8: return "BayerRG8";
+    default: break;
+  }
+  std::ostringstream out;
+  out << "0x" << std::hex << format;
+  return out.str();
+}
+
+cv::Mat MonoBufferToMat(const void* data, std::size_t size, int width, int height,
+                        std::uint32_t format) {
+  int significant_bits = 0;
+  switch (format) {
+    case ARV_PIXEL_FORMAT_MONO_8: significant_bits = 8; break;
+    case ARV_PIXEL_FORMAT_MONO_10: significant_bits = 10; break;
+    case ARV_PIXEL_FORMAT_MONO_12: significant_bits = 12; break;
+    case ARV_PIXEL_FORMAT_MONO_14: significant_bits = 14; break;
+    case ARV_PIXEL_FORMAT_MONO_16: significant_bits = 16; break;
+    default:
+      throw SourceError("pixel format " + PixelFormatName(format) +
+                        " is not supported (Mono8, Mono10, Mono12, Mono14 or Mono16)");
+  }
+  if (width <= 0 || height <= 0)
+    throw SourceError("image size " + std::to_string(width) + "x" + std::to_string(height) +
+                      " is not positive");
+  const std::size_t bytes_per_pixel = significant_bits == 8 ? 1 : 2;
+  const std::size_t needed = bytes_per_pixel * std::size_t(width) * std::size_t(height);
+  if (data == nullptr || size < needed)
+    throw SourceError("buffer of " + std::to_string(size) + " bytes is too small for " +
+                      std::to_string(width) + "x" + std::to_string(height) + " " +
+                      PixelFormatName(format) + " (" + std::to_string(needed) + " bytes)");
+  if (bytes_per_pixel == 1) {
+    cv::Mat view(height, width, CV_8UC1, const_cast<void*>(data));
+    return view.clone();
+  }
+  cv::Mat image(height, width, CV_16UC1);
+  // PFNC unpacked formats are little endian, as is every host this runs on; copy bytewise to avoid
+  // unaligned 16-bit reads from the network buffer.
+  std::memcpy(image.data, data, needed);
+  const int shift = 16 - significant_bits;
+  if (shift > 0) {
+    const std::uint16_t mask = std::uint16_t((1u << significant_bits) - 1u);
+    image.forEach<std::uint16_t>([&](std::uint16_t& value, const int*) {
+      value = std::uint16_t((value & mask) << shift);
+    });
+  }
+  return image;
+}
+
+struct AravisCamera::Impl {
+  AravisDeviceInfo info;
+  AravisCameraOptions options;
+  ArvCamera* camera = nullptr;
+  ArvStream* stream = nullptr;
+  gulong control_lost_handler = 0;
+  std::atomic<bool> lost{false};
+  bool acquiring = false;
+  std::uint64_t incomplete = 0;
+  int width = 0, height = 0;
+  std::uint32_t pixel_format = 0;
+  double frame_rate = 0.0;
+
+  static void OnControlLost(ArvDevice*, gpointer self) {
+    static_cast<Impl*>(self)->lost.store(true);
+  }
+
+  std::string Name() const { return info.serial.empty() ? info.id : info.serial; }
+};
+
+AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& options,
+                           const std::vector<AravisDeviceInfo>* known)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.options = options;
+  const bool fake = StartsWith(query, "Fake");
+  if (fake) arv_enable_interface("Fake");
+  const auto cameras = known ? *known : ListAravisCameras(fake);
+  auto found = FindAravisCamera(cameras, query);
+  if (!found) {
+    // Cameras on another subnet answer a direct request even when discovery misses them.
+    GInetAddress* address = g_inet_address_new_from_string(query.c_str());
+    if (address == nullptr)
+      throw SourceError("no Aravis camera '" + query + "' (" + ListForMessage(cameras) + ")");
+    g_object_unref(address);
+    found = AravisDeviceInfo{query, "GigEVision", "", "", "", query, ""};
+  }
+  d.info = *found;
+
+  GError* error = nullptr;
+  d.camera = arv_camera_new(d.info.id.c_str(), &error);
+  ThrowIfError(error, "cannot open camera '" + query + "'");
+  if (d.camera == nullptr) throw SourceError("cannot open camera '" + query + "'");
+  if (d.info.serial.empty()) d.info.serial = OrEmpty(arv_camera_get_device_serial_number(d.camera, nullptr));
+  if (d.info.model.empty()) d.info.model = OrEmpty(arv_camera_get_model_name(d.camera, nullptr));
+  if (d.info.vendor.empty()) d.info.vendor = OrEmpty(arv_camera_get_vendor_name(d.camera, nullptr));
+  const std::string who = "camera " + d.Name();
+
+  try {
+    d.control_lost_handler = g_signal_connect(arv_camera_get_device(d.camera), "control-lost",
+                                              G_CALLBACK(&Impl::OnControlLost), &d);
+    arv_camera_set_acquisition_mode(d.camera, ARV_ACQUISITION_MODE_CONTINUOUS, &error);
+    ThrowIfError(error, who + ": AcquisitionMode Continuous");
+    if (!options.pixel_format.empty()) {
+      arv_camera_set_pixel_format_from_string(d.camera, options.pixel_format.c_str(), &error);
+      ThrowIfError(error, who + ": PixelFormat " + options.pixel_format);
+    }
+    if (options.region) {
+      const cv::Rect& r = *options.region;
+      arv_camera_set_region(d.camera, r.x, r.y, r.width, r.height, &error);
+      ThrowIfError(error, who + ": region");
+    }
+    if (options.exposure_us) {
+      arv_camera_set_exposure_time(d.camera, *options.exposure_us, &error);
+      ThrowIfError(error, who + ": ExposureTime");
+    }
+    if (options.gain) {
+      arv_camera_set_gain(d.camera, *options.gain, &error);
+      ThrowIfError(error, who + ": Gain");
+    }
+    switch (options.trigger) {
+      case TriggerMode::kFreeRun:
+        arv_camera_clear_triggers(d.camera, &error);
+        ThrowIfError(error, who + ": clearing triggers");
+        if (options.frame_rate_hz) {
+          arv_camera_set_frame_rate(d.camera, *options.frame_rate_hz, &error);
+          ThrowIfError(error, who + ": AcquisitionFrameRate");
+        }
+        break;
+      case TriggerMode::kSoftware:
+        arv_camera_set_trigger(d.camera, "Software", &error);
+        ThrowIfError(error, who + ": software trigger");
+        break;
+      case TriggerMode::kHardware:
+        arv_camera_set_trigger(d.camera, options.hardware_trigger_source.c_str(), &error);
+        ThrowIfError(error, who + ": hardware trigger on " + options.hardware_trigger_source);
+        break;
+    }
+    gint x = 0, y = 0;
+    arv_camera_get_region(d.camera, &x, &y, &d.width, &d.height, &error);
+    ThrowIfError(error, who + ": reading the region");
+    d.pixel_format = arv_camera_get_pixel_format(d.camera, &error);
+    ThrowIfError(error, who + ": reading PixelFormat");
+    // Reject colour and packed formats now rather than on the first frame.
+    std::vector<unsigned char> probe(2, 0);
+    MonoBufferToMat(probe.data(), probe.size(), 1, 1, d.pixel_format);
+    d.frame_rate = arv_camera_get_frame_rate(d.camera, &error);
+    if (error) {  // optional feature
+      g_clear_error(&error);
+      d.frame_rate = 0.0;
+    }
+
+    d.stream = arv_camera_create_stream(d.camera, nullptr, nullptr, &error);
+    ThrowIfError(error, who + ": creating the stream");
+    if (d.stream == nullptr) throw SourceError(who + ": cannot create a stream");
+    const guint payload = arv_camera_get_payload(d.camera, &error);
+    ThrowIfError(error, who + ": reading PayloadSize");
+    for (int i = 0; i < std::max(2, options.stream_buffers); ++i)
+      arv_stream_push_buffer(d.stream, arv_buffer_new_allocate(payload));
+  } catch (const SourceError& e) {
+    // The destructor does not run for a throwing constructor: release here.
+    if (d.stream) g_object_unref(d.stream);
+    if (d.control_lost_handler) g_signal_handler_disconnect(arv_camera_get_device(d.camera), d.control_lost_handler);
+    g_object_unref(d.camera);
+    throw;
+  }
+}
+
+AravisCamera::~AravisCamera() {
+  Impl& d = *impl_;
+  if (d.camera && d.control_lost_handler)
+    g_signal_handler_disconnect(arv_camera_get_device(d.camera), d.control_lost_handler);
+  if (!d.lost.load()) {
+    if (d.acquiring) arv_camera_stop_acquisition(d.camera, nullptr);
+    if (d.stream) g_object_unref(d.stream);
+    if (d.camera) g_object_unref(d.camera);
+    return;
+  }
+  // Closing a GigE camera that no longer answers waits out GVCP retries (about 10 s in Aravis 0.8):
+  // release it in the background so that the caller (pipeline, GUI) is not blocked.
+  ArvStream* stream = d.stream;
+  ArvCamera* camera = d.camera;
+  std::thread([stream, camera] {
+    if (stream) g_object_unref(stream);
+    if (camera) g_object_unref(camera);
+  }).detach();
+}
+
+void AravisCamera::StartAcquisition() {
+  GError* error = nullptr;
+  arv_camera_start_acquisition(impl_->camera, &error);
+  ThrowIfError(error, "camera " + impl_->Name() + ": starting acquisition");
+  impl_->acquiring = true;
+}
+
+void AravisCamera::StopAcquisition() {
+  if (!impl_->acquiring) return;
+  impl_->acquiring = false;
+  if (impl_->lost.load()) return;
+  GError* error = nullptr;
+  arv_camera_stop_acquisition(impl_->camera, &error);
+  ThrowIfError(error, "camera " + impl_->Name() + ": stopping acquisition");
+}
+
+void AravisCamera::SoftwareTrigger() {
+  if (impl_->lost.load()) throw SourceError("camera " + impl_->Name() + " lost (control connection)");
+  GError* error = nullptr;
+  arv_camera_software_trigger(impl_->camera, &error);
+  ThrowIfError(error, "camera " + impl_->Name() + ": software trigger");
+}
+
+std::optional<CameraImage> AravisCamera::Pop(double timeout_s) {
+  Impl& d = *impl_;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(std::max(0.0, timeout_s));
+  while (true) {
+    if (d.lost.load())
+      throw SourceError("camera " + d.Name() + " (" + d.info.id +
+                        ") lost: it stopped answering");
+    const auto left = std::chrono::duration_cast<std::chrono::microseconds>(
+        deadline - std::chrono::steady_clock::now());
+    // Short slices so that a lost camera is noticed promptly; a zero timeout only drains.
+    ArvBuffer* buffer =
+        left.count() > 0
+            ? arv_stream_timeout_pop_buffer(d.stream, std::min<guint64>(guint64(left.count()), 100000))
+            : arv_stream_try_pop_buffer(d.stream);
+    if (buffer == nullptr) {
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      continue;
+    }
+    if (arv_buffer_get_status(buffer) != ARV_BUFFER_STATUS_SUCCESS) {
+      ++d.incomplete;
+      arv_stream_push_buffer(d.stream, buffer);
+      continue;
+    }
+    CameraImage out;
+    try {
+      std::size_t size = 0;
+      const void* data = arv_buffer_get_data(buffer, &size);
+      out.image = MonoBufferToMat(data, size, arv_buffer_get_image_width(buffer),
+                                  arv_buffer_get_image_height(buffer),
+                                  arv_buffer_get_image_pixel_format(buffer));
+    } catch (const SourceError& e) {
+      arv_stream_push_buffer(d.stream, buffer);
+      throw SourceError("camera " + d.Name() + ": " + e.what());
+    }
+    out.host_time_s = 1e-9 * double(arv_buffer_get_system_timestamp(buffer));
+    out.device_timestamp_ns = arv_buffer_get_timestamp(buffer);
+    out.frame_id = arv_buffer_get_frame_id(buffer);
+    arv_stream_push_buffer(d.stream, buffer);
+    return out;
+  }
+}
+
+const AravisDeviceInfo& AravisCamera::info() const { return impl_->info; }
+std::string AravisCamera::pixel_format() const { return PixelFormatName(impl_->pixel_format); }
+int AravisCamera::width() const { return impl_->width; }
+int AravisCamera::height() const { return impl_->height; }
+double AravisCamera::frame_rate_hz() const { return impl_->frame_rate; }
+bool AravisCamera::lost() const { return impl_->lost.load(); }
+void AravisCamera::MarkLost() { impl_->lost.store(true); }
+std::uint64_t AravisCamera::incomplete_buffers() const { return impl_->incomplete; }
+
+std::string AravisCamera::Describe() const {
+  const Impl& d = *impl_;
+  std::ostringstream out;
+  out << d.Name() << " (" << d.info.vendor << " " << d.info.model << ", " << d.info.protocol;
+  if (!d.info.address.empty() && d.info.address != "0.0.0.0") out << " " << d.info.address;
+  out << ") " << pixel_format() << " " << d.width << "x" << d.height << " "
+      << ToString(d.options.trigger);
+  return out.str();
+}
+
+}  // namespace nir
+
+#endif  // NIR_HAVE_ARAVIS
