@@ -1,1 +1,1 @@
-# Recognition: not yet built
+nir_add_stage(nir_recognition DEPS nir_geometry nir_detection)

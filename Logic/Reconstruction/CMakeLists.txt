@@ -1,1 +1,1 @@
-# Reconstruction: not yet built
+nir_add_stage(nir_reconstruction DEPS nir_recognition nir_geometry)

@@ -1,0 +1,432 @@
+// Default recognizer (see default_recognizer.h): triple distance signatures -> rigid-fit hypotheses
+// (Arun, Huang & Blostein 1987) -> completion and residual gating -> facing side -> global assignment
+// with the ambiguity rule. Interpretation-tree matching of rigid point sets after Grimson &
+// Lozano-Perez, "Localizing overlapping parts by searching the interpretation tree", PAMI 1987.
+#include "Recognition/default_recognizer.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <tuple>
+
+#include "Geometry/rigid_fit.h"
+
+namespace nir {
+namespace {
+
+constexpr int kMaxBaseTriples = 240;
+
+struct ToolModel {
+  int index = -1;
+  const ToolDefinition* definition = nullptr;
+  int marker_count = 0;
+  int min_visible = 3;
+  Eigen::MatrixXd distance;
+  std::vector<std::array<int, 3>> base_triples;
+};
+
+struct Hypothesis {
+  int tool = -1;
+  std::vector<int> assignment;  // candidate per tool marker, -1 where none
+  Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();
+  double rms_mm = 0.0;
+  int count = 0;
+};
+
+// Non-collinear triples, best conditioned first (largest smallest-height), capped for big tools.
+std::vector<std::array<int, 3>> BaseTriples(const std::vector<Eigen::Vector3d>& markers) {
+  std::vector<std::pair<double, std::array<int, 3>>> scored;
+  const int n = static_cast<int>(markers.size());
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      for (int c = b + 1; c < n; ++c) {
+        const Eigen::Vector3d ab = markers[b] - markers[a], ac = markers[c] - markers[a],
+                              bc = markers[c] - markers[b];
+        const double twice_area = ab.cross(ac).norm();
+        const double longest = std::max({ab.norm(), ac.norm(), bc.norm()});
+        const double smallest_height = twice_area / longest;
+        if (smallest_height < 5.0) continue;  // collinear or nearly: no stable pose from it
+        scored.push_back({smallest_height, {a, b, c}});
+      }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::vector<std::array<int, 3>> triples;
+  for (const auto& s : scored) {
+    if (static_cast<int>(triples.size()) >= kMaxBaseTriples) break;
+    triples.push_back(s.second);
+  }
+  return triples;
+}
+
+bool SharesDetection(const StereoCandidate& a, const StereoCandidate& b) {
+  return a.left == b.left || a.right == b.right;
+}
+
+}  // namespace
+
+struct DefaultRecognizer::Impl {
+  StereoRig rig;
+  std::vector<ToolDefinition> tools;
+  DefaultRecognizerOptions options;
+  std::vector<ToolModel> models;
+  double neighbour_radius_mm = 0.0;
+  Eigen::Vector3d right_centre = Eigen::Vector3d::Zero();
+  double min_facing_cos = 0.0;
+
+  // Per-frame state.
+  std::vector<StereoCandidate> candidates;
+  std::vector<double> tolerance;                             // per candidate, mm
+  std::vector<std::vector<std::pair<double, int>>> neighbours;  // sorted by distance
+
+  double Tolerance(int candidate) const { return tolerance[candidate]; }
+
+  void BuildFrameState(const ViewDetections& left, const ViewDetections& right) {
+    CandidateOptions candidate_options;
+    candidate_options.epipolar_tolerance_px = options.epipolar_tolerance_px > 0.0
+                                                  ? options.epipolar_tolerance_px
+                                                  : rig.epipolar_tolerance_px();
+    candidate_options.min_depth_mm = options.min_depth_mm;
+    candidate_options.max_depth_mm = options.max_depth_mm;
+    candidate_options.default_sigma_px = options.default_sigma_px;
+    candidates = FindStereoCandidates(rig, left, right, candidate_options);
+    const int n = static_cast<int>(candidates.size());
+    tolerance.resize(n);
+    for (int i = 0; i < n; ++i)
+      tolerance[i] = std::clamp(options.gate_sigmas * candidates[i].sigma_mm,
+                                options.min_marker_tolerance_mm, options.max_marker_tolerance_mm);
+    neighbours.assign(n, {});
+    const double radius_sq = neighbour_radius_mm * neighbour_radius_mm;
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        if (SharesDetection(candidates[i], candidates[j])) continue;
+        const double d_sq = (candidates[i].point - candidates[j].point).squaredNorm();
+        if (d_sq > radius_sq) continue;
+        const double d = std::sqrt(d_sq);
+        neighbours[i].push_back({d, j});
+        neighbours[j].push_back({d, i});
+      }
+    for (auto& list : neighbours) std::sort(list.begin(), list.end());
+  }
+
+  bool FacesCameras(const ToolModel& model, const Hypothesis& h) const {
+    if (!model.definition->facing) return true;
+    const Eigen::Vector3d facing = (h.tracker_from_tool.linear() * *model.definition->facing).normalized();
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (int m = 0; m < model.marker_count; ++m)
+      if (h.assignment[m] >= 0) centre += candidates[h.assignment[m]].point;
+    centre /= h.count;
+    for (const Eigen::Vector3d& camera : {Eigen::Vector3d(Eigen::Vector3d::Zero()), right_centre}) {
+      const Eigen::Vector3d to_camera = (camera - centre).normalized();
+      if (facing.dot(to_camera) < min_facing_cos) return false;
+    }
+    return true;
+  }
+
+  // Assigns every tool marker to the nearest candidate (among `pool`) within its tolerance, each
+  // candidate and each detection at most once, nearest first.
+  std::vector<int> Assign(const ToolModel& model, const Eigen::Isometry3d& tracker_from_tool,
+                          const std::vector<int>& pool) const {
+    std::vector<std::tuple<double, int, int>> options_list;
+    for (int m = 0; m < model.marker_count; ++m) {
+      const Eigen::Vector3d predicted = tracker_from_tool * model.definition->markers[m];
+      for (int c : pool) {
+        const double d = (candidates[c].point - predicted).norm();
+        if (d <= Tolerance(c)) options_list.push_back({d, m, c});
+      }
+    }
+    std::sort(options_list.begin(), options_list.end());
+    std::vector<int> assignment(model.marker_count, -1);
+    std::vector<int> taken;
+    for (const auto& [d, m, c] : options_list) {
+      if (assignment[m] >= 0) continue;
+      bool conflict = false;
+      for (int t : taken)
+        if (t == c || SharesDetection(candidates[t], candidates[c])) {
+          conflict = true;
+          break;
+        }
+      if (conflict) continue;
+      assignment[m] = c;
+      taken.push_back(c);
+    }
+    return assignment;
+  }
+
+  // Rigid fit of the assigned markers; false when fewer than 3 or degenerate.
+  bool Fit(const ToolModel& model, const std::vector<int>& assignment, Eigen::Isometry3d* pose,
+           RigidFitResult* result) const {
+    std::vector<Eigen::Vector3d> source, target;
+    for (int m = 0; m < model.marker_count; ++m)
+      if (assignment[m] >= 0) {
+        source.push_back(model.definition->markers[m]);
+        target.push_back(candidates[assignment[m]].point);
+      }
+    if (source.size() < 3) return false;
+    try {
+      *result = FitRigid(source, target);
+    } catch (const std::invalid_argument&) {
+      return false;
+    }
+    *pose = result->target_from_source;
+    return true;
+  }
+
+  // Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
+  bool Verify(const ToolModel& model, const std::array<int, 3>& roles,
+              const std::array<int, 3>& seed, Hypothesis* out) const {
+    std::vector<Eigen::Vector3d> source, target;
+    for (int k = 0; k < 3; ++k) {
+      source.push_back(model.definition->markers[roles[k]]);
+      target.push_back(candidates[seed[k]].point);
+    }
+    RigidFitResult fit;
+    try {
+      fit = FitRigid(source, target);
+    } catch (const std::invalid_argument&) {
+      return false;
+    }
+    for (int k = 0; k < 3; ++k)
+      if (fit.residuals[k] > Tolerance(seed[k])) return false;
+    std::vector<int> pool;
+    pool.reserve(neighbours[seed[0]].size() + 1);
+    pool.push_back(seed[0]);
+    for (const auto& [d, c] : neighbours[seed[0]]) pool.push_back(c);
+
+    Eigen::Isometry3d pose = fit.target_from_source;
+    std::vector<int> assignment;
+    for (int iteration = 0; iteration < 2; ++iteration) {
+      assignment = Assign(model, pose, pool);
+      if (!Fit(model, assignment, &pose, &fit)) return false;
+    }
+    // Per-marker gate: drop the worst offender and refit until every residual is within tolerance.
+    while (true) {
+      int worst = -1, k = 0;
+      double worst_excess = 0.0;
+      for (int m = 0; m < model.marker_count; ++m) {
+        if (assignment[m] < 0) continue;
+        const double excess = fit.residuals[k++] - Tolerance(assignment[m]);
+        if (excess > worst_excess) {
+          worst_excess = excess;
+          worst = m;
+        }
+      }
+      if (worst < 0) break;
+      assignment[worst] = -1;
+      if (!Fit(model, assignment, &pose, &fit)) return false;
+    }
+    const int count = static_cast<int>(
+        std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
+    if (count < model.min_visible) return false;
+    if (fit.rms_mm > options.max_rms_mm) return false;
+    out->tool = model.index;
+    out->assignment = std::move(assignment);
+    out->tracker_from_tool = pose;
+    out->rms_mm = fit.rms_mm;
+    out->count = count;
+    return FacesCameras(model, *out);
+  }
+
+  void Hypothesize(const ToolModel& model, std::vector<Hypothesis>* hypotheses) const {
+    const int n = static_cast<int>(candidates.size());
+    const double max_tol = options.max_marker_tolerance_mm;
+    std::set<std::vector<int>> seen;
+    const std::size_t first = hypotheses->size();
+    std::vector<std::vector<int>> by_candidate(n);  // this tool's hypotheses using a candidate
+    for (const auto& roles : model.base_triples) {
+      const auto [a, b, c] = roles;
+      const double d_ab = model.distance(a, b), d_ac = model.distance(a, c),
+                   d_bc = model.distance(b, c);
+      for (int p = 0; p < n; ++p) {
+        const auto& list = neighbours[p];
+        const double tol_p = Tolerance(p);
+        auto range = [&](double d) {
+          const auto lo = std::lower_bound(list.begin(), list.end(),
+                                           std::make_pair(d - tol_p - max_tol, -1));
+          return lo;
+        };
+        for (auto iq = range(d_ab); iq != list.end() && iq->first <= d_ab + tol_p + max_tol; ++iq) {
+          const int q = iq->second;
+          if (std::abs(iq->first - d_ab) > tol_p + Tolerance(q)) continue;
+          for (auto ir = range(d_ac); ir != list.end() && ir->first <= d_ac + tol_p + max_tol;
+               ++ir) {
+            const int r = ir->second;
+            if (r == q || std::abs(ir->first - d_ac) > tol_p + Tolerance(r)) continue;
+            if (SharesDetection(candidates[q], candidates[r])) continue;
+            const double qr = (candidates[q].point - candidates[r].point).norm();
+            if (std::abs(qr - d_bc) > Tolerance(q) + Tolerance(r)) continue;
+            // Already explained by a hypothesis of this tool with the same roles: nothing new.
+            bool known = false;
+            for (int h : by_candidate[p]) {
+              const auto& assignment = (*hypotheses)[h].assignment;
+              if (assignment[a] == p && assignment[b] == q && assignment[c] == r) {
+                known = true;
+                break;
+              }
+            }
+            if (known) continue;
+            Hypothesis hypothesis;
+            if (!Verify(model, roles, {p, q, r}, &hypothesis)) continue;
+            if (!seen.insert(hypothesis.assignment).second) continue;
+            const int index = static_cast<int>(hypotheses->size());
+            for (int cand : hypothesis.assignment)
+              if (cand >= 0) by_candidate[cand].push_back(index);
+            hypotheses->push_back(std::move(hypothesis));
+          }
+        }
+      }
+    }
+    // Hypotheses of this tool in (nearly) the same pose are one explanation: keep the best.
+    std::vector<Hypothesis> kept;
+    for (std::size_t i = first; i < hypotheses->size(); ++i) {
+      Hypothesis& h = (*hypotheses)[i];
+      bool merged = false;
+      for (Hypothesis& k : kept) {
+        double displacement = 0.0;
+        for (const Eigen::Vector3d& marker : model.definition->markers)
+          displacement = std::max(
+              displacement, (h.tracker_from_tool * marker - k.tracker_from_tool * marker).norm());
+        if (displacement <= max_tol) {
+          if (std::tie(h.count, k.rms_mm) > std::tie(k.count, h.rms_mm)) k = h;
+          merged = true;
+          break;
+        }
+      }
+      if (!merged) kept.push_back(std::move(h));
+    }
+    hypotheses->resize(first);
+    for (Hypothesis& h : kept) hypotheses->push_back(std::move(h));
+  }
+
+  FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) {
+    BuildFrameState(left, right);
+    std::vector<Hypothesis> hypotheses;
+    for (const ToolModel& model : models) Hypothesize(model, &hypotheses);
+
+    // Best explanations first: more markers, then smaller residual.
+    std::vector<int> order(hypotheses.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(), [&](int x, int y) {
+      const Hypothesis &a = hypotheses[x], &b = hypotheses[y];
+      if (a.count != b.count) return a.count > b.count;
+      return a.rms_mm < b.rms_mm;
+    });
+    std::vector<bool> left_blocked(left.markers.size(), false),
+        right_blocked(right.markers.size(), false), tool_decided(tools.size(), false),
+        removed(hypotheses.size(), false);
+    auto uses_blocked = [&](const Hypothesis& h) {
+      for (int c : h.assignment)
+        if (c >= 0 && (left_blocked[candidates[c].left] || right_blocked[candidates[c].right]))
+          return true;
+      return false;
+    };
+    auto conflicts = [&](const Hypothesis& a, const Hypothesis& b) {
+      if (a.tool == b.tool) return true;
+      for (int ca : a.assignment) {
+        if (ca < 0) continue;
+        for (int cb : b.assignment)
+          if (cb >= 0 && SharesDetection(candidates[ca], candidates[cb])) return true;
+      }
+      return false;
+    };
+    auto block = [&](const Hypothesis& h) {
+      for (int c : h.assignment)
+        if (c >= 0) {
+          left_blocked[candidates[c].left] = true;
+          right_blocked[candidates[c].right] = true;
+        }
+      tool_decided[h.tool] = true;
+    };
+
+    FrameMatches result;
+    std::vector<bool> left_used(left.markers.size(), false), right_used(right.markers.size(), false);
+    for (std::size_t rank = 0; rank < order.size(); ++rank) {
+      const int i = order[rank];
+      if (removed[i]) continue;
+      const Hypothesis& h = hypotheses[i];
+      if (tool_decided[h.tool] || uses_blocked(h)) {
+        removed[i] = true;
+        continue;
+      }
+      // An equally complete rival explanation of the same tool or of any of these detections makes
+      // the identity or the pose uncertain: neither is reported.
+      std::vector<int> rivals;
+      for (std::size_t other = rank + 1; other < order.size(); ++other) {
+        const int j = order[other];
+        if (hypotheses[j].count < h.count) break;
+        if (removed[j] || tool_decided[hypotheses[j].tool] || uses_blocked(hypotheses[j])) continue;
+        if (conflicts(h, hypotheses[j])) rivals.push_back(j);
+      }
+      removed[i] = true;
+      block(h);
+      if (!rivals.empty()) {
+        for (int j : rivals) {
+          removed[j] = true;
+          block(hypotheses[j]);
+        }
+        continue;
+      }
+      ToolMatch match;
+      match.tool = h.tool;
+      match.markers.resize(h.assignment.size());
+      for (std::size_t m = 0; m < h.assignment.size(); ++m) {
+        const int c = h.assignment[m];
+        if (c < 0) continue;
+        match.markers[m].left = candidates[c].left;
+        match.markers[m].right = candidates[c].right;
+        match.markers[m].point = candidates[c].point;
+        left_used[candidates[c].left] = true;
+        right_used[candidates[c].right] = true;
+      }
+      result.tools.push_back(std::move(match));
+    }
+    std::sort(result.tools.begin(), result.tools.end(),
+              [](const ToolMatch& a, const ToolMatch& b) { return a.tool < b.tool; });
+    result.stray_markers = StrayMarkers(candidates, left_used, right_used);
+    return result;
+  }
+};
+
+DefaultRecognizer::DefaultRecognizer(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
+                                     DefaultRecognizerOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  if (tools.empty()) throw std::invalid_argument("DefaultRecognizer: no tools configured");
+  impl_->rig = rig;
+  impl_->tools = tools;
+  impl_->options = options;
+  impl_->right_centre = rig.left_from_right().translation();
+  impl_->min_facing_cos = std::cos(options.max_facing_angle_deg * M_PI / 180.0);
+  double extent = 0.0;
+  impl_->models.resize(impl_->tools.size());
+  for (std::size_t t = 0; t < impl_->tools.size(); ++t) {
+    const ToolDefinition& tool = impl_->tools[t];
+    ToolModel& model = impl_->models[t];
+    model.index = static_cast<int>(t);
+    model.definition = &tool;
+    model.marker_count = static_cast<int>(tool.markers.size());
+    if (model.marker_count < 3)
+      throw std::invalid_argument("DefaultRecognizer: tool " + tool.name + " has fewer than 3 markers");
+    model.min_visible = std::clamp(tool.min_visible_markers, 3, model.marker_count);
+    model.distance.resize(model.marker_count, model.marker_count);
+    for (int a = 0; a < model.marker_count; ++a)
+      for (int b = 0; b < model.marker_count; ++b) {
+        model.distance(a, b) = (tool.markers[a] - tool.markers[b]).norm();
+        extent = std::max(extent, model.distance(a, b));
+      }
+    model.base_triples = BaseTriples(tool.markers);
+    if (model.base_triples.empty())
+      throw std::invalid_argument("DefaultRecognizer: tool " + tool.name +
+                                  " has no well-conditioned (non-collinear) marker triple");
+  }
+  impl_->neighbour_radius_mm = extent + 2.0 * options.max_marker_tolerance_mm;
+}
+
+DefaultRecognizer::~DefaultRecognizer() = default;
+
+FrameMatches DefaultRecognizer::Recognize(const ViewDetections& left, const ViewDetections& right) {
+  return impl_->Recognize(left, right);
+}
+
+}  // namespace nir

@@ -1,0 +1,50 @@
+// The default recognizer: any rigid tools (3-20 markers, planar or not, up to 25 at once) among loose
+// spheres and ghosts. Pairs detections by the epipolar constraint, triangulates every candidate, and
+// finds tools by geometry: distance signatures of marker triples, a rigid fit per hypothesis (Arun et al.
+// 1987), completion with the other markers, gating on residuals, the facing side, and a global
+// assignment in which a detection explains at most one marker of one tool and a tool is reported only
+// when no other explanation of its detections is as good (the "when unsure, not visible" rule).
+// The approach is the classic geometric hashing / interpretation-tree idea of Grimson & Lozano-Perez
+// (1987) restricted to rigid point sets, as used by optical trackers (e.g. the NDI Polaris tool files).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Recognition/recognizer.h"
+#include "Recognition/stereo_candidates.h"
+
+namespace nir {
+
+struct DefaultRecognizerOptions {
+  // Epipolar tolerance; <= 0 takes the rig's StereoRig::epipolar_tolerance_px().
+  double epipolar_tolerance_px = 0.0;
+  double min_depth_mm = 200.0;
+  double max_depth_mm = 6000.0;
+  double default_sigma_px = 0.1;     // centre uncertainty when a detection reports none
+  // Per-marker gate: gate_sigmas * the candidate's depth sigma, clamped to [min, max].
+  double gate_sigmas = 4.0;
+  double min_marker_tolerance_mm = 0.5;
+  double max_marker_tolerance_mm = 3.0;
+  double max_rms_mm = 1.0;           // fit residual gate (FRE)
+  // Markers are visible only from their facing side: the tool's facing direction must point at both
+  // cameras within this angle (tools without "facing" skip the test).
+  double max_facing_angle_deg = 80.0;
+};
+
+class DefaultRecognizer : public Recognizer {
+ public:
+  DefaultRecognizer(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
+                    DefaultRecognizerOptions options = {});
+  ~DefaultRecognizer() override;
+  FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) override;
+  std::string name() const override { return "default"; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace nir

@@ -1,0 +1,65 @@
+// The paper's recognizer (Wang, Zhong & Zhu 2022, sec. 2.4-2.5), faithfully: per view, every triplet of
+// centres is a tool side candidate when the back-projected plane fit leaves a small residual (eq. 9-11,
+// t_s = 0.009), sides are classed by the symmetry ratio of their ray angles (eq. 12-13), one symmetric
+// and two asymmetric sides sharing end points form a tool, ordered A1..A6 from the image positions of
+// A1 and A4 (Fig. 8a), typed by L1/L2 and L3/L4 (Table 3), matched between views by type and order,
+// and triangulated with the closed form of eq. (14)-(17). It only knows tools of the paper's layout
+// (six markers: A1 the hypotenuse midpoint, A3 and A5 on the legs); other configured tools are never
+// reported by it.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Recognition/recognizer.h"
+
+namespace nir {
+
+struct PaperRecognizerOptions {
+  // Triplet test threshold, eq. (9)-(11). Units: the image plane in sensor millimetres (normalized
+  // coordinates times f_mm = focal_px * pixel_pitch_mm); the sum is in mm^2.
+  double plane_threshold = 0.009;
+  double pixel_pitch_mm = 4.8e-3;   // MV-CA013-21UM
+  double symmetric_min = 0.9, symmetric_max = 1.0;     // eq. (12)
+  double asymmetric_min = 0.35, asymmetric_max = 0.58; // eq. (13)
+  double epipolar_tolerance_px = 0.0;  // for the stray markers only; <= 0: the rig's tolerance
+};
+
+// One view's result, exposed for tests and the threshold study.
+struct PaperViewTool {
+  char type = '?';                 // 'A', 'B' or 'C'
+  std::array<int, 6> markers{};    // detection index of A1..A6
+};
+struct PaperViewResult {
+  int triplets_tested = 0;
+  int sides_accepted = 0;          // passed the plane test
+  int symmetric_sides = 0, asymmetric_sides = 0;
+  std::vector<PaperViewTool> tools;
+};
+
+// Sum of squared distances (sensor mm^2) of the three image-plane points to the plane fitted through
+// their rays' intersections with z = 0.5 f and z = 4 f: the paper's S_{i=012}.
+double PaperPlaneResidual(const std::array<Eigen::Vector2d, 3>& normalized, double focal_mm);
+// Type of a tool definition of the paper's layout from its 3-D markers ('A', 'B', 'C'), '?' otherwise.
+char PaperToolType(const ToolDefinition& tool);
+
+class PaperRecognizer : public Recognizer {
+ public:
+  PaperRecognizer(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
+                  PaperRecognizerOptions options = {});
+  ~PaperRecognizer() override;
+  FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) override;
+  std::string name() const override { return "paper"; }
+  // Recognition in one view (left: true uses the left camera's focal length).
+  PaperViewResult RecognizeView(const ViewDetections& view, bool left) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace nir

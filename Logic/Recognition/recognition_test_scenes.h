@@ -1,0 +1,59 @@
+// Shared helpers for the recognition tests: poses facing the paper rig, and checks against the
+// synthetic truth (which detection came from which marker).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Recognition/synthetic_detections.h"
+#include "Recognition/tool_match.h"
+
+namespace nir::testing {
+
+// Tool frame z (the paper tools' facing side) toward the cameras: a half turn about x, then tilts.
+inline Eigen::Isometry3d FacingPose(const Eigen::Vector3d& origin, double spin_deg = 0.0,
+                                    double tilt_x_deg = 0.0, double tilt_y_deg = 0.0) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(tilt_x_deg * M_PI / 180, Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(tilt_y_deg * M_PI / 180, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(spin_deg * M_PI / 180, Eigen::Vector3d::UnitZ()))
+                      .toRotationMatrix();
+  pose.translation() = origin;
+  return pose;
+}
+
+// The same rigid body turned over: a half turn about the tool's own y axis.
+inline Eigen::Isometry3d TurnedOver(const Eigen::Isometry3d& pose) {
+  Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
+  flip.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  return pose * flip;
+}
+
+inline const ToolMatch* FindMatch(const FrameMatches& matches, int tool) {
+  for (const auto& m : matches.tools)
+    if (m.tool == tool) return &m;
+  return nullptr;
+}
+
+// Every matched marker's detections come from that marker of `truth_tool` (through `permutation`:
+// reported marker i is truth marker permutation[i]); returns the number of matched markers.
+inline int CheckAgainstTruth(const ToolMatch& match, const SyntheticFrame& frame, int truth_tool,
+                             const std::vector<int>& permutation = {}) {
+  int count = 0;
+  for (std::size_t i = 0; i < match.markers.size(); ++i) {
+    const MarkerMatch& m = match.markers[i];
+    if (m.left < 0) continue;
+    const int expected = permutation.empty() ? static_cast<int>(i) : permutation[i];
+    EXPECT_EQ(frame.left_owner[m.left].tool, truth_tool) << "marker " << i;
+    EXPECT_EQ(frame.left_owner[m.left].marker, expected) << "marker " << i;
+    EXPECT_EQ(frame.right_owner[m.right].tool, truth_tool) << "marker " << i;
+    EXPECT_EQ(frame.right_owner[m.right].marker, expected) << "marker " << i;
+    ++count;
+  }
+  return count;
+}
+
+}  // namespace nir::testing

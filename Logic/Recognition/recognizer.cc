@@ -1,0 +1,18 @@
+// Recognizer factory: the default recognizer and the paper's (sec. 2.4-2.5).
+#include "Recognition/recognizer.h"
+
+#include <stdexcept>
+
+#include "Recognition/default_recognizer.h"
+#include "Recognition/paper_recognizer.h"
+
+namespace nir {
+
+std::unique_ptr<Recognizer> MakeRecognizer(const std::string& name, const StereoRig& rig,
+                                           const std::vector<ToolDefinition>& tools) {
+  if (name == "default") return std::make_unique<DefaultRecognizer>(rig, tools);
+  if (name == "paper") return std::make_unique<PaperRecognizer>(rig, tools);
+  throw std::invalid_argument("unknown recognizer '" + name + "' (expected default or paper)");
+}
+
+}  // namespace nir

@@ -1,0 +1,71 @@
+// Epipolar pairing and triangulation of every candidate (Hartley & Zisserman 9.6, 12.5; Lindstrom 2010
+// for the optimal triangulation). The depth uncertainty follows from the disparity error:
+// sigma_z = z^2 / (f b) * sigma_disparity (ibid. 12.6, the standard stereo error model).
+#include "Recognition/stereo_candidates.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace nir {
+
+std::vector<StereoCandidate> FindStereoCandidates(const StereoRig& rig, const ViewDetections& left,
+                                                  const ViewDetections& right,
+                                                  const CandidateOptions& options) {
+  std::vector<StereoCandidate> candidates;
+  const Eigen::Matrix3d essential = rig.essential();
+  const double focal_right = rig.right.focal_px();
+  const double focal_left = rig.left.focal_px();
+  const double baseline = rig.baseline_mm();
+  const double tolerance = options.epipolar_tolerance_px / focal_right;
+  for (int l = 0; l < static_cast<int>(left.markers.size()); ++l) {
+    const MarkerObservation& obs_l = left.markers[l];
+    const Eigen::Vector3d line = essential * obs_l.normalized.homogeneous();
+    const double line_norm = line.head<2>().norm();
+    if (line_norm <= 0.0) continue;
+    for (int r = 0; r < static_cast<int>(right.markers.size()); ++r) {
+      const MarkerObservation& obs_r = right.markers[r];
+      const double distance = std::abs(obs_r.normalized.homogeneous().dot(line)) / line_norm;
+      if (distance > tolerance) continue;
+      const TriangulatedPoint tri =
+          Triangulate(obs_l.normalized, obs_r.normalized, rig.right_from_left, options.method);
+      if (!tri.in_front || !tri.point_left.allFinite()) continue;
+      const double z = tri.point_left.z();
+      if (z < options.min_depth_mm || z > options.max_depth_mm) continue;
+      const double sigma_l = obs_l.sigma_px > 0.0 ? obs_l.sigma_px : options.default_sigma_px;
+      const double sigma_r = obs_r.sigma_px > 0.0 ? obs_r.sigma_px : options.default_sigma_px;
+      const double sigma_disparity = std::hypot(sigma_l, sigma_r);
+      StereoCandidate candidate;
+      candidate.left = l;
+      candidate.right = r;
+      candidate.point = tri.point_left;
+      candidate.epipolar_px = distance * focal_right;
+      candidate.sigma_mm = z * z / (0.5 * (focal_left + focal_right) * baseline) * sigma_disparity;
+      candidates.push_back(candidate);
+    }
+  }
+  return candidates;
+}
+
+std::vector<Eigen::Vector3d> StrayMarkers(const std::vector<StereoCandidate>& candidates,
+                                          std::vector<bool> left_used, std::vector<bool> right_used) {
+  std::vector<int> order(candidates.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return candidates[a].epipolar_px < candidates[b].epipolar_px;
+  });
+  std::vector<Eigen::Vector3d> strays;
+  for (int i : order) {
+    const StereoCandidate& c = candidates[i];
+    if (c.left < 0 || c.right < 0) continue;
+    if (c.left >= static_cast<int>(left_used.size()) || c.right >= static_cast<int>(right_used.size()))
+      continue;
+    if (left_used[c.left] || right_used[c.right]) continue;
+    left_used[c.left] = true;
+    right_used[c.right] = true;
+    strays.push_back(c.point);
+  }
+  return strays;
+}
+
+}  // namespace nir

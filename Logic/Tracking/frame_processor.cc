@@ -1,0 +1,84 @@
+// The synchronous per-frame pipeline of docs/architecture.md: detection in both views, recognition,
+// pose. Timed with std::chrono::steady_clock.
+#include "Tracking/frame_processor.h"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace nir {
+namespace {
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+struct FrameProcessor::Impl {
+  StereoRig rig;
+  std::vector<ToolDefinition> tools;
+  FrameProcessorOptions options;
+  std::unique_ptr<MarkerDetector> detector;
+  std::unique_ptr<Recognizer> recognizer;
+};
+
+FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
+                               FrameProcessorOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  if (tools.empty()) throw std::invalid_argument("FrameProcessor: no tools configured");
+  if (options.pose.reference_tool) {
+    bool found = false;
+    for (const auto& tool : tools) found = found || tool.name == *options.pose.reference_tool;
+    if (!found)
+      throw std::invalid_argument("reference tool '" + *options.pose.reference_tool +
+                                  "' is not one of the configured tools");
+  }
+  impl_->detector = MakeMarkerDetector(options.detector);
+  impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);
+  impl_->rig = std::move(rig);
+  impl_->tools = std::move(tools);
+  impl_->options = std::move(options);
+}
+
+FrameProcessor::~FrameProcessor() = default;
+FrameProcessor::FrameProcessor(FrameProcessor&&) noexcept = default;
+FrameProcessor& FrameProcessor::operator=(FrameProcessor&&) noexcept = default;
+
+ProcessedFrame FrameProcessor::Process(const StereoFrame& frame) {
+  const auto start = std::chrono::steady_clock::now();
+  ViewDetections left = impl_->detector->Detect(frame.left, impl_->rig.left);
+  const double detect_left_ms = MillisecondsSince(start);
+  const auto right_start = std::chrono::steady_clock::now();
+  ViewDetections right = impl_->detector->Detect(frame.right, impl_->rig.right);
+  const double detect_right_ms = MillisecondsSince(right_start);
+  ProcessedFrame result = ProcessDetections(left, right, frame.name, frame.timestamp());
+  result.left = std::move(left);
+  result.right = std::move(right);
+  result.timings.detect_left_ms = detect_left_ms;
+  result.timings.detect_right_ms = detect_right_ms;
+  result.timings.total_ms = MillisecondsSince(start);
+  return result;
+}
+
+ProcessedFrame FrameProcessor::ProcessDetections(const ViewDetections& left,
+                                                 const ViewDetections& right,
+                                                 const std::string& frame_name, double timestamp) {
+  ProcessedFrame result;
+  const auto start = std::chrono::steady_clock::now();
+  result.matches = impl_->recognizer->Recognize(left, right);
+  result.timings.recognize_ms = MillisecondsSince(start);
+  const auto pose_start = std::chrono::steady_clock::now();
+  result.tracked =
+      BuildTrackedFrame(impl_->tools, result.matches, impl_->options.pose, frame_name, timestamp);
+  result.timings.pose_ms = MillisecondsSince(pose_start);
+  result.timings.total_ms = MillisecondsSince(start);
+  result.left = left;
+  result.right = right;
+  return result;
+}
+
+const StereoRig& FrameProcessor::rig() const { return impl_->rig; }
+const std::vector<ToolDefinition>& FrameProcessor::tools() const { return impl_->tools; }
+const FrameProcessorOptions& FrameProcessor::options() const { return impl_->options; }
+
+}  // namespace nir
