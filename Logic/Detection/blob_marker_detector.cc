@@ -45,12 +45,12 @@ float Pixel(const cv::Mat& image, int x, int y) {
 // Flood fill of the pixels above `threshold`, 8-connected, from (x0, y0). Stops collecting beyond
 // max_pixels (the rest of a huge region is still marked visited so it does not seed again).
 template <typename T>
-bool GrowRegion(const cv::Mat& image, int x0, int y0, double threshold, std::size_t max_pixels,
-                std::vector<std::uint8_t>& visited, std::vector<int>& marked,
+bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t max_pixels,
+                std::vector<std::uint8_t>& visited, std::vector<int>& marked, std::vector<int>& stack,
                 std::vector<RegionPixel>& region) {
   const int w = image.cols, h = image.rows;
   region.clear();
-  std::vector<int> stack;
+  stack.clear();
   stack.push_back(y0 * w + x0);
   visited[y0 * w + x0] = 1;
   marked.push_back(y0 * w + x0);
@@ -63,6 +63,22 @@ bool GrowRegion(const cv::Mat& image, int x0, int y0, double threshold, std::siz
       region.push_back({x, y, Pixel<T>(image, x, y)});
     } else {
       overflow = true;
+    }
+    if (x > 0 && y > 0 && x < w - 1 && y < h - 1) {
+      // Interior: the eight neighbours without bounds checks.
+      const int offsets[8] = {-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1};
+      const T* centre = image.ptr<T>(y) + x;
+      const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
+      const T* neighbours[8] = {centre - step - 1, centre - step, centre - step + 1, centre - 1,
+                                centre + 1,        centre + step - 1, centre + step, centre + step + 1};
+      for (int k = 0; k < 8; ++k) {
+        const int n = index + offsets[k];
+        if (visited[n] || *neighbours[k] <= threshold) continue;
+        visited[n] = 1;
+        marked.push_back(n);
+        stack.push_back(n);
+      }
+      continue;
     }
     for (int dy = -1; dy <= 1; ++dy) {
       const int ny = y + dy;
@@ -127,8 +143,11 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
       static_cast<std::size_t>(4.0 * M_PI / 4.0 * std::pow(size.max_diameter_px + 4.0, 2));
 
   std::vector<std::uint8_t>& visited = VisitedBuffer(static_cast<std::size_t>(w) * h);
-  std::vector<int> marked;
+  std::vector<int> marked, stack;
   std::vector<RegionPixel> region;
+  marked.reserve(8192);
+  stack.reserve(1024);
+  region.reserve(1024);
   const double noise = std::max(background.noise, 0.5);  // quantisation floor for noiseless images
 
   auto reject = [&](const cv::Rect& box, const Eigen::Vector2d& pixel, RejectReason reason) {
@@ -144,8 +163,8 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
     const T* row = image.ptr<T>(y);
     for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
          x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
-      if (visited[y * w + x] || row[x] <= threshold) continue;
-      const bool complete = GrowRegion<T>(image, x, y, threshold, max_pixels, visited, marked, region);
+      if (visited[y * w + x]) continue;
+      const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
 
       int x_min = w, x_max = -1, y_min = h, y_max = -1;
       float peak = 0.0f;
@@ -191,22 +210,25 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
       // Shape from the pixels above half maximum: independent of brightness and exposure.
       const double half = local_background + 0.5 * (peak - local_background);
       Moments shape;
+      double sxx = 0.0, syy = 0.0, sxy = 0.0;
+      const double x_ref = box_centre.x(), y_ref = box_centre.y();  // keeps the sums small
       for (const RegionPixel& p : region) {
         if (p.value < half) continue;
+        const double dx = p.x - x_ref, dy = p.y - y_ref;
         shape.n += 1.0;
-        shape.mean += Eigen::Vector2d(p.x, p.y);
+        shape.mean += Eigen::Vector2d(dx, dy);
+        sxx += dx * dx;
+        syy += dy * dy;
+        sxy += dx * dy;
       }
       if (shape.n < 1.0) {
         reject(box, box_centre, RejectReason::kOther);
         continue;
       }
       shape.mean /= shape.n;
-      for (const RegionPixel& p : region) {
-        if (p.value < half) continue;
-        const Eigen::Vector2d d = Eigen::Vector2d(p.x, p.y) - shape.mean;
-        shape.cov += d * d.transpose();
-      }
-      shape.cov /= shape.n;
+      shape.cov << sxx / shape.n - shape.mean.x() * shape.mean.x(), sxy / shape.n - shape.mean.x() * shape.mean.y(),
+          sxy / shape.n - shape.mean.x() * shape.mean.y(), syy / shape.n - shape.mean.y() * shape.mean.y();
+      shape.mean += Eigen::Vector2d(x_ref, y_ref);
       shape.cov += Eigen::Matrix2d::Identity() / 12.0;  // each pixel is a unit square, not a point
 
       // Shape is judged in undistorted pixel units: the lens maps a round marker to an ellipse (the
@@ -394,21 +416,38 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
 }  // namespace
 
 BackgroundEstimate EstimateBackground(const cv::Mat& image) {
-  std::vector<float> samples;
-  samples.reserve(static_cast<std::size_t>(image.rows / 16 + 1) * (image.cols / 8 + 1));
+  // Median and median absolute deviation from a histogram of every 8th pixel of every 16th row
+  // (10 000 samples for 1280 x 1024). 16-bit levels are binned by 16 (1/16 of an 8-bit level).
+  const bool sixteen = image.depth() == CV_16U;
+  const int shift = sixteen ? 4 : 0;
+  const int bins = sixteen ? 4096 : 256;
+  std::vector<int> histogram(bins, 0);
+  int count = 0;
   for (int y = 8; y < image.rows; y += 16) {
     for (int x = 4; x < image.cols; x += 8) {
-      samples.push_back(image.depth() == CV_16U ? image.ptr<std::uint16_t>(y)[x] : image.ptr<std::uint8_t>(y)[x]);
+      const int v = sixteen ? image.ptr<std::uint16_t>(y)[x] : image.ptr<std::uint8_t>(y)[x];
+      ++histogram[v >> shift];
+      ++count;
     }
   }
   BackgroundEstimate estimate;
-  if (samples.empty()) return estimate;
-  auto middle = samples.begin() + samples.size() / 2;
-  std::nth_element(samples.begin(), middle, samples.end());
-  estimate.level = *middle;
-  for (float& s : samples) s = std::abs(s - static_cast<float>(estimate.level));
-  std::nth_element(samples.begin(), middle, samples.end());
-  estimate.noise = 1.4826 * *middle;  // MAD of a Gaussian
+  if (count == 0) return estimate;
+  const double bin_width = static_cast<double>(1 << shift);
+  auto quantile_bin = [&](const std::vector<int>& h, int rank) {
+    int cumulative = 0;
+    for (int b = 0; b < static_cast<int>(h.size()); ++b) {
+      cumulative += h[b];
+      if (cumulative > rank) return b;
+    }
+    return static_cast<int>(h.size()) - 1;
+  };
+  const int median_bin = quantile_bin(histogram, count / 2);
+  estimate.level = median_bin * bin_width + 0.5 * (bin_width - 1.0);  // bin centre
+  // Histogram of |v - median| in bins, then its median.
+  std::vector<int> deviations(bins, 0);
+  for (int b = 0; b < bins; ++b) deviations[std::abs(b - median_bin)] += histogram[b];
+  const int mad_bin = quantile_bin(deviations, count / 2);
+  estimate.noise = 1.4826 * mad_bin * bin_width;  // MAD of a Gaussian
   return estimate;
 }
 

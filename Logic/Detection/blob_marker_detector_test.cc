@@ -38,7 +38,9 @@ Scene SphereGrid(const CameraModel& camera, double depth_mm, const TestImageStyl
     for (int c = 0; c < columns; ++c) {
       const Eigen::Vector2d pixel(60.0 + c * (camera.width() - 120.0) / (columns - 1) + jitter(rng),
                                   60.0 + r * (camera.height() - 120.0) / (rows - 1) + jitter(rng));
-      const Eigen::Vector3d centre = PointBehindPixel(camera, pixel, depth_mm);
+      const auto behind = PointBehindPixel(camera, pixel, depth_mm);
+      if (!behind) continue;  // no preimage: outside what the lens can see
+      const Eigen::Vector3d centre = *behind;
       if (AddSphere(canvas, camera, centre, kRadiusMm, style.amplitude, style.supersampling)) {
         scene.truth.push_back(camera.NormalizedToPixel(centre.head<2>() / centre.z()));
       }
@@ -121,21 +123,21 @@ TEST_F(BlobDetectorTest, RejectsEachKindOfNonMarkerWithItsReason) {
   cv::Mat canvas = cv::Mat::zeros(camera.height(), camera.width(), CV_32F);
   const double amplitude = 200.0;
   // One good marker.
-  AddSphere(canvas, camera, PointBehindPixel(camera, {640, 500}, 1500), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {640, 500}, 1500).value(), kRadiusMm, amplitude, 4);
   // Too small: a sphere far beyond the working range (5 m, 4 px).
-  AddSphere(canvas, camera, PointBehindPixel(camera, {300, 200}, 5000), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {300, 200}, 5000).value(), kRadiusMm, amplitude, 4);
   // Too large: a sphere at 0.6 m (34 px).
-  AddSphere(canvas, camera, PointBehindPixel(camera, {950, 250}, 600), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {950, 250}, 600).value(), kRadiusMm, amplitude, 4);
   // Touching the border.
-  AddSphere(canvas, camera, PointBehindPixel(camera, {2, 700}, 1500), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {2, 700}, 1500).value(), kRadiusMm, amplitude, 4);
   // Two spheres side by side, touching: one blob.
-  AddSphere(canvas, camera, PointBehindPixel(camera, {400, 800}, 1500), kRadiusMm, amplitude, 4);
-  AddSphere(canvas, camera, PointBehindPixel(camera, {413.4, 800}, 1500), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {400, 800}, 1500).value(), kRadiusMm, amplitude, 4);
+  AddSphere(canvas, camera, PointBehindPixel(camera, {413.4, 800}, 1500).value(), kRadiusMm, amplitude, 4);
   // A glint: a thin streak.
   AddGlint(canvas, {900, 800}, 14, 2.5, 0.4, amplitude);
   // A sphere with its lower third hidden behind an edge.
   const Eigen::Vector3d hide_below(0.0, 1.0, -(600.0 + 3.0));  // v > 603 dark
-  AddSphere(canvas, camera, PointBehindPixel(camera, {1000, 600}, 1500), kRadiusMm, amplitude, 4,
+  AddSphere(canvas, camera, PointBehindPixel(camera, {1000, 600}, 1500).value(), kRadiusMm, amplitude, 4,
             &hide_below);
   std::mt19937 rng(11);
   const cv::Mat image = FinishImage(canvas, TestImageStyle{}, rng);

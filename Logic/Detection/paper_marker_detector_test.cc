@@ -80,7 +80,7 @@ TEST(PaperMarkerDetector, FindsRenderedSpheresAndRejectsAGlint) {
   for (double depth : {1200.0, 1600.0, 2000.0}) {
     for (int i = 0; i < 4; ++i) {
       const Eigen::Vector2d pixel(200.0 + 250.0 * i + 0.3 * i, 200.0 + (depth - 1200.0) * 0.6 + 0.17 * i);
-      const Eigen::Vector3d centre = testing::PointBehindPixel(camera, pixel, depth);
+      const Eigen::Vector3d centre = testing::PointBehindPixel(camera, pixel, depth).value();
       testing::AddSphere(canvas, camera, centre, 5.75, 200.0, 4);
       truth.push_back(camera.NormalizedToPixel(centre.head<2>() / centre.z()));
     }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -93,10 +94,12 @@ inline cv::Mat FinishImage(const cv::Mat& canvas, const TestImageStyle& style, s
   return out;
 }
 
-// Camera-frame point at distance `depth_mm` whose projection is the given pixel.
-inline Eigen::Vector3d PointBehindPixel(const CameraModel& camera, const Eigen::Vector2d& pixel,
-                                        double depth_mm) {
+// Camera-frame point at depth `depth_mm` whose projection is the given pixel; nullopt where the
+// pixel has no preimage (beyond the lens's fold radius, e.g. the paper's right camera's lower corners).
+inline std::optional<Eigen::Vector3d> PointBehindPixel(const CameraModel& camera,
+                                                       const Eigen::Vector2d& pixel, double depth_mm) {
   const auto normalized = camera.PixelToNormalized(pixel);
+  if (!normalized) return std::nullopt;
   return Eigen::Vector3d(normalized->x(), normalized->y(), 1.0) * depth_mm;
 }
 
