@@ -1,0 +1,144 @@
+// Pose from matched markers against hand-built truth: markers moved by a known rigid motion, with
+// known perturbations.
+#include "Reconstruction/tool_pose_estimation.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace nir {
+namespace {
+
+Eigen::Isometry3d TruthPose() {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.3, -1.0, 0.2).normalized())).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(120.0, -40.0, 1500.0);
+  return pose;
+}
+
+ToolMatch MatchOf(const ToolDefinition& tool, const Eigen::Isometry3d& pose) {
+  ToolMatch match;
+  match.tool = 0;
+  for (std::size_t m = 0; m < tool.markers.size(); ++m) {
+    MarkerMatch marker;
+    marker.left = marker.right = static_cast<int>(m);
+    marker.point = pose * tool.markers[m];
+    match.markers.push_back(marker);
+  }
+  return match;
+}
+
+TEST(ToolPoseEstimation, ExactMarkersGiveTheTruePoseTipAndZeroFre) {
+  const ToolDefinition tool = PaperTool('A');
+  const Eigen::Isometry3d truth = TruthPose();
+  for (PoseMethod method : {PoseMethod::kRigidFit, PoseMethod::kPaperFrame}) {
+    PoseOptions options;
+    options.method = method;
+    const ToolPose pose = EstimateToolPose(tool, MatchOf(tool, truth), options);
+    ASSERT_TRUE(pose.visible) << ToString(method);
+    EXPECT_TRUE(pose.tracker_from_tool.isApprox(truth, 1e-6)) << ToString(method);
+    ASSERT_TRUE(pose.tip.has_value());
+    EXPECT_LT((*pose.tip - truth * *tool.tip).norm(), 1e-6);
+    EXPECT_LT(pose.fre_mm, 1e-6);
+    EXPECT_EQ(pose.name, "ToolA");
+    EXPECT_EQ(pose.markers.size(), 6u);
+  }
+}
+
+// Noise: the rigid fit of all six markers beats the paper's three-marker frame on the tip.
+TEST(ToolPoseEstimation, RigidFitIsMoreAccurateThanThePaperFrameUnderNoise) {
+  const ToolDefinition tool = PaperTool('B');
+  const Eigen::Isometry3d truth = TruthPose();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  double rigid_sq = 0.0, paper_sq = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    ToolMatch match = MatchOf(tool, truth);
+    for (auto& m : match.markers) *m.point += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    PoseOptions rigid, paper;
+    paper.method = PoseMethod::kPaperFrame;
+    const ToolPose a = EstimateToolPose(tool, match, rigid), b = EstimateToolPose(tool, match, paper);
+    ASSERT_TRUE(a.visible && b.visible);
+    rigid_sq += (*a.tip - truth * *tool.tip).squaredNorm();
+    paper_sq += (*b.tip - truth * *tool.tip).squaredNorm();
+  }
+  EXPECT_LT(rigid_sq, paper_sq);
+}
+
+TEST(ToolPoseEstimation, MarkerBeyondTheGateIsDroppedAndThePoseStaysTrue) {
+  const ToolDefinition tool = PaperTool('A');
+  const Eigen::Isometry3d truth = TruthPose();
+  ToolMatch match = MatchOf(tool, truth);
+  *match.markers[2].point += Eigen::Vector3d(0.0, 0.0, 6.0);
+  const ToolPose pose = EstimateToolPose(tool, match);
+  ASSERT_TRUE(pose.visible);
+  EXPECT_FALSE(pose.markers[2].has_value());
+  EXPECT_TRUE(pose.tracker_from_tool.isApprox(truth, 1e-6));
+  // The paper's frame has no per-marker recovery: the same error makes it not visible.
+  PoseOptions paper;
+  paper.method = PoseMethod::kPaperFrame;
+  EXPECT_FALSE(EstimateToolPose(tool, match, paper).visible);
+}
+
+TEST(ToolPoseEstimation, TooFewMarkersOrLargeFreAreNotVisible) {
+  const ToolDefinition tool = PaperTool('C');  // min_visible_markers 4
+  const Eigen::Isometry3d truth = TruthPose();
+  ToolMatch match = MatchOf(tool, truth);
+  match.markers[1].point.reset();
+  match.markers[4].point.reset();
+  EXPECT_TRUE(EstimateToolPose(tool, match).visible);
+  match.markers[5].point.reset();
+  const ToolPose three = EstimateToolPose(tool, match);
+  EXPECT_FALSE(three.visible);
+  EXPECT_TRUE(three.markers[0].has_value());  // what was matched is still listed
+  // Spread errors of 1.5 mm on every marker (each below the 2 mm gate): FRE above 1 mm.
+  ToolMatch noisy = MatchOf(tool, truth);
+  for (std::size_t m = 0; m < noisy.markers.size(); ++m)
+    *noisy.markers[m].point += Eigen::Vector3d(0, 0, m % 2 ? 1.5 : -1.5);
+  EXPECT_FALSE(EstimateToolPose(tool, noisy).visible);
+}
+
+TEST(ToolPoseEstimation, TrackedFrameListsEveryToolAndExpressesPosesInTheReference) {
+  const std::vector<ToolDefinition> tools{PaperTool('A'), PaperTool('B'), PaperTool('C')};
+  const Eigen::Isometry3d a = TruthPose();
+  Eigen::Isometry3d c = a;
+  c.translation() += Eigen::Vector3d(200, 0, 50);
+  FrameMatches matches;
+  matches.tools.push_back(MatchOf(tools[0], a));
+  ToolMatch match_c = MatchOf(tools[2], c);
+  match_c.tool = 2;
+  matches.tools.push_back(match_c);
+  matches.stray_markers = {Eigen::Vector3d(10, 20, 1400)};
+
+  TrackedFrame frame = BuildTrackedFrame(tools, matches, {}, "0007", 0.25);
+  ASSERT_EQ(frame.tools.size(), 3u);
+  EXPECT_EQ(frame.frame, "0007");
+  EXPECT_DOUBLE_EQ(frame.timestamp, 0.25);
+  EXPECT_TRUE(frame.tools[0].visible);
+  EXPECT_FALSE(frame.tools[1].visible);
+  EXPECT_EQ(frame.tools[1].name, "ToolB");
+  EXPECT_TRUE(frame.tools[2].visible);
+
+  PoseOptions relative;
+  relative.reference_tool = "ToolA";
+  frame = BuildTrackedFrame(tools, matches, relative);
+  EXPECT_TRUE(frame.tools[0].tracker_from_tool.isApprox(Eigen::Isometry3d::Identity(), 1e-6));
+  EXPECT_TRUE(frame.tools[2].tracker_from_tool.isApprox(a.inverse() * c, 1e-6));
+  EXPECT_LT((*frame.tools[2].tip - a.inverse() * c * *tools[2].tip).norm(), 1e-6);
+  EXPECT_LT((frame.stray_markers[0] - a.inverse() * Eigen::Vector3d(10, 20, 1400)).norm(), 1e-6);
+
+  relative.reference_tool = "ToolB";  // not seen: nothing is
+  frame = BuildTrackedFrame(tools, matches, relative);
+  for (const ToolPose& pose : frame.tools) EXPECT_FALSE(pose.visible);
+  relative.reference_tool = "Nope";
+  EXPECT_THROW(BuildTrackedFrame(tools, matches, relative), std::invalid_argument);
+}
+
+TEST(ToolPoseEstimation, MethodNames) {
+  EXPECT_EQ(PoseMethodFromString("rigid"), PoseMethod::kRigidFit);
+  EXPECT_EQ(PoseMethodFromString("paper"), PoseMethod::kPaperFrame);
+  EXPECT_THROW(PoseMethodFromString("kabsch"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nir
