@@ -27,6 +27,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenIGTLink REQUIRED PATHS /usr/lib/openigtlink)
 find_package(VTK COMPONENTS CommonCore RenderingCore RenderingOpenGL2 InteractionStyle IOImage
