@@ -1,0 +1,117 @@
+// ServeConfig <-> JSON (see serve_config.h).
+#include "Tracking/serve_config.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+namespace nir {
+namespace {
+
+std::string Where(const std::string& source, const std::string& key) {
+  return (source.empty() ? "" : source + ": ") + "key \"" + key + "\"";
+}
+
+template <typename T>
+void Read(const nlohmann::json& j, const char* key, T& out, const std::string& source) {
+  if (!j.contains(key)) return;
+  try {
+    out = j.at(key).get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw ServeConfigError(Where(source, key) + " has the wrong type (" + j.at(key).dump() + ")");
+  }
+}
+
+}  // namespace
+
+std::string ServeConfig::source_name() const {
+  if (!input.empty()) return "input";
+  if (!cameras.empty()) return "cameras";
+  return "simulate";
+}
+
+ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& source) {
+  if (!j.is_object()) throw ServeConfigError((source.empty() ? "" : source + ": ") + "a serve config is a JSON object");
+  static const std::set<std::string> known = {
+      "simulate", "input", "cameras", "rig", "tools", "reference", "detector", "recognizer",
+      "pose_method", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
+      "metrics_interval", "client_queue", "keepalive", "stale_after", "seed", "json"};
+  for (const auto& item : j.items())
+    if (!known.count(item.key())) throw ServeConfigError(Where(source, item.key()) + " is not a serve option");
+  ServeConfig c;
+  Read(j, "simulate", c.simulate, source);
+  Read(j, "input", c.input, source);
+  if (j.contains("cameras") && j.at("cameras").is_string()) {
+    const std::string both = j.at("cameras").get<std::string>();
+    const auto comma = both.find(',');
+    if (comma == std::string::npos) throw ServeConfigError(Where(source, "cameras") + " must be \"LEFT_ID,RIGHT_ID\"");
+    c.cameras = {both.substr(0, comma), both.substr(comma + 1)};
+  } else {
+    Read(j, "cameras", c.cameras, source);
+  }
+  Read(j, "rig", c.rig, source);
+  if (j.contains("tools") && j.at("tools").is_string()) c.tools = {j.at("tools").get<std::string>()};
+  else Read(j, "tools", c.tools, source);
+  Read(j, "reference", c.reference, source);
+  Read(j, "detector", c.detector, source);
+  Read(j, "recognizer", c.recognizer, source);
+  Read(j, "pose_method", c.pose_method, source);
+  Read(j, "host", c.host, source);
+  Read(j, "port", c.port, source);
+  Read(j, "rate", c.rate, source);
+  Read(j, "loop", c.loop, source);
+  Read(j, "exit_at_end", c.exit_at_end, source);
+  Read(j, "max_frames", c.max_frames, source);
+  Read(j, "wait_clients", c.wait_clients, source);
+  Read(j, "metrics_interval", c.metrics_interval, source);
+  Read(j, "client_queue", c.client_queue, source);
+  Read(j, "keepalive", c.keepalive, source);
+  Read(j, "stale_after", c.stale_after, source);
+  Read(j, "seed", c.seed, source);
+  Read(j, "json", c.json, source);
+  ValidateServeConfig(c, source);
+  return c;
+}
+
+ServeConfig LoadServeConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ServeConfigError(path + ": cannot open the serve config");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ServeConfigError(path + ": not valid JSON (" + e.what() + ")");
+  }
+  return ServeConfigFromJson(j, path);
+}
+
+nlohmann::json ServeConfigToJson(const ServeConfig& c) {
+  return {{"simulate", c.simulate}, {"input", c.input}, {"cameras", c.cameras}, {"rig", c.rig},
+          {"tools", c.tools}, {"reference", c.reference}, {"detector", c.detector},
+          {"recognizer", c.recognizer}, {"pose_method", c.pose_method}, {"host", c.host},
+          {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"exit_at_end", c.exit_at_end},
+          {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},
+          {"metrics_interval", c.metrics_interval}, {"client_queue", c.client_queue},
+          {"keepalive", c.keepalive}, {"stale_after", c.stale_after}, {"seed", c.seed}, {"json", c.json}};
+}
+
+void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
+  const int sources = (c.simulate ? 1 : 0) + (!c.input.empty() ? 1 : 0) + (!c.cameras.empty() ? 1 : 0);
+  if (sources > 1)
+    throw ServeConfigError((source.empty() ? "" : source + ": ") +
+                           "give at most one source: simulate, input or cameras");
+  if (!c.cameras.empty() && (c.cameras.size() != 2 || c.cameras[0].empty() || c.cameras[1].empty()))
+    throw ServeConfigError(Where(source, "cameras") + " needs two camera ids, LEFT_ID,RIGHT_ID");
+  if (!(c.rate > 0.0 && c.rate <= 210.0))
+    throw ServeConfigError(Where(source, "rate") + " must be in (0, 210] frames per second, not " + std::to_string(c.rate));
+  if (c.port < 0 || c.port > 65535) throw ServeConfigError(Where(source, "port") + " must be 0..65535");
+  if (c.host.empty()) throw ServeConfigError(Where(source, "host") + " is empty");
+  if (c.max_frames < 0) throw ServeConfigError(Where(source, "max_frames") + " must be >= 0");
+  if (c.wait_clients < 0) throw ServeConfigError(Where(source, "wait_clients") + " must be >= 0");
+  if (c.metrics_interval < 0) throw ServeConfigError(Where(source, "metrics_interval") + " must be >= 0");
+  if (c.client_queue < 1) throw ServeConfigError(Where(source, "client_queue") + " must be >= 1");
+  if (!(c.keepalive > 0)) throw ServeConfigError(Where(source, "keepalive") + " must be > 0");
+  if (!(c.stale_after > 0)) throw ServeConfigError(Where(source, "stale_after") + " must be > 0");
+}
+
+}  // namespace nir

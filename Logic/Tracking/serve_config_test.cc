@@ -1,0 +1,70 @@
+#include "Tracking/serve_config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace nir {
+namespace {
+
+TEST(ServeConfig, DefaultsAreTheREADMECommand) {
+  const ServeConfig c = ServeConfigFromJson(nlohmann::json::object());
+  EXPECT_EQ(c.source_name(), "simulate");
+  EXPECT_EQ(c.host, "127.0.0.1");
+  EXPECT_EQ(c.port, 18944);
+  EXPECT_EQ(c.rate, 60.0);
+}
+
+TEST(ServeConfig, RoundTripsEveryKey) {
+  ServeConfig c;
+  c.input = "/data/seq";
+  c.tools = {"a.json", "dir"};
+  c.reference = "ToolC";
+  c.port = 0;
+  c.rate = 210;
+  c.exit_at_end = true;
+  c.wait_clients = 3;
+  c.client_queue = 4;
+  const nlohmann::json j = ServeConfigToJson(c);
+  const ServeConfig back = ServeConfigFromJson(j);
+  EXPECT_EQ(ServeConfigToJson(back), j);
+  EXPECT_EQ(back.source_name(), "input");
+}
+
+TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
+  auto message = [](const nlohmann::json& j) {
+    try {
+      ServeConfigFromJson(j, "serve.json");
+    } catch (const ServeConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message({{"prot", 1}}).find("serve.json: key \"prot\""), std::string::npos);
+  EXPECT_NE(message({{"port", "x"}}).find("key \"port\" has the wrong type"), std::string::npos);
+  EXPECT_NE(message({{"rate", 500}}).find("\"rate\""), std::string::npos);
+  EXPECT_NE(message({{"port", 70000}}).find("\"port\""), std::string::npos);
+  EXPECT_NE(message({{"input", "s"}, {"simulate", true}}).find("at most one source"), std::string::npos);
+  EXPECT_NE(message({{"cameras", "onlyone"}}).find("LEFT_ID,RIGHT_ID"), std::string::npos);
+  const ServeConfig cams = ServeConfigFromJson({{"cameras", "L1,R2"}});
+  EXPECT_EQ(cams.cameras, (std::vector<std::string>{"L1", "R2"}));
+}
+
+TEST(ServeConfig, LoadsAFileAndReportsBadJson) {
+  const std::string path = std::string(NIR_TEST_TMP_DIR) + "/serve_config_test.json";
+  std::filesystem::create_directories(NIR_TEST_TMP_DIR);
+  {
+    std::ofstream(path) << R"({"port": 19000, "rate": 30})";
+  }
+  EXPECT_EQ(LoadServeConfig(path).port, 19000);
+  {
+    std::ofstream(path) << "{\"port\": ";
+  }
+  EXPECT_THROW(LoadServeConfig(path), ServeConfigError);
+  EXPECT_THROW(LoadServeConfig(path + ".missing"), ServeConfigError);
+}
+
+}  // namespace
+}  // namespace nir
