@@ -1,1 +1,18 @@
-# Integration tests (Python peers, end-to-end) are added here.
+# Integration tests: the nirtrack program driven by real peers (pyigtl, raw sockets) and real files.
+# Each pytest file is one CTest test; the program is passed in NIRTRACK, a scratch folder in NIR_TEST_TMP.
+set(NIR_PYTHON ${NIR_SOURCE_DIR}/.venv/bin/python)
+
+function(nir_add_pytest name file)
+  if(NOT EXISTS ${NIR_PYTHON})
+    message(WARNING "${NIR_PYTHON} missing (run scripts/install-deps.sh): ${name} is not registered")
+    return()
+  endif()
+  add_test(NAME ${name}
+    COMMAND ${NIR_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/Python/${file})
+  set_tests_properties(${name} PROPERTIES
+    LABELS integration
+    ENVIRONMENT "NIRTRACK=$<TARGET_FILE:nirtrack>;NIR_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp/${name};NIR_RESOURCES=${NIR_RESOURCES_DIR}"
+    TIMEOUT 600)
+endfunction()
+
+nir_add_pytest(python_cli_tools test_cli_tools.py)
