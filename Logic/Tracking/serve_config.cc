@@ -33,7 +33,7 @@ std::string ServeConfig::source_name() const {
 ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& source) {
   if (!j.is_object()) throw ServeConfigError((source.empty() ? "" : source + ": ") + "a serve config is a JSON object");
   static const std::set<std::string> known = {
-      "simulate", "input", "cameras", "rig", "tools", "reference", "detector", "recognizer",
+      "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer",
       "pose_method", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
       "metrics_interval", "client_queue", "keepalive", "stale_after", "seed", "json"};
   for (const auto& item : j.items())
@@ -49,6 +49,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   } else {
     Read(j, "cameras", c.cameras, source);
   }
+  Read(j, "scene", c.scene, source);
   Read(j, "rig", c.rig, source);
   if (j.contains("tools") && j.at("tools").is_string()) c.tools = {j.at("tools").get<std::string>()};
   else Read(j, "tools", c.tools, source);
@@ -86,7 +87,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
 }
 
 nlohmann::json ServeConfigToJson(const ServeConfig& c) {
-  return {{"simulate", c.simulate}, {"input", c.input}, {"cameras", c.cameras}, {"rig", c.rig},
+  return {{"simulate", c.simulate}, {"input", c.input}, {"cameras", c.cameras}, {"scene", c.scene}, {"rig", c.rig},
           {"tools", c.tools}, {"reference", c.reference}, {"detector", c.detector},
           {"recognizer", c.recognizer}, {"pose_method", c.pose_method}, {"host", c.host},
           {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"exit_at_end", c.exit_at_end},
@@ -100,6 +101,8 @@ void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
   if (sources > 1)
     throw ServeConfigError((source.empty() ? "" : source + ": ") +
                            "give at most one source: simulate, input or cameras");
+  if (!c.scene.empty() && (!c.input.empty() || !c.cameras.empty()))
+    throw ServeConfigError(Where(source, "scene") + " only applies to the simulated source");
   if (!c.cameras.empty() && (c.cameras.size() != 2 || c.cameras[0].empty() || c.cameras[1].empty()))
     throw ServeConfigError(Where(source, "cameras") + " needs two camera ids, LEFT_ID,RIGHT_ID");
   if (!(c.rate > 0.0 && c.rate <= 210.0))

@@ -23,6 +23,7 @@ struct ServeConfig {
   bool simulate = false;
   std::string input;                 // sequence folder to replay
   std::vector<std::string> cameras;  // LEFT_ID, RIGHT_ID (Aravis)
+  std::string scene;                 // simulated scene file; default: the built-in scene
 
   std::string rig;                   // rig file; default: the sequence's rig.yml, or the paper rig
   std::vector<std::string> tools;    // tool files or folders; default: the sequence's tools, or A, B, C

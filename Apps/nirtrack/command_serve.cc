@@ -1,0 +1,295 @@
+// nirtrack serve [--simulate | --input SEQ | --cameras LEFT_ID,RIGHT_ID] [--rig F] [--tools F...]
+//                [--host 127.0.0.1] [--port 18944] [--rate 60] [--config serve.json] [--reference TOOL] ...
+// The live tracker (docs/interfaces.md, docs/streaming.md): frames from the source go through the
+// threaded pipeline (Tracking/pipeline.h) and every tracked frame is published over OpenIGTLink
+// (Streaming/openigtlink_server.h) until SIGINT or SIGTERM. Prints "listening on HOST:PORT" on
+// standard output once bound (so --port 0 can be used by scripts), metrics on standard error.
+#include <fmt/format.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "Capture/sequence_source.h"
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Simulation/scene.h"
+#include "Simulation/simulated_source.h"
+#include "Streaming/openigtlink_server.h"
+#include "Tracking/frame_processor.h"
+#include "Tracking/pipeline.h"
+#include "Tracking/serve_config.h"
+#include "command_registry.h"
+#ifdef NIR_HAVE_ARAVIS
+#include "Capture/aravis_stereo_source.h"
+#endif
+
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void OnSignal(int signal) { g_signal = signal; }
+
+struct SourceSetup {
+  std::unique_ptr<nir::FrameSource> source;
+  nir::StereoRig rig;
+  std::vector<nir::ToolDefinition> tools;
+};
+
+std::vector<nir::ToolDefinition> DefaultTools() {
+  return nir::LoadToolDefinitions({std::string(NIR_RESOURCES_DIR) + "/Tools"});
+}
+
+SourceSetup MakeSource(const nir::ServeConfig& c) {
+  SourceSetup s;
+  if (!c.input.empty()) {
+    nir::SequenceSourceOptions options;
+    options.rate_hz = c.rate;
+    options.loop = c.loop;
+    auto source = std::make_unique<nir::SequenceSource>(c.input, options);
+    const auto& reader = source->reader();
+    if (!c.rig.empty()) s.rig = nir::LoadRig(c.rig);
+    else if (reader.has_rig()) s.rig = reader.LoadRig();
+    else throw std::invalid_argument(c.input + " has no rig.yml: give the rig with --rig F");
+    if (!c.tools.empty()) s.tools = nir::LoadToolDefinitions(c.tools);
+    else if (reader.has_tools()) s.tools = reader.LoadTools();
+    else throw std::invalid_argument(c.input + " has no tools/: give tool definitions with --tools");
+    s.source = std::move(source);
+  } else if (!c.cameras.empty()) {
+#ifdef NIR_HAVE_ARAVIS
+    if (c.rig.empty()) throw std::invalid_argument("--cameras needs the calibrated rig: give it with --rig F");
+    s.rig = nir::LoadRig(c.rig);
+    s.tools = c.tools.empty() ? DefaultTools() : nir::LoadToolDefinitions(c.tools);
+    nir::AravisStereoOptions options;
+    options.camera.frame_rate_hz = c.rate;
+    s.source = std::make_unique<nir::AravisStereoSource>(c.cameras[0], c.cameras[1], options);
+#else
+    throw std::runtime_error(
+        "--cameras: this nirtrack was built without Aravis camera capture (aravis-0.8 was not found at "
+        "build time); install it (scripts/install-deps.sh) and rebuild");
+#endif
+  } else {
+    nir::Scene scene = c.scene.empty() ? nir::DefaultScene() : nir::LoadScene(c.scene);
+    scene.seed = c.seed;
+    s.rig = scene.rig;
+    if (!c.rig.empty())
+      throw std::invalid_argument("--rig does not apply to the simulated scene (its rig is the scene's; use --scene)");
+    if (!c.tools.empty()) {
+      s.tools = nir::LoadToolDefinitions(c.tools);
+    } else {
+      for (const auto& tool : scene.tools) s.tools.push_back(tool.definition);
+    }
+    nir::SimulatedSourceOptions options;
+    options.rate_hz = c.rate;
+    options.frames = 0;  // endless: the scene's motion continues
+    s.source = std::make_unique<nir::SimulatedSource>(std::move(scene), options);
+  }
+  if (s.tools.empty()) throw std::invalid_argument("no tool definitions to track");
+  return s;
+}
+
+// The command-line value of every option given there, over the config file's values.
+struct Binding {
+  CLI::Option* option;
+  std::function<void(nir::ServeConfig& into, const nir::ServeConfig& from)> copy;
+};
+
+struct ServeArguments {
+  nir::ServeConfig cli;
+  std::string config_file;
+  std::string cameras;  // "LEFT,RIGHT"
+  std::vector<Binding> bindings;
+};
+
+nir::ServeConfig ResolveConfig(ServeArguments& args) {
+  if (!args.cameras.empty()) {
+    const auto comma = args.cameras.find(',');
+    if (comma == std::string::npos)
+      throw std::invalid_argument("--cameras takes LEFT_ID,RIGHT_ID (two camera ids separated by a comma)");
+    args.cli.cameras = {args.cameras.substr(0, comma), args.cameras.substr(comma + 1)};
+  }
+  nir::ServeConfig config = args.config_file.empty() ? nir::ServeConfig{} : nir::LoadServeConfig(args.config_file);
+  if (args.config_file.empty()) {
+    config = args.cli;
+  } else {
+    for (const auto& b : args.bindings)
+      if (b.option->count() > 0) b.copy(config, args.cli);
+  }
+  // A source flag on the command line replaces the file's source.
+  if (args.cli.simulate || !args.cli.input.empty() || !args.cli.cameras.empty()) {
+    config.simulate = args.cli.simulate;
+    config.input = args.cli.input;
+    config.cameras = args.cli.cameras;
+  }
+  nir::ValidateServeConfig(config, args.config_file.empty() ? "" : args.config_file);
+  return config;
+}
+
+int RunServe(ServeArguments& args) {
+  // Standard output carries "listening on" and --json; logs and metrics go to standard error.
+  if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
+  const nir::ServeConfig config = ResolveConfig(args);
+  SourceSetup setup = MakeSource(config);
+
+  nir::FrameProcessorOptions processor_options;
+  processor_options.detector = config.detector;
+  processor_options.recognizer = config.recognizer;
+  processor_options.pose.method = nir::PoseMethodFromString(config.pose_method);
+  std::optional<std::string> reference;
+  if (!config.reference.empty()) {
+    reference = config.reference;
+    processor_options.pose.reference_tool = config.reference;
+  }
+  auto processor = std::make_shared<nir::FrameProcessor>(setup.rig, setup.tools, processor_options);
+
+  nir::ServerOptions server_options;
+  server_options.host = config.host;
+  server_options.port = config.port;
+  server_options.client_queue_frames = config.client_queue;
+  server_options.keepalive_s = config.keepalive;
+  server_options.stale_after_s = config.stale_after;
+  nir::OpenIGTLinkServer server(setup.tools, reference, server_options);
+
+  std::vector<std::string> tool_names;
+  for (const auto& t : setup.tools) tool_names.push_back(t.name);
+  nir::PipelineOptions pipeline_options;
+  pipeline_options.max_frames = config.max_frames;
+  const std::string source_description = setup.source->Describe();
+  nir::Pipeline pipeline(std::move(setup.source), nir::MakeFrameFunction(processor), tool_names, pipeline_options);
+  nir::PipelineMetrics& metrics = pipeline.metrics();
+  server.SetFrameWrittenObserver([&metrics](const nir::FrameWritten& w) {
+    metrics.RecordLatency(nir::Stage::kEndToEnd,
+                          std::chrono::duration<double, std::milli>(w.written - w.available).count());
+  });
+  pipeline.AddPublisher([&server](const nir::PublishedFrame& p) { server.Publish(p.tracked, p.index, p.available); });
+
+  g_signal = 0;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  server.Start();
+  std::cout << "listening on " << server.host() << ":" << server.port() << std::endl;
+  std::string names;
+  for (const auto& n : server.messages().transform_names()) names += (names.empty() ? "" : ", ") + n;
+  spdlog::info("serving {} from {} at {} Hz; transforms: {}", fmt::join(tool_names, ", "), source_description,
+               config.rate, names);
+
+  while (g_signal == 0 && server.client_count() < static_cast<std::size_t>(config.wait_clients))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (g_signal == 0) pipeline.Start();
+
+  const auto interval = std::chrono::duration<double>(config.metrics_interval);
+  auto next_print = std::chrono::steady_clock::now() + interval;
+  bool announced_end = false;
+  std::optional<std::chrono::steady_clock::time_point> drain_deadline;
+  while (g_signal == 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const nir::ServerStats stats = server.stats();
+    metrics.SetClientState(stats.clients_connected, stats.frames_dropped);
+    const auto now = std::chrono::steady_clock::now();
+    if (config.metrics_interval > 0 && now >= next_print) {
+      next_print = now + interval;
+      const std::string line = nir::FormatMetricsLine(metrics.TakeWindow());
+      spdlog::info("{}", line);
+      server.SetStatusText(line);
+    }
+    if (pipeline.finished()) {
+      if (pipeline.error()) break;
+      if (config.exit_at_end) {
+        // Give clients the frames already queued to them (bounded wait), then leave.
+        if (!drain_deadline) drain_deadline = now + std::chrono::seconds(5);
+        if (stats.frames_written + stats.frames_dropped >= stats.frames_queued || now > *drain_deadline) break;
+      } else if (!announced_end) {
+        announced_end = true;
+        spdlog::info("the source has ended; still serving (keep-alives) until interrupted");
+      }
+    }
+  }
+  if (g_signal != 0) spdlog::info("signal {}: shutting down", g_signal.load());
+  pipeline.Stop();
+  const nir::ServerStats stats = server.stats();
+  server.Stop();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+
+  metrics.SetClientState(0, stats.frames_dropped);
+  const nir::MetricsSnapshot total = metrics.Total();
+  spdlog::info("total: {} frames over {:.1f} s; {}", total.frames_processed, total.elapsed_s, nir::FormatMetricsLine(total));
+  if (config.json) {
+    nlohmann::json j = nir::MetricsToJson(total);
+    j["server"] = {{"clients_accepted", stats.clients_accepted},
+                   {"clients_rejected_garbage", stats.clients_rejected_garbage},
+                   {"clients_rejected_stalled", stats.clients_rejected_stalled},
+                   {"frames_published", stats.frames_published},
+                   {"frames_queued", stats.frames_queued},
+                   {"frames_written", stats.frames_written},
+                   {"frames_dropped", stats.frames_dropped},
+                   {"bytes_written", stats.bytes_written}};
+    j["port"] = server.port();
+    std::cout << j.dump() << std::endl;
+  }
+  if (auto error = pipeline.error()) throw std::runtime_error(*error);
+  return 0;
+}
+
+template <typename T>
+void Bind(ServeArguments& args, CLI::Option* option, T nir::ServeConfig::*field) {
+  args.bindings.push_back({option, [field](nir::ServeConfig& into, const nir::ServeConfig& from) {
+                             into.*field = from.*field;
+                           }});
+}
+
+}  // namespace
+
+NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
+  auto args = std::make_shared<ServeArguments>();
+  auto& c = args->cli;
+  app.description(
+      "Run the tracker and publish every tool's pose over OpenIGTLink (PLUS conventions) until interrupted. "
+      "With no source flag it serves the built-in simulated scene.");
+  auto* sources = app.add_option_group("source", "At most one; default: the built-in simulated scene");
+  sources->add_flag("--simulate", c.simulate, "Serve the simulated scene (the default)");
+  sources->add_option("--input", c.input, "Replay a sequence folder (left/, right/), paced at --rate");
+  sources->add_option("--cameras", args->cameras, "Two Aravis cameras: LEFT_ID,RIGHT_ID");
+  sources->require_option(0, 1);
+  Bind(*args, app.add_option("--scene", c.scene, "Simulated scene JSON (default: built-in scene)"), &nir::ServeConfig::scene);
+  Bind(*args, app.add_option("--rig", c.rig, "Stereo rig file (default: SEQ/rig.yml)"), &nir::ServeConfig::rig);
+  Bind(*args, app.add_option("--tools", c.tools, "Tool definition files or folders (default: SEQ/tools/, the scene's tools, or Resources/Tools)"),
+       &nir::ServeConfig::tools);
+  Bind(*args, app.add_option("--reference", c.reference, "Send poses as <Tool>To<Reference> relative to this tool"),
+       &nir::ServeConfig::reference);
+  Bind(*args, app.add_option("--detector", c.detector, "Marker detector: default or paper")->check(CLI::IsMember({"default", "paper"})),
+       &nir::ServeConfig::detector);
+  Bind(*args, app.add_option("--recognizer", c.recognizer, "Recognizer: default or paper")->check(CLI::IsMember({"default", "paper"})),
+       &nir::ServeConfig::recognizer);
+  Bind(*args, app.add_option("--pose-method", c.pose_method, "rigid or paper")->check(CLI::IsMember({"rigid", "paper"})),
+       &nir::ServeConfig::pose_method);
+  Bind(*args, app.add_option("--host", c.host, "Address to bind (default 127.0.0.1; 0.0.0.0 for every interface)"),
+       &nir::ServeConfig::host);
+  Bind(*args, app.add_option("--port", c.port, "TCP port (default 18944; 0 picks a free one)"), &nir::ServeConfig::port);
+  Bind(*args, app.add_option("--rate", c.rate, "Frames per second of the simulated scene or replay, up to 210 (default 60)"),
+       &nir::ServeConfig::rate);
+  Bind(*args, app.add_flag("--loop", c.loop, "Replay: start again after the last frame"), &nir::ServeConfig::loop);
+  Bind(*args, app.add_flag("--exit-at-end", c.exit_at_end, "Exit once a finite source has ended and its frames are sent"),
+       &nir::ServeConfig::exit_at_end);
+  Bind(*args, app.add_option("--max-frames", c.max_frames, "Stop the source after this many frames (0: no limit)"),
+       &nir::ServeConfig::max_frames);
+  Bind(*args, app.add_option("--wait-clients", c.wait_clients, "Start the source once this many clients are connected"),
+       &nir::ServeConfig::wait_clients);
+  Bind(*args, app.add_option("--metrics-interval", c.metrics_interval, "Seconds between metrics lines on stderr (0: only at exit)"),
+       &nir::ServeConfig::metrics_interval);
+  Bind(*args, app.add_option("--client-queue", c.client_queue, "Frames queued per client before the oldest is dropped"),
+       &nir::ServeConfig::client_queue);
+  Bind(*args, app.add_option("--keepalive", c.keepalive, "Seconds without data before a STATUS keep-alive"),
+       &nir::ServeConfig::keepalive);
+  Bind(*args, app.add_option("--stale-after", c.stale_after, "Seconds without a frame before header-v2 clients get every tool MISSING"),
+       &nir::ServeConfig::stale_after);
+  Bind(*args, app.add_option("--seed", c.seed, "Seed of the simulated scene"), &nir::ServeConfig::seed);
+  Bind(*args, app.add_flag("--json", c.json, "At exit, print the metrics as one JSON object on stdout"), &nir::ServeConfig::json);
+  app.add_option("--config", args->config_file, "JSON file holding any of these options (keys as flags, '-' as '_'); flags override it");
+  return [args] { return RunServe(*args); };
+});
