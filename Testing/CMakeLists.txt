@@ -16,3 +16,7 @@ function(nir_add_pytest name file)
 endfunction()
 
 nir_add_pytest(python_cli_tools test_cli_tools.py)
+nir_add_pytest(python_capture_commands test_capture_commands.py)
+nir_add_pytest(python_serve_protocol test_serve_protocol.py)
+nir_add_pytest(python_serve_track test_serve_track.py)
+nir_add_pytest(python_serve_load test_serve_load.py)
