@@ -1,0 +1,445 @@
+// Stereo calibration: Zhang, "A flexible new technique for camera calibration", TPAMI 2000, as
+// implemented by OpenCV calib3d (calibrateCamera, stereoCalibrate); sub-pixel corners by Duda & Frese,
+// "Accurate detection and localization of checkerboard corners for calibration", BMVC 2018
+// (findChessboardCornersSB) or Harris-style refinement (cornerSubPix). Epipolar distance: Hartley &
+// Zisserman, "Multiple View Geometry" (2nd ed.), sec. 9.6 and 11.4.3. See stereo_calibration.h.
+#include "Calibration/stereo_calibration.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "Sequence/sequence_folder.h"
+
+namespace nir {
+namespace {
+
+std::string Format(double value, int precision = 3) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(precision);
+  out << value;
+  return out.str();
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+std::string TodayIso() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char buffer[16];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%d", &utc);
+  return buffer;
+}
+
+// Mono calibration of one camera from the views selected in `indices`; on return `indices` holds the
+// views kept after outlier rejection, and dropped views have their report updated.
+struct MonoResult {
+  cv::Mat camera_matrix, distortion;
+  double rms_px = 0.0;
+  std::vector<double> intrinsics_std;
+  std::vector<cv::Mat> rotations;  // per kept view, board -> camera (Rodrigues)
+};
+
+MonoResult CalibrateMono(const std::string& side, const std::vector<std::vector<cv::Point2f>>& corners,
+                         std::vector<int>* indices, const CalibrationTarget& target,
+                         cv::Size image_size, const StereoCalibrationOptions& options,
+                         std::vector<CalibrationViewReport>* reports, bool is_left,
+                         const CalibrationProgress& progress) {
+  const std::vector<cv::Point3f> object = target.ObjectPoints();
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                  options.max_iterations, 1e-9);
+  MonoResult result;
+  for (int round = 0;; ++round) {
+    if (static_cast<int>(indices->size()) < options.min_views) {
+      throw CalibrationError(side + " camera: " + std::to_string(indices->size()) +
+                             " usable views, at least " + std::to_string(options.min_views) +
+                             " needed");
+    }
+    std::vector<std::vector<cv::Point3f>> object_points(indices->size(), object);
+    std::vector<std::vector<cv::Point2f>> image_points;
+    for (int i : *indices) image_points.push_back(corners[i]);
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::Mat std_intrinsics, std_extrinsics, per_view;
+    result.camera_matrix = cv::Mat();
+    result.distortion = cv::Mat();
+    if (progress) {
+      progress(side + " camera: Zhang calibration from " + std::to_string(indices->size()) +
+               " views");
+    }
+    try {
+      result.rms_px = cv::calibrateCamera(object_points, image_points, image_size,
+                                          result.camera_matrix, result.distortion, rvecs, tvecs,
+                                          std_intrinsics, std_extrinsics, per_view, 0, criteria);
+    } catch (const cv::Exception& e) {
+      throw CalibrationError(side + " camera: Zhang calibration failed (" + e.err +
+                             "): the board orientations are probably too alike (parallel planes)");
+    }
+    if (!std::isfinite(result.rms_px) || !cv::checkRange(result.camera_matrix) ||
+        !cv::checkRange(result.distortion)) {
+      throw CalibrationError(side + " camera: Zhang calibration diverged: the board orientations "
+                             "are probably too alike (parallel planes)");
+    }
+    std::vector<double> errors(per_view.begin<double>(), per_view.end<double>());
+    for (std::size_t k = 0; k < indices->size(); ++k) {
+      auto& report = (*reports)[(*indices)[k]];
+      (is_left ? report.rms_left_px : report.rms_right_px) = errors[k];
+    }
+    const double median = Median(errors);
+    const double limit = std::max(options.outlier_factor * median, options.outlier_floor_px);
+    std::vector<int> kept;
+    std::vector<cv::Mat> kept_rotations;
+    for (std::size_t k = 0; k < indices->size(); ++k) {
+      if (errors[k] > limit && round < 3) {
+        auto& report = (*reports)[(*indices)[k]];
+        report.dropped_reason = side + " reprojection RMS " + Format(errors[k]) + " px > " +
+                                Format(limit) + " px (" + Format(options.outlier_factor, 1) +
+                                " x median " + Format(median) + " px)";
+        if (progress) progress("dropped view " + report.name + ": " + report.dropped_reason);
+      } else {
+        kept.push_back((*indices)[k]);
+        kept_rotations.push_back(rvecs[k]);
+      }
+    }
+    result.intrinsics_std.clear();
+    for (int k = 0; k < 9 && k < std_intrinsics.rows; ++k) {
+      result.intrinsics_std.push_back(std_intrinsics.at<double>(k));
+    }
+    if (kept.size() == indices->size()) {
+      result.rotations = kept_rotations;
+      return result;
+    }
+    *indices = kept;
+  }
+}
+
+Eigen::Vector2d Undistorted(const cv::Point2f& pixel, const cv::Mat& k, const cv::Mat& d) {
+  std::vector<cv::Point2f> in{pixel}, out;
+  cv::undistortPoints(in, out, k, d, cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+  return {out[0].x, out[0].y};
+}
+
+double Coverage(const std::vector<std::vector<cv::Point2f>>& views, cv::Size size) {
+  constexpr int kCols = 10, kRows = 8;
+  std::vector<bool> hit(kCols * kRows, false);
+  for (const auto& view : views) {
+    for (const auto& p : view) {
+      const int c = std::clamp(static_cast<int>(p.x / size.width * kCols), 0, kCols - 1);
+      const int r = std::clamp(static_cast<int>(p.y / size.height * kRows), 0, kRows - 1);
+      hit[r * kCols + c] = true;
+    }
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), true)) / hit.size();
+}
+
+}  // namespace
+
+std::vector<cv::Point2f> DetectCheckerboardCorners(const cv::Mat& image,
+                                                   const CalibrationTarget& target,
+                                                   CornerDetector detector) {
+  cv::Mat gray = image;
+  if (image.depth() == CV_16U) {
+    double max_value = 0.0;
+    cv::minMaxLoc(image, nullptr, &max_value);
+    image.convertTo(gray, CV_8U, max_value > 0 ? 255.0 / max_value : 1.0);
+  } else if (image.type() != CV_8UC1) {
+    throw std::invalid_argument("checkerboard detection needs an 8- or 16-bit mono image");
+  }
+  std::vector<cv::Point2f> corners;
+  bool found = false;
+  if (detector == CornerDetector::kSectorBased) {
+    // No CALIB_CB_NORMALIZE_IMAGE: histogram equalisation of a board on a dark NIR background hides
+    // it. CALIB_CB_ACCURACY (4x the time) did not improve the corners on rendered boards.
+    found = cv::findChessboardCornersSB(gray, target.pattern_size(), corners, 0);
+  } else {
+    // Quads are found on a half-size image, where OpenCV's dilation search stays fast (at full size
+    // it took up to 40 s on some renders), then the corners are refined at full resolution.
+    cv::Mat half;
+    cv::resize(gray, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+    for (int flags : {cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK,
+                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
+                          cv::CALIB_CB_FAST_CHECK}) {
+      found = cv::findChessboardCorners(half, target.pattern_size(), corners, flags);
+      if (found) break;
+    }
+    if (!found) {  // the sector-based detector as a fallback, at full size
+      found = cv::findChessboardCornersSB(gray, target.pattern_size(), corners, 0);
+      if (found) {
+        for (auto& p : corners) p = (p - cv::Point2f(0.5f, 0.5f)) * 0.5f;  // back to half-size
+      }
+    }
+    if (found) {
+      // Half-size pixel centres (i, j) sit at full-size (2i + 0.5, 2j + 0.5).
+      for (auto& p : corners) p = p * 2.f + cv::Point2f(0.5f, 0.5f);
+      // Window: a third of the smallest square side in the image, 2..10 px half-width.
+      float side = std::numeric_limits<float>::max();
+      for (int j = 0; j < target.inner_rows; ++j) {
+        for (int i = 0; i + 1 < target.inner_cols; ++i) {
+          const int k = j * target.inner_cols + i;
+          side = std::min(side, static_cast<float>(cv::norm(corners[k + 1] - corners[k])));
+        }
+      }
+      const int half_window = std::clamp(static_cast<int>(side / 3.f), 2, 10);
+      cv::cornerSubPix(gray, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-4));
+    }
+  }
+  const std::size_t expected = static_cast<std::size_t>(target.inner_cols) * target.inner_rows;
+  if (!found || corners.size() != expected) return {};
+  // Canonical order: the first corner is the upper-left end of the board's diagonal, so that the
+  // two views of a stereo pair usually agree (CalibrateStereo re-checks).
+  const cv::Point2f diagonal = corners.back() - corners.front();
+  if (diagonal.x + diagonal.y < 0.f) std::reverse(corners.begin(), corners.end());
+  return corners;
+}
+
+std::vector<StereoBoardView> DetectStereoBoardViews(const SequenceReader& sequence,
+                                                    const CalibrationTarget& target,
+                                                    CornerDetector detector,
+                                                    const CalibrationProgress& progress) {
+  std::vector<StereoBoardView> views;
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    const StereoFrame frame = sequence.Read(i);
+    StereoBoardView view;
+    view.name = sequence.frame_names()[i];
+    view.left = DetectCheckerboardCorners(frame.left, target, detector);
+    view.right = DetectCheckerboardCorners(frame.right, target, detector);
+    if (progress) {
+      progress("frame " + std::to_string(i + 1) + "/" + std::to_string(sequence.size()) + " " +
+               view.name + ": board " + (view.left.empty() ? "not found" : "found") + " left, " +
+               (view.right.empty() ? "not found" : "found") + " right");
+    }
+    views.push_back(std::move(view));
+  }
+  return views;
+}
+
+StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& views,
+                                        const CalibrationTarget& target, cv::Size image_size,
+                                        const StereoCalibrationOptions& options,
+                                        const CalibrationProgress& progress) {
+  StereoCalibrationResult result;
+  result.views_given = static_cast<int>(views.size());
+  const std::size_t corner_count = static_cast<std::size_t>(target.inner_cols) * target.inner_rows;
+  std::vector<std::vector<cv::Point2f>> left(views.size()), right(views.size());
+  std::vector<int> left_indices, right_indices;
+  int both = 0;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    CalibrationViewReport report;
+    report.name = views[i].name;
+    report.found_left = views[i].left.size() == corner_count;
+    report.found_right = views[i].right.size() == corner_count;
+    if (report.found_left) {
+      left[i] = views[i].left;
+      left_indices.push_back(static_cast<int>(i));
+    }
+    if (report.found_right) {
+      right[i] = views[i].right;
+      right_indices.push_back(static_cast<int>(i));
+    }
+    if (!report.found_left || !report.found_right) {
+      report.dropped_reason = std::string("board not found in the ") +
+                              (!report.found_left && !report.found_right
+                                   ? "left and right images"
+                                   : (!report.found_left ? "left image" : "right image"));
+    } else {
+      ++both;
+    }
+    result.views.push_back(report);
+  }
+  if (both < options.min_views) {
+    throw CalibrationError("only " + std::to_string(both) + " of " +
+                           std::to_string(views.size()) +
+                           " views show the whole board in both images; at least " +
+                           std::to_string(options.min_views) + " needed");
+  }
+
+  // Identical placements add no constraint: count the distinct ones (mean corner shift > 2 px).
+  std::vector<int> distinct;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    if (left[i].empty() || right[i].empty()) continue;
+    bool is_new = true;
+    for (int j : distinct) {
+      double shift = 0.0;
+      for (std::size_t c = 0; c < corner_count; ++c) shift += cv::norm(left[i][c] - left[j][c]);
+      if (shift / corner_count < 2.0) {
+        is_new = false;
+        break;
+      }
+    }
+    if (is_new) distinct.push_back(static_cast<int>(i));
+  }
+  if (static_cast<int>(distinct.size()) < options.min_views) {
+    throw CalibrationError("views too alike: " + std::to_string(both) +
+                           " views show the board in both images but only " +
+                           std::to_string(distinct.size()) +
+                           " distinct placements (corners moving more than 2 px); at least " +
+                           std::to_string(options.min_views) + " needed");
+  }
+
+  // 1. Each camera alone (the paper's mono step).
+  const MonoResult mono_left = CalibrateMono("left", left, &left_indices, target, image_size,
+                                             options, &result.views, true, progress);
+  const MonoResult mono_right = CalibrateMono("right", right, &right_indices, target, image_size,
+                                              options, &result.views, false, progress);
+  result.rms_left_px = mono_left.rms_px;
+  result.rms_right_px = mono_right.rms_px;
+  result.left_intrinsics_std = mono_left.intrinsics_std;
+  result.right_intrinsics_std = mono_right.intrinsics_std;
+
+  // Views usable for the pair: in both kept sets. Board normals from the left mono poses.
+  std::vector<int> stereo;
+  std::vector<Eigen::Vector3d> normals;
+  for (std::size_t k = 0; k < left_indices.size(); ++k) {
+    const int i = left_indices[k];
+    if (std::find(right_indices.begin(), right_indices.end(), i) == right_indices.end()) continue;
+    stereo.push_back(i);
+    cv::Mat rotation;
+    cv::Rodrigues(mono_left.rotations[k], rotation);
+    normals.emplace_back(rotation.at<double>(0, 2), rotation.at<double>(1, 2),
+                         rotation.at<double>(2, 2));
+  }
+  if (static_cast<int>(stereo.size()) < options.min_views) {
+    throw CalibrationError(std::to_string(stereo.size()) +
+                           " views usable in both cameras after dropping outliers; at least " +
+                           std::to_string(options.min_views) + " needed");
+  }
+  double spread = 0.0;
+  for (std::size_t a = 0; a < normals.size(); ++a) {
+    for (std::size_t b = a + 1; b < normals.size(); ++b) {
+      spread = std::max(spread, std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)));
+    }
+  }
+  result.tilt_spread_deg = spread * 180.0 / M_PI;
+  if (result.tilt_spread_deg < options.min_tilt_spread_deg) {
+    throw CalibrationError("board orientations too alike: the largest angle between two board "
+                           "normals is " + Format(result.tilt_spread_deg, 1) + " deg, at least " +
+                           Format(options.min_tilt_spread_deg, 1) +
+                           " needed (tilt the board differently between views)");
+  }
+
+  // Align the right view's corner order with the left's (the board may be read from either end).
+  for (int i : stereo) {
+    const cv::Point2f dl = left[i].back() - left[i].front();
+    const cv::Point2f dr = right[i].back() - right[i].front();
+    if (dl.dot(dr) < 0.f) std::reverse(right[i].begin(), right[i].end());
+  }
+
+  // 2. The pair, seeded by the mono results: extrinsics with intrinsics fixed, then all together.
+  cv::Mat k1 = mono_left.camera_matrix.clone(), d1 = mono_left.distortion.clone();
+  cv::Mat k2 = mono_right.camera_matrix.clone(), d2 = mono_right.distortion.clone();
+  cv::Mat r, t, e, f, per_view;
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                  options.max_iterations, 1e-9);
+  const std::vector<cv::Point3f> object = target.ObjectPoints();
+  for (int round = 0;; ++round) {
+    if (static_cast<int>(stereo.size()) < options.min_views) {
+      throw CalibrationError(std::to_string(stereo.size()) +
+                             " views left after dropping stereo outliers; at least " +
+                             std::to_string(options.min_views) + " needed");
+    }
+    std::vector<std::vector<cv::Point3f>> object_points(stereo.size(), object);
+    std::vector<std::vector<cv::Point2f>> left_points, right_points;
+    for (int i : stereo) {
+      left_points.push_back(left[i]);
+      right_points.push_back(right[i]);
+    }
+    if (progress) progress("stereo: calibrating the pair from " + std::to_string(stereo.size()) +
+                           " views");
+    k1 = mono_left.camera_matrix.clone();
+    d1 = mono_left.distortion.clone();
+    k2 = mono_right.camera_matrix.clone();
+    d2 = mono_right.distortion.clone();
+    cv::stereoCalibrate(object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t,
+                        e, f, per_view, cv::CALIB_FIX_INTRINSIC, criteria);
+    result.rms_stereo_px = cv::stereoCalibrate(
+        object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t, e, f, per_view,
+        cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_USE_EXTRINSIC_GUESS, criteria);
+    std::vector<double> errors;
+    for (int k = 0; k < per_view.rows; ++k) {
+      const double el = per_view.at<double>(k, 0), er = per_view.at<double>(k, 1);
+      errors.push_back(std::sqrt(0.5 * (el * el + er * er)));
+      result.views[stereo[k]].rms_stereo_px = errors.back();
+    }
+    const double median = Median(errors);
+    const double limit = std::max(options.outlier_factor * median, options.outlier_floor_px);
+    std::vector<int> kept;
+    for (std::size_t k = 0; k < stereo.size(); ++k) {
+      if (errors[k] > limit && round < 3) {
+        auto& report = result.views[stereo[k]];
+        report.dropped_reason = "stereo reprojection RMS " + Format(errors[k]) + " px > " +
+                                Format(limit) + " px";
+        if (progress) progress("dropped view " + report.name + ": " + report.dropped_reason);
+      } else {
+        kept.push_back(stereo[k]);
+      }
+    }
+    if (kept.size() == stereo.size()) break;
+    stereo = kept;
+  }
+  for (int i : stereo) result.views[i].used = true;
+  result.views_used = static_cast<int>(stereo.size());
+
+  // Epipolar error of the used corners, in pixels of the camera whose line it is.
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+  cv::cv2eigen(r, rotation);
+  cv::cv2eigen(t, translation);
+  Eigen::Matrix3d skew;
+  skew << 0, -translation.z(), translation.y(), translation.z(), 0, -translation.x(),
+      -translation.y(), translation.x(), 0;
+  const Eigen::Matrix3d essential = skew * rotation;
+  const double focal_left = 0.5 * (k1.at<double>(0, 0) + k1.at<double>(1, 1));
+  const double focal_right = 0.5 * (k2.at<double>(0, 0) + k2.at<double>(1, 1));
+  double sum_squares = 0.0;
+  int count = 0;
+  std::vector<std::vector<cv::Point2f>> used_left, used_right;
+  for (int i : stereo) {
+    used_left.push_back(left[i]);
+    used_right.push_back(right[i]);
+    for (std::size_t c = 0; c < corner_count; ++c) {
+      const Eigen::Vector3d xl = Undistorted(left[i][c], k1, d1).homogeneous();
+      const Eigen::Vector3d xr = Undistorted(right[i][c], k2, d2).homogeneous();
+      const Eigen::Vector3d line_right = essential * xl;
+      const Eigen::Vector3d line_left = essential.transpose() * xr;
+      const double algebraic = xr.dot(line_right);
+      const double dr = std::abs(algebraic) / line_right.head<2>().norm() * focal_right;
+      const double dl = std::abs(algebraic) / line_left.head<2>().norm() * focal_left;
+      sum_squares += dr * dr + dl * dl;
+      count += 2;
+      result.epipolar_max_px = std::max({result.epipolar_max_px, dr, dl});
+    }
+  }
+  result.epipolar_rms_px = std::sqrt(sum_squares / std::max(count, 1));
+  result.coverage_left = Coverage(used_left, image_size);
+  result.coverage_right = Coverage(used_right, image_size);
+
+  // The rig file's form.
+  Eigen::Matrix3d camera_left, camera_right;
+  cv::cv2eigen(k1, camera_left);
+  cv::cv2eigen(k2, camera_right);
+  const std::vector<double> dist_left(d1.begin<double>(), d1.end<double>());
+  const std::vector<double> dist_right(d2.begin<double>(), d2.end<double>());
+  result.rig.left = CameraModel(camera_left, dist_left, image_size.width, image_size.height);
+  result.rig.right = CameraModel(camera_right, dist_right, image_size.width, image_size.height);
+  result.rig.right_from_left.linear() = NearestRotation(rotation);
+  result.rig.right_from_left.translation() = translation;
+  result.rig.rms_reprojection_px = result.rms_stereo_px;
+  result.rig.calibrated_at = TodayIso();
+  return result;
+}
+
+}  // namespace nir

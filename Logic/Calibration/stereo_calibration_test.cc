@@ -1,0 +1,218 @@
+// Stereo calibration from rendered checkerboards with the true rig known (the paper's rig, whose right
+// lens has k3 = -10.3): the calibrated rig must reproduce the truth within bounds derived from the
+// estimates' own standard deviations, and bad input must be refused with its reason.
+#include "Calibration/stereo_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "Calibration/calibration_target.h"
+#include "Sequence/sequence_folder.h"
+#include "Simulation/checkerboard_sequence.h"
+
+namespace nir {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kViews = 14;
+
+BoardSequenceOptions TestBoardOptions() {
+  BoardSequenceOptions options;
+  options.board = Checkerboard{9, 6, 50.0, 50.0};
+  options.views = kViews;
+  options.seed = 42;
+  return options;
+}
+
+// Renders and writes the sequence once, detects, calibrates; shared by the tests below.
+class StereoCalibrationFromRendered : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    truth_ = new StereoRig(PaperRig());
+    const fs::path folder = fs::path(NIR_TEST_TMP_DIR) / "stereo_calibration" / "boards";
+    fs::remove_all(folder);
+    WriteBoardSequence(*truth_, TestBoardOptions(), folder.string());
+    const SequenceReader sequence(folder.string());
+    target_ = new CalibrationTarget(ParseCalibrationTarget("checkerboard:9x6:50"));
+    views_ = new std::vector<StereoBoardView>(
+        DetectStereoBoardViews(sequence, *target_, CornerDetector::kClassic));
+    result_ = new StereoCalibrationResult(
+        CalibrateStereo(*views_, *target_, cv::Size(truth_->left.width(), truth_->left.height())));
+  }
+  static void TearDownTestSuite() {
+    delete truth_;
+    delete target_;
+    delete views_;
+    delete result_;
+  }
+  static StereoRig* truth_;
+  static CalibrationTarget* target_;
+  static std::vector<StereoBoardView>* views_;
+  static StereoCalibrationResult* result_;
+};
+
+StereoRig* StereoCalibrationFromRendered::truth_ = nullptr;
+CalibrationTarget* StereoCalibrationFromRendered::target_ = nullptr;
+std::vector<StereoBoardView>* StereoCalibrationFromRendered::views_ = nullptr;
+StereoCalibrationResult* StereoCalibrationFromRendered::result_ = nullptr;
+
+void ExpectIntrinsicsNearTruth(const CameraModel& estimate, const CameraModel& truth,
+                               const std::vector<double>& sigma, const std::string& side) {
+  ASSERT_GE(sigma.size(), 9u);
+  // 6 standard deviations of the mono estimate (which the stereo refinement only tightens), plus the
+  // skew of the truth (0.37 px) that OpenCV's model does not have, as an absolute floor on cx.
+  const double k = 6.0;
+  EXPECT_NEAR(estimate.fx(), truth.fx(), k * sigma[0]) << side;
+  EXPECT_NEAR(estimate.fy(), truth.fy(), k * sigma[1]) << side;
+  EXPECT_NEAR(estimate.camera_matrix()(0, 2), truth.camera_matrix()(0, 2), k * sigma[2] + 0.4)
+      << side;
+  EXPECT_NEAR(estimate.camera_matrix()(1, 2), truth.camera_matrix()(1, 2), k * sigma[3]) << side;
+  const auto& d = estimate.distortion();
+  const auto& t = truth.distortion();
+  const int order[] = {0, 1, 2, 3, 4};  // k1 k2 p1 p2 k3
+  for (int i : order) EXPECT_NEAR(d[i], t[i], k * sigma[4 + i]) << side << " coefficient " << i;
+  // Sanity of the bound itself: 6 sigma of the focal length below 0.5 %.
+  EXPECT_LT(k * sigma[0] / truth.fx(), 0.005) << side;
+  for (int i = 0; i < 9; ++i) {
+    const double e = i < 4 ? (i == 0 ? estimate.fx() - truth.fx()
+                               : i == 1 ? estimate.fy() - truth.fy()
+                               : estimate.camera_matrix()(i - 2, 2) - truth.camera_matrix()(i - 2, 2))
+                         : d[i - 4] - t[i - 4];
+    ::testing::Test::RecordProperty(side + "_" + std::to_string(i) + "_error_over_sigma",
+                                    std::to_string(e / sigma[i]));
+  }
+}
+
+TEST_F(StereoCalibrationFromRendered, EveryViewFoundAndUsed) {
+  ASSERT_EQ(views_->size(), static_cast<std::size_t>(kViews));
+  for (const auto& view : *views_) {
+    EXPECT_EQ(view.left.size(), 54u) << view.name;
+    EXPECT_EQ(view.right.size(), 54u) << view.name;
+  }
+  EXPECT_EQ(result_->views_given, kViews);
+  EXPECT_EQ(result_->views_used, kViews);
+}
+
+TEST_F(StereoCalibrationFromRendered, IntrinsicsReproduceTruth) {
+  ExpectIntrinsicsNearTruth(result_->rig.left, truth_->left, result_->left_intrinsics_std, "left");
+  ExpectIntrinsicsNearTruth(result_->rig.right, truth_->right, result_->right_intrinsics_std,
+                            "right");
+}
+
+TEST_F(StereoCalibrationFromRendered, ExtrinsicsReproduceTruth) {
+  const Eigen::Isometry3d& estimate = result_->rig.right_from_left;
+  const Eigen::Isometry3d& truth = truth_->right_from_left;
+  const double translation_error = (estimate.translation() - truth.translation()).norm();
+  const double rotation_error_deg =
+      Eigen::AngleAxisd(estimate.linear() * truth.linear().transpose()).angle() * 180.0 / M_PI;
+  EXPECT_LT(translation_error, 0.5);
+  EXPECT_LT(rotation_error_deg, 0.05);
+  RecordProperty("translation_error_mm", std::to_string(translation_error));
+  RecordProperty("rotation_error_deg", std::to_string(rotation_error_deg));
+}
+
+TEST_F(StereoCalibrationFromRendered, ResidualsAtCornerNoiseLevel) {
+  // Corner localisation in these renders is a few hundredths of a pixel; a model error (wrong
+  // distortion, wrong corner order) shows up as tenths.
+  EXPECT_LT(result_->rms_left_px, 0.1);
+  EXPECT_LT(result_->rms_right_px, 0.1);
+  EXPECT_LT(result_->rms_stereo_px, 0.1);
+  EXPECT_LT(result_->epipolar_rms_px, 0.1);
+  EXPECT_GT(result_->tilt_spread_deg, 15.0);
+  EXPECT_TRUE(result_->rig.rms_reprojection_px.has_value());
+}
+
+TEST_F(StereoCalibrationFromRendered, DropsAndNamesOutlierView) {
+  // Corrupt one view's right corners: it must be dropped, by name.
+  std::vector<StereoBoardView> views = *views_;
+  // Shift alternate corners of one view by +-1 px: no board pose explains that.
+  for (std::size_t k = 0; k < views[3].right.size(); ++k) {
+    views[3].right[k].x += (k % 2 == 0) ? 1.f : -1.f;
+  }
+  const StereoCalibrationResult result = CalibrateStereo(views, *target_, cv::Size(1280, 1024));
+  EXPECT_FALSE(result.views[3].used);
+  EXPECT_NE(result.views[3].dropped_reason.find("reprojection RMS"), std::string::npos)
+      << result.views[3].dropped_reason;
+  EXPECT_EQ(result.views_used, kViews - 1);
+  EXPECT_LT(result.rms_stereo_px, 0.1);
+}
+
+TEST_F(StereoCalibrationFromRendered, RefusesTooFewViews) {
+  const std::vector<StereoBoardView> few(views_->begin(), views_->begin() + 5);
+  try {
+    CalibrateStereo(few, *target_, cv::Size(1280, 1024));
+    FAIL() << "calibrated from 5 views";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 6"), std::string::npos) << e.what();
+  }
+  // Boards missing in one image do not count.
+  std::vector<StereoBoardView> one_sided = *views_;
+  for (int i = 0; i < 9; ++i) one_sided[i].right.clear();
+  EXPECT_THROW(CalibrateStereo(one_sided, *target_, cv::Size(1280, 1024)), CalibrationError);
+}
+
+TEST_F(StereoCalibrationFromRendered, RefusesRepeatedPlacement) {
+  std::vector<StereoBoardView> repeated(8, (*views_)[0]);
+  for (std::size_t i = 0; i < repeated.size(); ++i) repeated[i].name = std::to_string(i);
+  try {
+    CalibrateStereo(repeated, *target_, cv::Size(1280, 1024));
+    FAIL() << "calibrated from one placement repeated";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("alike"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StereoCalibration, RefusesParallelBoards) {
+  // Zhang's degenerate case: every board parallel to the image plane (moved, never tilted). Corners
+  // projected exactly through the true rig (no rendering needed for this refusal).
+  const StereoRig rig = PaperRig();
+  BoardSequenceOptions options = TestBoardOptions();
+  options.views = 8;
+  options.min_tilt_deg = 0.0;
+  options.max_tilt_deg = 0.0;
+  options.max_roll_deg = 0.0;
+  options.min_depth_mm = 1600.0;  // nearer, the untilted board does not fit in both images
+  const auto poses = SampleBoardPoses(rig, options);
+  std::vector<StereoBoardView> views;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    StereoBoardView view;
+    view.name = std::to_string(i);
+    for (const auto& p : ProjectBoardCorners(rig.left, options.board, poses[i]))
+      view.left.emplace_back(p->x(), p->y());
+    for (const auto& p : ProjectBoardCorners(rig.right, options.board, rig.right_from_left * poses[i]))
+      view.right.emplace_back(p->x(), p->y());
+    views.push_back(view);
+  }
+  try {
+    CalibrateStereo(views, ParseCalibrationTarget("checkerboard:9x6:50"), cv::Size(1280, 1024));
+    FAIL() << "calibrated from parallel boards";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("alike"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CalibrationTarget, ParsesAndRefusesMalformed) {
+  const CalibrationTarget target = ParseCalibrationTarget("checkerboard:9x6:40");
+  EXPECT_EQ(target.inner_cols, 9);
+  EXPECT_EQ(target.inner_rows, 6);
+  EXPECT_DOUBLE_EQ(target.square_mm, 40.0);
+  EXPECT_EQ(target.ObjectPoints().size(), 54u);
+  EXPECT_FLOAT_EQ(target.ObjectPoints()[10].x, 40.f);  // row 1, column 1
+  EXPECT_FLOAT_EQ(target.ObjectPoints()[10].y, 40.f);
+  EXPECT_DOUBLE_EQ(ParseCalibrationTarget("checkerboard:7x5:22.5").square_mm, 22.5);
+  for (const char* bad : {"checkerboard:9x6", "checkerboard:9x6:", "checkerboard:9*6:40",
+                          "chessboard:9x6:40", "checkerboard:2x6:40", "checkerboard:9x6:0",
+                          "checkerboard:9x6:-4", "checkerboard:9x6:40mm", ""}) {
+    EXPECT_THROW(ParseCalibrationTarget(bad), std::invalid_argument) << bad;
+  }
+  try {
+    ParseCalibrationTarget("checkerboard:9x6");
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("COLSxROWS"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace nir
