@@ -87,7 +87,7 @@ std::optional<StereoFrame> AravisStereoSource::Next() {
   int left_images = 0, right_images = 0;
   while (true) {
     if (auto pair = pairer_->PopPair()) {
-      if (!first_time_s_) first_time_s_ = pair->first.time_s;
+      if (!first_time_s_) first_time_s_ = std::min(pair->first.time_s, pair->second.time_s);
       StereoFrame frame;
       frame.index = next_index_++;
       char name[32];

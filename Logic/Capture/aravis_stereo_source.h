@@ -35,7 +35,8 @@ class AravisStereoSource : public FrameSource {
                      const AravisStereoOptions& options = {});
   ~AravisStereoSource() override;
 
-  // Next pair; names are 6-digit indices, timestamps are host seconds since the first pair.
+  // Next pair; names are 6-digit indices, timestamps are host seconds since the first pair's
+  // earlier image (so never negative).
   std::optional<StereoFrame> Next() override;
   std::string Describe() const override;
 

@@ -1,0 +1,172 @@
+// nirtrack record: records a stereo sequence folder from two Aravis cameras (docs/interfaces.md).
+// Frames are written one by one as they arrive, so an interruption or a lost camera loses nothing
+// already recorded.
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "Geometry/stereo_rig.h"
+#include "Sequence/sequence_folder.h"
+#include "command_registry.h"
+#ifdef NIR_HAVE_ARAVIS
+#include "Capture/aravis_stereo_source.h"
+#endif
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+void OnInterrupt(int) { g_interrupted.store(true); }
+
+struct RecordArguments {
+  std::vector<std::string> cameras;
+  std::string out;
+  std::int64_t frames = 0;  // 0: until interrupted
+  double duration_s = 0.0;
+  std::string rig;
+  std::string pixel_format;
+  std::string trigger = "free-run";
+  std::string trigger_source = "Line0";
+  double frame_rate_hz = 0.0;
+  double exposure_us = 0.0;
+  double gain = -1.0;
+  double timeout_s = 2.0;
+  double tolerance_ms = 0.0;
+  bool json = false;
+};
+
+int RunRecord(const RecordArguments& args) {
+#ifdef NIR_HAVE_ARAVIS
+  namespace fs = std::filesystem;
+  if (args.cameras.size() != 2)
+    throw std::runtime_error("--cameras takes two ids, LEFT,RIGHT (got " +
+                             std::to_string(args.cameras.size()) + ")");
+  for (const char* side : {"left", "right"}) {
+    const fs::path dir = fs::path(args.out) / side;
+    std::error_code error;
+    if (fs::is_directory(dir, error) && !fs::is_empty(dir, error))
+      throw std::runtime_error(dir.string() + " already holds images: choose a new --out folder");
+  }
+  std::optional<nir::StereoRig> rig;
+  if (!args.rig.empty()) rig = nir::LoadRig(args.rig);
+
+  nir::AravisStereoOptions options;
+  options.camera.pixel_format = args.pixel_format;
+  options.camera.trigger = nir::TriggerModeFromString(args.trigger);
+  options.camera.hardware_trigger_source = args.trigger_source;
+  if (args.frame_rate_hz > 0) options.camera.frame_rate_hz = args.frame_rate_hz;
+  if (args.exposure_us > 0) options.camera.exposure_us = args.exposure_us;
+  if (args.gain >= 0) options.camera.gain = args.gain;
+  options.frame_timeout_s = args.timeout_s;
+  options.pairing_tolerance_s = args.tolerance_ms * 1e-3;
+  nir::AravisStereoSource source(args.cameras[0], args.cameras[1], options);
+
+  nir::SequenceWriter writer(args.out);
+  if (rig) {
+    if (!rig->camera_serials.empty() &&
+        (rig->camera_serials.size() != 2 || rig->camera_serials[0] != source.left().info().serial ||
+         rig->camera_serials[1] != source.right().info().serial))
+      std::cerr << "nirtrack record: warning: " << args.rig << " was calibrated for cameras "
+                << fmt::format("{}", fmt::join(rig->camera_serials, ",")) << ", recording "
+                << source.left().info().serial << "," << source.right().info().serial << "\n";
+    writer.WriteRig(*rig);
+  }
+  if (!args.json) std::cerr << "recording " << source.Describe() << " into " << args.out << "\n";
+
+  g_interrupted.store(false);
+  auto previous_int = std::signal(SIGINT, OnInterrupt);
+  auto previous_term = std::signal(SIGTERM, OnInterrupt);
+  const auto start = std::chrono::steady_clock::now();
+  std::int64_t written = 0;
+  std::string stopped = "interrupted";
+  std::string failure;
+  while (true) {
+    if (g_interrupted.load()) break;
+    if (args.frames > 0 && written >= args.frames) {
+      stopped = "frames";
+      break;
+    }
+    if (args.duration_s > 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >=
+            args.duration_s) {
+      stopped = "duration";
+      break;
+    }
+    try {
+      auto frame = source.Next();
+      if (!frame) {
+        stopped = "source-ended";
+        break;
+      }
+      writer.Write(*frame);
+      ++written;
+    } catch (const nir::SourceError& e) {
+      stopped = "camera-lost";
+      failure = e.what();
+      break;
+    }
+  }
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
+
+  if (args.json) {
+    std::cout << nlohmann::json{{"out", args.out},
+                                {"frames", written},
+                                {"stopped", stopped},
+                                {"dropped_left", source.pairer().dropped_left()},
+                                {"dropped_right", source.pairer().dropped_right()},
+                                {"error", failure}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cerr << fmt::format("recorded {} frames into {} ({})\n", written, args.out, stopped);
+  }
+  if (!failure.empty())
+    throw std::runtime_error(fmt::format("{} ({} frames kept in {})", failure, written, args.out));
+  return 0;
+#else
+  throw std::runtime_error("this nirtrack was built without Aravis (NIR_WITH_ARAVIS, aravis-0.8)");
+#endif
+}
+
+}  // namespace
+
+NIR_REGISTER_COMMAND(record, [](CLI::App& app) -> std::function<int()> {
+  auto args = std::make_shared<RecordArguments>();
+  app.description(
+      "Record a stereo sequence folder (left/, right/, timestamps.csv) from two Aravis cameras, "
+      "until --frames, --duration or Ctrl-C");
+  app.add_option("--cameras", args->cameras,
+                 "LEFT,RIGHT: Aravis device ids, serial numbers or addresses (see nirtrack cameras)")
+      ->required()
+      ->delimiter(',');
+  app.add_option("--out", args->out, "Sequence folder to create")->required();
+  app.add_option("--frames", args->frames, "Stop after this many stereo frames (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", args->duration_s, "Stop after this many seconds (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--rig", args->rig, "Rig file to copy into the sequence as rig.yml");
+  app.add_option("--pixel-format", args->pixel_format,
+                 "GenICam PixelFormat, e.g. Mono8, Mono12, Mono16 (default: the camera's)");
+  app.add_option("--trigger", args->trigger, "free-run | software | hardware")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"free-run", "software", "hardware"}));
+  app.add_option("--trigger-source", args->trigger_source, "Hardware trigger line")
+      ->capture_default_str();
+  app.add_option("--frame-rate", args->frame_rate_hz, "Free-run frame rate, Hz");
+  app.add_option("--exposure", args->exposure_us, "Exposure time, microseconds");
+  app.add_option("--gain", args->gain, "Gain (camera units)");
+  app.add_option("--timeout", args->timeout_s,
+                 "Seconds without a stereo pair before the recording stops with an error")
+      ->capture_default_str();
+  app.add_option("--tolerance-ms", args->tolerance_ms,
+                 "Largest left/right timestamp difference of a pair (default: half a frame period)");
+  app.add_flag("--json", args->json, "Print one JSON summary object");
+  return [args] { return RunRecord(*args); };
+});
