@@ -1,0 +1,130 @@
+// nirtrack track --rig F --tools F_OR_DIR... --input SEQ [--out results.jsonl] (docs/interfaces.md):
+// tracks a recorded sequence folder frame by frame (detection, recognition, pose: Tracking's
+// FrameProcessor) into the tracking JSON Lines, every configured tool on every line. Without --rig or
+// --tools the sequence's own rig.yml and tools/ are used (simulated sequences carry them).
+#include <fmt/format.h>
+
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Sequence/sequence_folder.h"
+#include "Sequence/tracking_jsonl.h"
+#include "Tracking/frame_processor.h"
+#include "command_registry.h"
+
+namespace {
+
+struct TrackArguments {
+  std::string input;
+  std::string rig;
+  std::vector<std::string> tools;
+  std::string out;
+  std::string detector = "default";
+  std::string recognizer = "default";
+  std::string pose_method = "rigid";
+  std::string reference;
+  bool json = false;
+};
+
+int RunTrack(const TrackArguments& args) {
+  const nir::SequenceReader reader(args.input);
+  nir::StereoRig rig;
+  if (!args.rig.empty()) {
+    rig = nir::LoadRig(args.rig);
+  } else if (reader.has_rig()) {
+    rig = reader.LoadRig();
+  } else {
+    throw std::invalid_argument(fmt::format("{} has no rig.yml: give the rig with --rig F", args.input));
+  }
+  std::vector<nir::ToolDefinition> tools;
+  if (!args.tools.empty()) {
+    tools = nir::LoadToolDefinitions(args.tools);
+  } else if (reader.has_tools()) {
+    tools = reader.LoadTools();
+  } else {
+    throw std::invalid_argument(fmt::format("{} has no tools/: give tool definitions with --tools", args.input));
+  }
+  if (tools.empty()) throw std::invalid_argument("no tool definitions found in --tools");
+
+  nir::FrameProcessorOptions options;
+  options.detector = args.detector;
+  options.recognizer = args.recognizer;
+  options.pose.method = nir::PoseMethodFromString(args.pose_method);
+  if (!args.reference.empty()) options.pose.reference_tool = args.reference;
+  nir::FrameProcessor processor(rig, tools, options);
+
+  std::ofstream file;
+  if (!args.out.empty()) {
+    file.open(args.out);
+    if (!file) throw std::runtime_error(fmt::format("cannot write {}", args.out));
+  }
+  std::ostream& lines = args.out.empty() ? std::cout : file;
+  std::vector<std::size_t> visible(tools.size(), 0);
+  double detect_ms = 0.0, recognize_ms = 0.0, pose_ms = 0.0, total_ms = 0.0;
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const nir::StereoFrame frame = reader.Read(i);
+    nir::ProcessedFrame processed;
+    try {
+      processed = processor.Process(frame);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("frame {}: {}", frame.name, e.what()));
+    }
+    for (std::size_t t = 0; t < tools.size(); ++t) visible[t] += processed.tracked.tools[t].visible;
+    detect_ms += processed.timings.detect_left_ms + processed.timings.detect_right_ms;
+    recognize_ms += processed.timings.recognize_ms;
+    pose_ms += processed.timings.pose_ms;
+    total_ms += processed.timings.total_ms;
+    lines << nir::TrackedFrameToJsonLine(processed.tracked) << "\n";
+  }
+  lines.flush();
+  if (!lines) throw std::runtime_error(fmt::format("error writing {}", args.out.empty() ? "standard output" : args.out));
+
+  const double n = reader.size() ? static_cast<double>(reader.size()) : 1.0;
+  nlohmann::json summary = {{"frames", reader.size()},
+                            {"detector", args.detector},
+                            {"recognizer", args.recognizer},
+                            {"pose_method", args.pose_method},
+                            {"mean_ms", {{"detect_both_views", detect_ms / n},
+                                         {"recognize", recognize_ms / n},
+                                         {"pose", pose_ms / n},
+                                         {"stereo_frame", total_ms / n}}}};
+  if (!args.out.empty()) summary["out"] = args.out;
+  for (std::size_t t = 0; t < tools.size(); ++t) summary["visible_frames"][tools[t].name] = visible[t];
+  // The JSON Lines own standard output when there is no --out: the summary then goes to stderr.
+  std::ostream& report = args.out.empty() ? std::cerr : std::cout;
+  if (args.json) {
+    report << summary.dump() << "\n";
+  } else if (!args.out.empty()) {
+    std::string per_tool;
+    for (std::size_t t = 0; t < tools.size(); ++t)
+      per_tool += fmt::format("{}{} {}/{}", t ? ", " : "", tools[t].name, visible[t], reader.size());
+    report << fmt::format("{} frames tracked ({} detector, {} recognizer, {:.2f} ms per stereo frame); visible: {} -> {}\n",
+                          reader.size(), args.detector, args.recognizer, total_ms / n, per_tool, args.out);
+  }
+  return 0;
+}
+
+}  // namespace
+
+NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
+  auto args = std::make_shared<TrackArguments>();
+  app.description("Track a recorded sequence folder into tracking JSON Lines (every tool on every line)");
+  app.add_option("--input", args->input, "Sequence folder (left/, right/)")->required();
+  app.add_option("--rig", args->rig, "Stereo rig file (default: SEQ/rig.yml)");
+  app.add_option("--tools", args->tools, "Tool definition files or folders of *.json (default: SEQ/tools/)");
+  app.add_option("--out", args->out, "Write the JSON Lines here (default: standard output)");
+  app.add_option("--detector", args->detector, "Marker detector: default or paper")
+      ->check(CLI::IsMember({"default", "paper"}));
+  app.add_option("--recognizer", args->recognizer, "Recognizer: default or paper")
+      ->check(CLI::IsMember({"default", "paper"}));
+  app.add_option("--pose-method", args->pose_method,
+                 "rigid (least-squares fit of all markers) or paper (eq. 18-21)")
+      ->check(CLI::IsMember({"rigid", "paper"}));
+  app.add_option("--reference", args->reference, "Report poses relative to this configured tool");
+  app.add_flag("--json", args->json, "Print the summary as one JSON object (stderr without --out)");
+  return [args] { return RunTrack(*args); };
+});
