@@ -128,7 +128,20 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
                            const BlobDetectorOptions& options) {
   ViewDetections result;
   const int w = image.cols, h = image.rows;
-  const double full_scale = MaxGreyLevel(image);
+  const int step = std::max(1, options.seed_row_step);
+  // Full scale: 255 for 8 bits; for 16-bit containers the smallest 2^b - 1 above the brightest scanned
+  // pixel, so 10- and 12-bit sensors get their own contrast floor and saturation level.
+  double full_scale = MaxGreyLevel(image);
+  if (image.depth() == CV_16U) {
+    T brightest = 0;
+    for (int y = step / 2; y < h; y += step) {
+      const T* row = image.ptr<T>(y);
+      for (int x = 0; x < w; ++x) brightest = std::max(brightest, row[x]);
+    }
+    double bits_full = 255.0;
+    while (bits_full < brightest && bits_full < 65535.0) bits_full = 2.0 * bits_full + 1.0;
+    full_scale = bits_full;
+  }
   const BackgroundEstimate background = EstimateBackground(image);
   const double contrast =
       std::max(options.threshold_sigmas * background.noise, options.min_contrast_fraction * full_scale);
@@ -158,7 +171,6 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
     result.rejected.push_back(r);
   };
 
-  const int step = std::max(1, options.seed_row_step);
   for (int y = step / 2; y < h; y += step) {
     const T* row = image.ptr<T>(y);
     for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
@@ -280,7 +292,9 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
               : 1.0;
       const Eigen::Vector2d shape_centre = shape.mean;
 
-      if (diameter < size.min_diameter_px) {
+      // Specks far below the smallest marker have no meaningful shape; anything larger is judged by
+      // shape first, so that a thin glint is reported as not round rather than as too small.
+      if (diameter < 0.7 * size.min_diameter_px) {
         reject(box, shape_centre, RejectReason::kTooSmall);
         continue;
       }
@@ -308,6 +322,10 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
         const bool waisted = central_min < options.merged_waist_ratio * outer_max;
         const bool marker_wide = minor_diameter >= size.min_diameter_px && minor_diameter <= size.max_diameter_px;
         reject(box, shape_centre, waisted && marker_wide ? RejectReason::kMerged : RejectReason::kNotRound);
+        continue;
+      }
+      if (diameter < size.min_diameter_px) {
+        reject(box, shape_centre, RejectReason::kTooSmall);
         continue;
       }
       if (diameter > size.max_diameter_px) {

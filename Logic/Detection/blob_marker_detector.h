@@ -33,7 +33,8 @@ struct BlobDetectorOptions {
   double min_axis_ratio = 0.8;     // sqrt(lambda_min / lambda_max) of the second moments
   double max_radial_rmse = 0.15;   // normalised RMSE of boundary radii (the paper's circularity)
   double merged_waist_ratio = 0.85;  // merged: narrowest central width < this * widest width
-  // Saturated when the peak reaches this fraction of the type's full scale.
+  // Saturated when the peak reaches this fraction of full scale (255 for 8-bit images; for 16-bit
+  // ones the smallest 2^b - 1 at or above the brightest scanned pixel: 10-, 12- and 16-bit sensors).
   double saturation_fraction = 0.995;
   // Correct the centroid for the lens's curvature over the blob (second order; see docs).
   bool correct_distortion_bias = true;

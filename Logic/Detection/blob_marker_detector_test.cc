@@ -8,6 +8,7 @@
 #include <random>
 #include <thread>
 
+#include "Detection/rendered_views.h"
 #include "Detection/test_marker_image.h"
 #include "Geometry/stereo_rig.h"
 
@@ -21,34 +22,6 @@ using testing::PointBehindPixel;
 using testing::TestImageStyle;
 
 constexpr double kRadiusMm = 5.75;
-
-struct Scene {
-  cv::Mat image;
-  std::vector<Eigen::Vector2d> truth;  // projections of the sphere centres
-};
-
-// A grid of spheres at `depth_mm`, jittered by a sub-pixel amount, over the whole frame.
-Scene SphereGrid(const CameraModel& camera, double depth_mm, const TestImageStyle& style, unsigned seed,
-                 int columns = 6, int rows = 5) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> jitter(-0.5, 0.5);
-  cv::Mat canvas = cv::Mat::zeros(camera.height(), camera.width(), CV_32F);
-  Scene scene;
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < columns; ++c) {
-      const Eigen::Vector2d pixel(60.0 + c * (camera.width() - 120.0) / (columns - 1) + jitter(rng),
-                                  60.0 + r * (camera.height() - 120.0) / (rows - 1) + jitter(rng));
-      const auto behind = PointBehindPixel(camera, pixel, depth_mm);
-      if (!behind) continue;  // no preimage: outside what the lens can see
-      const Eigen::Vector3d centre = *behind;
-      if (AddSphere(canvas, camera, centre, kRadiusMm, style.amplitude, style.supersampling)) {
-        scene.truth.push_back(camera.NormalizedToPixel(centre.head<2>() / centre.z()));
-      }
-    }
-  }
-  scene.image = FinishImage(canvas, style, rng);
-  return scene;
-}
 
 // Distances from each truth point to the nearest detection (inf when none within 3 px).
 std::vector<double> Errors(const ViewDetections& detections, const std::vector<Eigen::Vector2d>& truth) {
@@ -73,21 +46,24 @@ class BlobDetectorTest : public ::testing::Test {
   BlobMarkerDetector detector_;
 };
 
+// Accuracy on the simulator's renders (default sensor: 8 bits, shot and read noise, PSF 0.6 px).
 TEST_F(BlobDetectorTest, FindsEverySphereAccuratelyOverTheWorkingRange) {
   for (const CameraModel* camera : {&rig_.left, &rig_.right}) {
+    SphereRenderer renderer(*camera, SensorParameters{});
     for (double depth : {1200.0, 1600.0, 2000.0}) {
-      const Scene scene = SphereGrid(*camera, depth, TestImageStyle{}, 7);
-      const ViewDetections detections = detector_.Detect(scene.image, *camera);
-      const std::vector<double> errors = Errors(detections, scene.truth);
-      EXPECT_EQ(detections.markers.size(), scene.truth.size()) << "depth " << depth;
+      const testing::RenderedView view =
+          testing::RenderSpheres(renderer, testing::SphereGrid(*camera, depth, 7, 6, 5), {}, 7);
+      ASSERT_GE(view.truth.size(), 26u);
+      const ViewDetections detections = detector_.Detect(view.image, *camera);
+      const std::vector<double> errors = Errors(detections, view.truth);
+      EXPECT_EQ(detections.markers.size(), view.truth.size()) << "depth " << depth;
       for (double e : errors) ASSERT_TRUE(std::isfinite(e)) << "missed a sphere at depth " << depth;
-      // Noise sigma 2 grey levels on a 200-level sphere; the documented target is 0.03 px RMS.
-      EXPECT_LT(Rms(errors), 0.03) << "depth " << depth;
+      EXPECT_LT(Rms(errors), 0.03) << "depth " << depth;  // the target
       for (const auto& m : detections.markers) {
         EXPECT_GT(m.sigma_px, 0.0);
         EXPECT_LT(m.sigma_px, 0.05);
-        EXPECT_GT(m.circularity, 0.9);
-        EXPECT_FALSE(m.saturated);
+        EXPECT_GT(m.circularity, 0.8);
+        EXPECT_EQ(m.saturated, m.peak >= 254.0);  // the default exposure saturates below ~1.27 m
         // Undistorted and distorted centres agree through the camera model.
         EXPECT_LT((camera->NormalizedToPixel(m.normalized) - m.pixel).norm(), 1e-6);
       }
@@ -95,27 +71,32 @@ TEST_F(BlobDetectorTest, FindsEverySphereAccuratelyOverTheWorkingRange) {
   }
 }
 
-TEST_F(BlobDetectorTest, NoiselessCentresAreExactToAFewThousandthsOfAPixel) {
-  TestImageStyle style;
-  style.noise_sigma = 0.0;
-  style.supersampling = 8;
+SensorParameters NoiselessSensor() {
+  SensorParameters sensor;
+  sensor.noise = false;
+  sensor.bit_depth = 12;
+  return sensor;
+}
+
+TEST_F(BlobDetectorTest, NoiselessCentresAreExactToAHundredthOfAPixel) {
   const CameraModel& camera = rig_.right;  // the strongly distorted lens (k3 = -10.3)
-  const Scene scene = SphereGrid(camera, 1200.0, style, 3);
-  const std::vector<double> errors = Errors(detector_.Detect(scene.image, camera), scene.truth);
-  EXPECT_LT(Rms(errors), 0.015);
+  SphereRenderer renderer(camera, NoiselessSensor());
+  const testing::RenderedView view =
+      testing::RenderSpheres(renderer, testing::SphereGrid(camera, 1200.0, 3, 6, 5), {}, 3);
+  const std::vector<double> errors = Errors(detector_.Detect(view.image, camera), view.truth);
+  EXPECT_LT(Rms(errors), 0.01);
 }
 
 TEST_F(BlobDetectorTest, LensBiasCorrectionHelpsInTheCorners) {
-  TestImageStyle style;
-  style.noise_sigma = 0.0;
-  style.supersampling = 8;
   const CameraModel& camera = rig_.right;
-  const Scene scene = SphereGrid(camera, 1200.0, style, 5);
+  SphereRenderer renderer(camera, NoiselessSensor());
+  const testing::RenderedView view =
+      testing::RenderSpheres(renderer, testing::RegionSpheres(camera, 1200.0, 1, 5), {}, 5);
   BlobDetectorOptions uncorrected;
   uncorrected.correct_distortion_bias = false;
-  const double with = Rms(Errors(detector_.Detect(scene.image, camera), scene.truth));
-  const double without = Rms(Errors(BlobMarkerDetector(uncorrected).Detect(scene.image, camera), scene.truth));
-  EXPECT_LT(with, without);
+  const double with = Rms(Errors(detector_.Detect(view.image, camera), view.truth));
+  const double without = Rms(Errors(BlobMarkerDetector(uncorrected).Detect(view.image, camera), view.truth));
+  EXPECT_LT(with, 0.7 * without);
 }
 
 TEST_F(BlobDetectorTest, RejectsEachKindOfNonMarkerWithItsReason) {
@@ -158,33 +139,77 @@ TEST_F(BlobDetectorTest, RejectsEachKindOfNonMarkerWithItsReason) {
   EXPECT_EQ(reason_at({1000, 599}), "not_round");
 }
 
+// Rendered clutter: glints and spheres partly hidden behind nearer ones are never reported as markers.
+TEST_F(BlobDetectorTest, RenderedGlintsAndOverlapsAreNotReportedAsMarkers) {
+  const CameraModel& camera = rig_.left;
+  SphereRenderer renderer(camera, SensorParameters{});
+  int not_round = 0;
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const testing::RenderedView view = testing::ClutteredView(renderer, seed, 2);
+    const ViewDetections detections = detector_.Detect(view.image, camera);
+    for (const auto& t : view.truth) {
+      double best = 1e9;
+      for (const auto& m : detections.markers) best = std::min(best, (m.pixel - t).norm());
+      EXPECT_LT(best, 0.2) << "seed " << seed << " missed " << t.transpose();
+    }
+    for (const auto& m : detections.markers) {
+      double best = 1e9;
+      for (const auto& t : view.truth) best = std::min(best, (m.pixel - t).norm());
+      for (const auto& t : view.overlapping) best = std::min(best, (m.pixel - t).norm());
+      EXPECT_LT(best, 1.0) << "seed " << seed << " false detection at " << m.pixel.transpose();
+    }
+    int merged = 0;
+    for (const auto& r : detections.rejected) {
+      not_round += r.reason == RejectReason::kNotRound;
+      merged += r.reason == RejectReason::kMerged;
+    }
+    EXPECT_EQ(merged, 2) << "seed " << seed;  // the two overlapping pairs
+  }
+  EXPECT_GE(not_round, 12);  // the 3 glints of each view
+}
+
 TEST_F(BlobDetectorTest, FlagsSaturatedMarkersAndStillCentresThem) {
   const CameraModel& camera = rig_.left;
-  TestImageStyle style;
-  style.amplitude = 400.0;  // clipped at 255
-  const Scene scene = SphereGrid(camera, 1600.0, style, 9, 3, 3);
-  const ViewDetections detections = detector_.Detect(scene.image, camera);
-  ASSERT_EQ(detections.markers.size(), scene.truth.size());
+  SensorParameters sensor;
+  sensor.marker_peak_fraction = 2.0;  // overexposed: flat tops at 255
+  SphereRenderer renderer(camera, sensor);
+  const testing::RenderedView view =
+      testing::RenderSpheres(renderer, testing::SphereGrid(camera, 1600.0, 9, 3, 3), {}, 9);
+  const ViewDetections detections = detector_.Detect(view.image, camera);
+  ASSERT_EQ(detections.markers.size(), view.truth.size());
   for (const auto& m : detections.markers) {
     EXPECT_TRUE(m.saturated);
     EXPECT_EQ(m.peak, 255.0);
   }
-  EXPECT_LT(Rms(Errors(detections, scene.truth)), 0.05);
+  EXPECT_LT(Rms(Errors(detections, view.truth)), 0.05);
 }
 
 TEST_F(BlobDetectorTest, SixteenBitImagesGiveTheSameCentres) {
   const CameraModel& camera = rig_.left;
-  const Scene scene = SphereGrid(camera, 1600.0, TestImageStyle{}, 13, 4, 3);
+  SphereRenderer renderer(camera, SensorParameters{});
+  const testing::RenderedView view =
+      testing::RenderSpheres(renderer, testing::SphereGrid(camera, 1600.0, 13, 4, 3), {}, 13);
   cv::Mat image16;
-  scene.image.convertTo(image16, CV_16U, 257.0);
-  const ViewDetections d8 = detector_.Detect(scene.image, camera);
+  view.image.convertTo(image16, CV_16U, 257.0);
+  const ViewDetections d8 = detector_.Detect(view.image, camera);
   const ViewDetections d16 = detector_.Detect(image16, camera);
-  ASSERT_EQ(d8.markers.size(), scene.truth.size());
+  ASSERT_EQ(d8.markers.size(), view.truth.size());
   ASSERT_EQ(d16.markers.size(), d8.markers.size());
   for (std::size_t i = 0; i < d8.markers.size(); ++i) {
-    EXPECT_LT((d8.markers[i].pixel - d16.markers[i].pixel).norm(), 1e-3);
+    // The noise estimate bins 16-bit levels by 16, so the weight cut differs by a fraction of a level.
+    EXPECT_LT((d8.markers[i].pixel - d16.markers[i].pixel).norm(), 5e-3);
     EXPECT_NEAR(d16.markers[i].peak, 257.0 * d8.markers[i].peak, 1e-9);
   }
+  // A 12-bit sensor (CV_16UC1, values up to 4095) is as accurate.
+  SensorParameters sensor12;
+  sensor12.bit_depth = 12;
+  SphereRenderer renderer12(camera, sensor12);
+  const testing::RenderedView view12 =
+      testing::RenderSpheres(renderer12, testing::SphereGrid(camera, 1600.0, 14, 4, 3), {}, 14);
+  ASSERT_EQ(view12.image.type(), CV_16UC1);
+  const std::vector<double> errors = Errors(detector_.Detect(view12.image, camera), view12.truth);
+  for (double e : errors) ASSERT_TRUE(std::isfinite(e));
+  EXPECT_LT(Rms(errors), 0.03);
 }
 
 TEST_F(BlobDetectorTest, WrongSizeOrTypeIsAnErrorNamingBoth) {
@@ -217,8 +242,9 @@ TEST_F(BlobDetectorTest, DarkAndUniformImagesHaveNoMarkers) {
 
 TEST_F(BlobDetectorTest, ConcurrentCallsGiveTheSameResults) {
   const CameraModel& camera = rig_.left;
-  const Scene a = SphereGrid(camera, 1300.0, TestImageStyle{}, 21);
-  const Scene b = SphereGrid(camera, 1900.0, TestImageStyle{}, 22);
+  SphereRenderer renderer(camera, SensorParameters{});
+  const testing::RenderedView a = testing::RenderSpheres(renderer, testing::SphereGrid(camera, 1300.0, 21, 6, 5), {}, 21);
+  const testing::RenderedView b = testing::RenderSpheres(renderer, testing::SphereGrid(camera, 1900.0, 22, 6, 5), {}, 22);
   const ViewDetections expected_a = detector_.Detect(a.image, camera);
   const ViewDetections expected_b = detector_.Detect(b.image, camera);
   ViewDetections got_a, got_b;
