@@ -84,6 +84,14 @@ struct OpenIGTLinkServer::Client {
   std::deque<Batch> queue;
   std::atomic<bool> finished{false};
   std::atomic<std::int64_t> last_enqueue_ns{0};
+  // Writing: whoever holds write_mutex (the client thread, or Publish() trying a direct write) owns
+  // the socket's send side and the batch in flight.
+  std::mutex write_mutex;
+  Batch in_flight;
+  std::size_t in_flight_sent = 0;  // bytes of in_flight.bytes already sent; in_flight.bytes null: none
+  std::atomic<bool> write_failed{false};
+  std::string write_error;
+  SteadyClock::time_point last_progress = SteadyClock::now();
   std::uint64_t missing_sent_for_seq = ~0ULL;
   std::thread thread;
   // Receive state (client thread only).
@@ -239,6 +247,14 @@ void OpenIGTLinkServer::Enqueue(Client& client, std::shared_ptr<const std::strin
     client.queue.push_back({std::move(bytes), is_frame, frame_index, available});
   }
   client.last_enqueue_ns = NowNs();
+  if (is_frame && client.write_mutex.try_lock()) {
+    // Write now from the publishing thread (non-blocking): no thread wake-up between the frame and
+    // its bytes. Whatever the socket does not take is left to the client thread.
+    const bool would_block = WritePending(client);
+    bool left = static_cast<bool>(client.in_flight.bytes) || would_block || client.write_failed;
+    client.write_mutex.unlock();
+    if (!left) return;
+  }
   Wake(client.wake_fd);
 }
 
@@ -357,18 +373,49 @@ bool OpenIGTLinkServer::HandleIncoming(Client& client, std::string& reason) {
   return true;
 }
 
+// With client.write_mutex held: sends the batch in flight, then queued ones, until the socket would
+// block (returns true) or nothing is left (false). A send error sets write_failed.
+bool OpenIGTLinkServer::WritePending(Client& client) {
+  if (client.write_failed || client.fd < 0) return false;
+  while (true) {
+    if (!client.in_flight.bytes) {
+      std::lock_guard<std::mutex> lock(client.mutex);
+      if (client.queue.empty()) return false;
+      client.in_flight = std::move(client.queue.front());
+      client.queue.pop_front();
+      client.in_flight_sent = 0;
+    }
+    const std::string& bytes = *client.in_flight.bytes;
+    const ssize_t n = ::send(client.fd, bytes.data() + client.in_flight_sent, bytes.size() - client.in_flight_sent,
+                             MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return true;
+      if (errno == EINTR) continue;
+      client.write_error = std::string("send failed: ") + std::strerror(errno);
+      client.write_failed = true;
+      return false;
+    }
+    client.in_flight_sent += static_cast<std::size_t>(n);
+    bytes_ += static_cast<std::uint64_t>(n);
+    client.last_progress = SteadyClock::now();
+    if (client.in_flight_sent == bytes.size()) {
+      if (client.in_flight.is_frame) {
+        ++written_;
+        if (observer_)
+          observer_({client.in_flight.frame_index, client.in_flight.available, client.last_progress, client.id});
+      }
+      client.in_flight = {};
+    }
+  }
+}
+
 void OpenIGTLinkServer::ClientLoop(Client& client) {
   std::string reason = "closed by the client";
-  std::shared_ptr<const std::string> sending;  // the batch being written
-  Client::Batch current;
-  std::size_t sent = 0;
-  auto last_progress = SteadyClock::now();
   const auto keepalive = std::chrono::duration<double>(options_.keepalive_s);
   const auto stale_ns = static_cast<std::int64_t>(options_.stale_after_s * 1e9);
-  bool stop_client = false;
   char buffer[4096];
 
-  while (!stopping_ && !stop_client) {
+  while (!stopping_) {
     // Frames stopped arriving: v2 clients are told that no tool is valid any more.
     const std::uint64_t seq = publish_seq_;
     if (client.header_version >= 2 && client.missing_sent_for_seq != seq &&
@@ -378,9 +425,9 @@ void OpenIGTLinkServer::ClientLoop(Client& client) {
       if (!missing.empty()) Enqueue(client, std::make_shared<const std::string>(missing), false, 0, {});
     }
     // Keep-alive when idle.
-    if (!sending && NowNs() - client.last_enqueue_ns.load() > keepalive.count() * 1e9) {
+    if (NowNs() - client.last_enqueue_ns.load() > keepalive.count() * 1e9) {
       std::lock_guard<std::mutex> lock(client.mutex);
-      if (client.queue.empty()) {
+      if (client.queue.empty() && !client.in_flight.bytes) {
         std::string text;
         {
           std::lock_guard<std::mutex> status_lock(status_mutex_);
@@ -393,48 +440,25 @@ void OpenIGTLinkServer::ClientLoop(Client& client) {
       }
     }
     // Write as much as the socket takes.
-    bool would_block = false;
-    while (!would_block && !stop_client) {
-      if (!sending) {
+    bool would_block = false, pending = false;
+    {
+      std::lock_guard<std::mutex> write_lock(client.write_mutex);
+      would_block = WritePending(client);
+      pending = static_cast<bool>(client.in_flight.bytes);
+      if (!pending) {
         std::lock_guard<std::mutex> lock(client.mutex);
-        if (client.queue.empty()) break;
-        current = std::move(client.queue.front());
-        client.queue.pop_front();
-        sending = current.bytes;
-        sent = 0;
+        pending = !client.queue.empty();
       }
-      const ssize_t n = ::send(client.fd, sending->data() + sent, sending->size() - sent,
-                               MSG_NOSIGNAL | MSG_DONTWAIT);
-      if (n < 0) {
-        if (errno == EAGAIN || errno == EWOULDBLOCK) {
-          would_block = true;
-        } else if (errno != EINTR) {
-          reason = std::string("send failed: ") + std::strerror(errno);
-          stop_client = true;
-        }
+      if (!pending) client.last_progress = SteadyClock::now();  // a stall is counted from here
+      if (client.write_failed) {
+        reason = client.write_error;
         break;
       }
-      sent += static_cast<std::size_t>(n);
-      bytes_ += static_cast<std::uint64_t>(n);
-      last_progress = SteadyClock::now();
-      if (sent == sending->size()) {
-        if (current.is_frame) {
-          ++written_;
-          if (observer_) observer_({current.frame_index, current.available, last_progress, client.id});
-        }
-        sending.reset();
+      if (pending && SteadyClock::now() - client.last_progress > std::chrono::duration<double>(options_.stall_timeout_s)) {
+        reason = "stalled: took no data for " + std::to_string(options_.stall_timeout_s) + " s";
+        ++stalled_;
+        break;
       }
-    }
-    if (stop_client) break;
-    bool pending = static_cast<bool>(sending);
-    if (!pending) {
-      std::lock_guard<std::mutex> lock(client.mutex);
-      pending = !client.queue.empty();
-    }
-    if (pending && SteadyClock::now() - last_progress > std::chrono::duration<double>(options_.stall_timeout_s)) {
-      reason = "stalled: took no data for " + std::to_string(options_.stall_timeout_s) + " s";
-      ++stalled_;
-      break;
     }
     if (pending && !would_block) continue;  // more to write right away
 
@@ -467,10 +491,11 @@ void OpenIGTLinkServer::ClientLoop(Client& client) {
   }
   if (stopping_) reason = "server stopping";
   if (!reason.empty()) spdlog::info("OpenIGTLink: client {} ({}) disconnected: {}", client.id, client.peer, reason);
+  std::lock_guard<std::mutex> write_lock(client.write_mutex);  // no direct write races the close
+  client.finished = true;
   ::shutdown(client.fd, SHUT_RDWR);
   ::close(client.fd);
   client.fd = -1;
-  client.finished = true;
 }
 
 }  // namespace nir

@@ -104,6 +104,7 @@ class OpenIGTLinkServer {
   void AcceptLoop();
   void ClientLoop(Client& client);
   bool HandleIncoming(Client& client, std::string& reason);
+  bool WritePending(Client& client);
   void Enqueue(Client& client, std::shared_ptr<const std::string> bytes, bool is_frame,
                std::int64_t frame_index, SteadyClock::time_point available);
   void ReapFinishedClients();
