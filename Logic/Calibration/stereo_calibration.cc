@@ -363,11 +363,18 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
     d1 = mono_left.distortion.clone();
     k2 = mono_right.camera_matrix.clone();
     d2 = mono_right.distortion.clone();
-    cv::stereoCalibrate(object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t,
-                        e, f, per_view, cv::CALIB_FIX_INTRINSIC, criteria);
-    result.rms_stereo_px = cv::stereoCalibrate(
-        object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t, e, f, per_view,
-        cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_USE_EXTRINSIC_GUESS, criteria);
+    result.rms_stereo_px =
+        cv::stereoCalibrate(object_points, left_points, right_points, k1, d1, k2, d2, image_size, r,
+                            t, e, f, per_view, cv::CALIB_FIX_INTRINSIC, criteria);
+    // Views seen by one camera only constrain its intrinsics where the stereo overlap does not
+    // reach; refining the intrinsics on the stereo views alone would discard that.
+    result.intrinsics_refined_in_stereo =
+        left_indices.size() <= stereo.size() && right_indices.size() <= stereo.size();
+    if (result.intrinsics_refined_in_stereo) {
+      result.rms_stereo_px = cv::stereoCalibrate(
+          object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t, e, f,
+          per_view, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_USE_EXTRINSIC_GUESS, criteria);
+    }
     std::vector<double> errors;
     for (int k = 0; k < per_view.rows; ++k) {
       const double el = per_view.at<double>(k, 0), er = per_view.at<double>(k, 1);
@@ -392,6 +399,8 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
   }
   for (int i : stereo) result.views[i].used = true;
   result.views_used = static_cast<int>(stereo.size());
+  result.views_used_left = static_cast<int>(left_indices.size());
+  result.views_used_right = static_cast<int>(right_indices.size());
 
   // Epipolar error of the used corners, in pixels of the camera whose line it is.
   Eigen::Matrix3d rotation;

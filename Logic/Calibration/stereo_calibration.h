@@ -1,6 +1,7 @@
 // Stereo calibration as the paper did it (sec. 2.2): Zhang's method (Z. Zhang, TPAMI 2000) for each
 // camera alone (cv::calibrateCamera), then the stereo pair (cv::stereoCalibrate) seeded by those
-// results: first with the intrinsics fixed, then all parameters refined together. Views whose
+// results: first with the intrinsics fixed, then all parameters refined together (unless views seen
+// by one camera alone make the mono intrinsics the better ones). Views whose
 // reprojection error is far above the others' are dropped (and named); the stereo reprojection RMS
 // and the epipolar error of the corners are reported. Input that cannot calibrate is refused with the
 // reason: too few views with the board in both images, or boards all in nearly the same orientation
@@ -78,7 +79,13 @@ struct StereoCalibrationResult {
   double coverage_left = 0.0;    // fraction of a 10 x 8 grid of image cells holding a used corner
   double coverage_right = 0.0;
   int views_given = 0;
-  int views_used = 0;
+  int views_used = 0;            // in the stereo step
+  int views_used_left = 0;       // in the mono steps (views with the board in one camera count)
+  int views_used_right = 0;
+  // Intrinsics refined with the extrinsics by stereoCalibrate: only when no view was seen by one
+  // camera alone (those constrain the intrinsics outside the stereo overlap; they are then kept
+  // from the mono step and only R, T are estimated).
+  bool intrinsics_refined_in_stereo = false;
   // Standard deviations of the mono estimates (cv::calibrateCamera): fx fy cx cy k1 k2 p1 p2 k3.
   std::vector<double> left_intrinsics_std;
   std::vector<double> right_intrinsics_std;

@@ -31,14 +31,24 @@ std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
                                      (board.inner_rows - 1) * board.square_mm / 2.0, 0.0);
   std::vector<Eigen::Isometry3d> poses;
   constexpr int kAttemptsPerView = 20000;
-  for (int view = 0; view < options.views; ++view) {
+  const int total = options.views + 2 * options.single_camera_views;
+  for (int view = 0; view < total; ++view) {
+    // Which camera the board is placed for: 0 both (seen from the left), 1 left only, 2 right only.
+    const int kind = view < options.views ? 0
+                     : view < options.views + options.single_camera_views ? 1
+                                                                          : 2;
+    const int stratum = kind == 0 ? view : (view - options.views) % std::max(1, options.single_camera_views);
+    const int strata = kind == 0 ? options.views : std::max(1, options.single_camera_views);
+    const CameraModel& camera = kind == 2 ? rig.right : rig.left;
+    const Eigen::Isometry3d left_from_camera =
+        kind == 2 ? rig.left_from_right() : Eigen::Isometry3d::Identity();
     bool accepted = false;
     for (int attempt = 0; attempt < kAttemptsPerView && !accepted; ++attempt) {
       // Depth stratified so that the views spread evenly over the range.
       const double depth = options.min_depth_mm + (options.max_depth_mm - options.min_depth_mm) *
-                                                      (view + unit(random)) / options.views;
-      const Eigen::Vector2d pixel(unit(random) * rig.left.width(), unit(random) * rig.left.height());
-      const auto ray = rig.left.PixelToRay(pixel);
+                                                      (stratum + unit(random)) / strata;
+      const Eigen::Vector2d pixel(unit(random) * camera.width(), unit(random) * camera.height());
+      const auto ray = camera.PixelToRay(pixel);
       if (!ray || ray->z() <= 0.0) continue;
       const Eigen::Vector3d centre = *ray * (depth / ray->z());
       const double tilt =
@@ -47,23 +57,27 @@ std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
       const double axis_angle = 2.0 * M_PI * unit(random);
       const Eigen::Vector3d tilt_axis(std::cos(axis_angle), std::sin(axis_angle), 0.0);
       const double roll = (2.0 * unit(random) - 1.0) * options.max_roll_deg * kDegToRad;
-      Eigen::Isometry3d left_from_board = Eigen::Isometry3d::Identity();
-      left_from_board.linear() = (Eigen::AngleAxisd(tilt, tilt_axis) *
-                                  Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
-                                     .toRotationMatrix();
-      left_from_board.translation() = centre - left_from_board.linear() * board_centre;
-      if (!BoardFullyVisible(rig.left, board, left_from_board, options.margin_px)) continue;
-      if (!BoardFullyVisible(rig.right, board, rig.right_from_left * left_from_board,
-                             options.margin_px)) {
-        continue;
-      }
+      Eigen::Isometry3d camera_from_board = Eigen::Isometry3d::Identity();
+      camera_from_board.linear() = (Eigen::AngleAxisd(tilt, tilt_axis) *
+                                    Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+                                       .toRotationMatrix();
+      camera_from_board.translation() = centre - camera_from_board.linear() * board_centre;
+      const Eigen::Isometry3d left_from_board = left_from_camera * camera_from_board;
+      const bool in_left = BoardFullyVisible(rig.left, board, left_from_board, options.margin_px);
+      if (kind != 2 && !in_left) continue;
+      const bool in_right = BoardFullyVisible(rig.right, board, rig.right_from_left * left_from_board,
+                                              options.margin_px);
+      if (kind != 1 && !in_right) continue;
+      // A single-camera view is one the stereo set cannot supply.
+      if (kind != 0 && in_left && in_right) continue;
       poses.push_back(left_from_board);
       accepted = true;
     }
     if (!accepted) {
       throw std::runtime_error("board sequence: no pose of the board at view " +
-                               std::to_string(view) + " is fully visible in both cameras; use a " +
-                               "smaller board or a larger depth");
+                               std::to_string(view) + " is fully visible in " +
+                               (kind == 0 ? "both cameras" : kind == 1 ? "the left camera" : "the right camera") +
+                               "; use a smaller board or a larger depth");
     }
   }
   return poses;

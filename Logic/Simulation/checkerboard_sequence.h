@@ -19,7 +19,11 @@ namespace nir {
 
 struct BoardSequenceOptions {
   Checkerboard board;
-  int views = 20;
+  int views = 20;                // board fully visible in both cameras
+  // Extra views per camera where the board need only be fully visible in that camera: they reach the
+  // image regions outside the stereo overlap, which the intrinsics (distortion, principal point)
+  // need. Written after the stereo views: left-only, then right-only.
+  int single_camera_views = 0;
   std::uint64_t seed = 1;
   double min_depth_mm = 1200.0;  // board centre depth in the left camera
   double max_depth_mm = 1800.0;
@@ -31,7 +35,8 @@ struct BoardSequenceOptions {
   SensorParameters sensor;
 };
 
-// left_from_board poses; throws std::runtime_error if the rig cannot see the board fully at the
+// left_from_board poses (views stereo poses, then single_camera_views left-only and as many
+// right-only); throws std::runtime_error if the rig cannot see the board fully at the
 // requested depths (after many attempts per view).
 std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
                                                 const BoardSequenceOptions& options);
