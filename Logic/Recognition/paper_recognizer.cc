@@ -104,7 +104,7 @@ PaperRecognizer::~PaperRecognizer() = default;
 PaperViewResult PaperRecognizer::RecognizeView(const ViewDetections& view, bool left) const {
   const PaperRecognizerOptions& o = impl_->options;
   const CameraModel& camera = left ? impl_->rig.left : impl_->rig.right;
-  const double focal_mm = camera.focal_px() * o.pixel_pitch_mm;
+  const double focal_mm = camera.focal_px() * o.pixel_unit;
   const int n = static_cast<int>(view.markers.size());
   std::vector<Eigen::Vector2d> x(n);
   std::vector<Eigen::Vector3d> ray(n);

@@ -20,10 +20,14 @@
 namespace nir {
 
 struct PaperRecognizerOptions {
-  // Triplet test threshold, eq. (9)-(11). Units: the image plane in sensor millimetres (normalized
-  // coordinates times f_mm = focal_px * pixel_pitch_mm); the sum is in mm^2.
+  // Triplet test threshold, eq. (9)-(11), in squared image-plane units; the image plane is at
+  // z = f = focal_px * pixel_unit (normalized coordinates times that). The paper does not state the
+  // unit. pixel_unit = 1 reads t_s in px^2: it keeps every true side and accepts 0.07 % of the false
+  // triplets on the simulator, matching the paper's Table 2; pixel_unit = 4.8e-3 (the MV-CA013-21UM's
+  // pixel pitch) reads it in sensor mm^2, which equals 390 px^2 and accepts 20 % of the false
+  // triplets (docs/recognition.md).
   double plane_threshold = 0.009;
-  double pixel_pitch_mm = 4.8e-3;   // MV-CA013-21UM
+  double pixel_unit = 1.0;
   double symmetric_min = 0.9, symmetric_max = 1.0;     // eq. (12)
   double asymmetric_min = 0.35, asymmetric_max = 0.58; // eq. (13)
   double epipolar_tolerance_px = 0.0;  // for the stray markers only; <= 0: the rig's tolerance
@@ -41,9 +45,9 @@ struct PaperViewResult {
   std::vector<PaperViewTool> tools;
 };
 
-// Sum of squared distances (sensor mm^2) of the three image-plane points to the plane fitted through
-// their rays' intersections with z = 0.5 f and z = 4 f: the paper's S_{i=012}.
-double PaperPlaneResidual(const std::array<Eigen::Vector2d, 3>& normalized, double focal_mm);
+// Sum of squared distances of the three image-plane points {x f, y f, f} to the plane fitted through
+// their rays' intersections with z = 0.5 f and z = 4 f: the paper's S_{i=012}, in units of f squared.
+double PaperPlaneResidual(const std::array<Eigen::Vector2d, 3>& normalized, double focal);
 // Type of a tool definition of the paper's layout from its 3-D markers ('A', 'B', 'C'), '?' otherwise.
 char PaperToolType(const ToolDefinition& tool);
 

@@ -26,7 +26,7 @@ class PaperRecognizerTest : public ::testing::Test {
     scene.tracker_from_tool.resize(3);
     scene.loose_spheres = std::move(loose);
     SyntheticOptions options;
-    options.noise_px = 0.05;
+    options.noise_px = 0.02;  // what rendered frames through the default detector give
     return MakeSyntheticFrame(rig_, tools_, scene, options, rng_);
   }
   StereoRig rig_;

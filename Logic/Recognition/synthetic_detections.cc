@@ -57,6 +57,7 @@ SyntheticFrame MakeSyntheticFrame(const StereoRig& rig, const std::vector<ToolDe
 
   SyntheticFrame frame;
   frame.markers_seen_in_both.assign(tools.size(), 0);
+  frame.truth_tracker_from_tool = scene.tracker_from_tool;
   std::vector<std::vector<bool>> seen[2];
   for (int view = 0; view < 2; ++view) {
     seen[view].resize(tools.size());

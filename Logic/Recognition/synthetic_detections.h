@@ -41,6 +41,8 @@ struct SyntheticFrame {
   std::vector<DetectionOwner> left_owner, right_owner;
   // Per tool: how many of its markers were detected in both views (0 when not in the scene).
   std::vector<int> markers_seen_in_both;
+  // The scene's poses (a copy of SyntheticScene::tracker_from_tool).
+  std::vector<std::optional<Eigen::Isometry3d>> truth_tracker_from_tool;
 };
 
 SyntheticFrame MakeSyntheticFrame(const StereoRig& rig, const std::vector<ToolDefinition>& tools,

@@ -1,0 +1,225 @@
+// Recognition measurements (issue 5), printed by Google Benchmark:
+//  - BM_Recognize/<recognizer>/<tools>: recognition alone on synthetic detections with 4 loose spheres
+//    (the paper's Table 4 protocol, 1/2/3 tools; and 10, 25 tools), same frames for both recognizers.
+//  - BM_StereoFrame/<arm>/<tools>: the whole stereo frame on rendered images (Simulation's
+//    StereoSimulator): both detections, recognition, pose. arm 0 = default pipeline, 1 = the paper's
+//    (paper detector, paper recognizer, eq. 18-21).
+//  - BM_Protocol/<recognizer>/<interference>: the recognition protocol on synthetic detections, 1000
+//    frames (NIR_PROTOCOL_FRAMES overrides), interference 0 = none, 1 = 4 loose spheres + 3 glints per
+//    view; counters: rate, wrong, marker and tip RMS / max.
+//  - BM_RenderedProtocol/<recognizer>/<interference>: the same on rendered images through the default
+//    detector (NIR_RENDERED_FRAMES frames, default 60).
+// Run: build/<dir>/Logic/Tracking/nir_tracking_benchmarks --benchmark_filter=... (docs/recognition.md).
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "Recognition/recognition_timing.h"
+#include "Simulation/scene.h"
+#include "Simulation/stereo_simulator.h"
+#include "Tracking/frame_processor.h"
+#include "Tracking/recognition_protocol.h"
+
+namespace nir {
+namespace {
+
+const char* RecognizerName(int64_t i) { return i ? "paper" : "default"; }
+
+int EnvInt(const char* name, int fallback) {
+  const char* value = std::getenv(name);
+  return value ? std::atoi(value) : fallback;
+}
+
+const std::vector<SyntheticFrame>& TimingFramesFor(int tools) {
+  static std::map<int, std::vector<SyntheticFrame>> cache;
+  auto it = cache.find(tools);
+  if (it == cache.end()) {
+    TimingFrameOptions options;
+    options.frames = 50;
+    options.loose_spheres = 4;
+    it = cache.emplace(tools, MakeTimingFrames(PaperRig(), TimingTools(tools), options)).first;
+  }
+  return it->second;
+}
+
+void BM_Recognize(benchmark::State& state) {
+  const int tools = static_cast<int>(state.range(1));
+  const auto& frames = TimingFramesFor(tools);
+  auto recognizer = MakeRecognizer(RecognizerName(state.range(0)), PaperRig(), TimingTools(tools));
+  std::size_t i = 0;
+  double found = 0;
+  for (auto _ : state) {
+    const SyntheticFrame& frame = frames[i++ % frames.size()];
+    FrameMatches matches = recognizer->Recognize(frame.left, frame.right);
+    found += matches.tools.size();
+    benchmark::DoNotOptimize(matches);
+  }
+  state.counters["tools_found"] = found / static_cast<double>(state.iterations());
+  state.SetLabel(RecognizerName(state.range(0)));
+}
+BENCHMARK(BM_Recognize)
+    ->ArgsProduct({{0, 1}, {1, 2, 3, 10, 25}})
+    ->Unit(benchmark::kMillisecond);
+
+// A scene of `tools` paper tools placed at random facing the rig and 4 loose spheres.
+Scene ProtocolScene(const std::vector<std::string>& tools, int loose, bool glints, std::uint64_t seed,
+                    int frames) {
+  nlohmann::json motion = {{"type", "random_facing"}, {"centre", {215, 0, 1500}},
+                           {"extent", {360, 300, 600}}, {"max_angle_deg", 50}};
+  nlohmann::json scene = {{"rig", "paper"}, {"frames", frames}, {"frame_rate_hz", 10}, {"seed", static_cast<std::uint64_t>(seed)}};
+  for (const auto& name : tools) scene["tools"].push_back({{"definition", name}, {"motion", motion}});
+  nlohmann::json sphere_motion = {{"type", "random_facing"}, {"centre", {215, 0, 1500}},
+                                  {"extent", {400, 350, 600}}};
+  for (int s = 0; s < loose; ++s) scene["loose_spheres"].push_back({{"motion", sphere_motion}});
+  if (glints)
+    for (const auto& name : tools)
+      scene["glints"].push_back({{"tool", name}, {"start", {0, 120, -10}}, {"end", {2, 150, -11}},
+                                 {"width_mm", 1.5}, {"brightness", 1.5}});
+  if (scene["tools"].is_null()) scene["tools"] = nlohmann::json::array();
+  return ParseScene(scene, "", "benchmark scene");
+}
+
+void BM_StereoFrame(benchmark::State& state) {
+  const bool paper = state.range(0) != 0;
+  const int tool_count = static_cast<int>(state.range(1));
+  static std::map<int, std::vector<SimulatedFrame>> cache;
+  const std::vector<std::string> names = {"ToolA", "ToolB", "ToolC"};
+  if (!cache.count(tool_count)) {
+    StereoSimulator simulator(ProtocolScene({names.begin(), names.begin() + tool_count}, 4, false, 7, 10));
+    for (int i = 0; i < 10; ++i) cache[tool_count].push_back(simulator.Render(i));
+  }
+  const auto& frames = cache[tool_count];
+  FrameProcessorOptions options;
+  options.detector = paper ? "paper" : "default";
+  options.recognizer = paper ? "paper" : "default";
+  options.pose.method = paper ? PoseMethod::kPaperFrame : PoseMethod::kRigidFit;
+  std::vector<ToolDefinition> tools;
+  for (int t = 0; t < tool_count; ++t) tools.push_back(PaperTool("ABC"[t]));
+  FrameProcessor processor(PaperRig(), tools, options);
+  std::size_t i = 0;
+  double visible = 0, detect = 0, recognize = 0, pose = 0;
+  for (auto _ : state) {
+    const ProcessedFrame processed = processor.Process(frames[i++ % frames.size()].frame);
+    for (const auto& t : processed.tracked.tools) visible += t.visible;
+    detect += processed.timings.detect_left_ms + processed.timings.detect_right_ms;
+    recognize += processed.timings.recognize_ms;
+    pose += processed.timings.pose_ms;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["visible_tools"] = visible / n;
+  state.counters["detect_ms"] = detect / n;
+  state.counters["recognize_ms"] = recognize / n;
+  state.counters["pose_ms"] = pose / n;
+  state.SetLabel(paper ? "paper" : "default");
+}
+BENCHMARK(BM_StereoFrame)->ArgsProduct({{0, 1}, {1, 2, 3}})->Unit(benchmark::kMillisecond);
+
+void Report(benchmark::State& state, const RecognitionProtocolResult& r) {
+  state.counters["frames"] = r.frames;
+  state.counters["visible"] = r.tool_frames_visible;
+  state.counters["found"] = r.found;
+  state.counters["rate_pct"] = 100.0 * r.rate();
+  state.counters["all6_rate_pct"] = 100.0 * r.rate_all_markers();
+  state.counters["wrong_id"] = r.wrong_identity;
+  state.counters["wrong_tip"] = r.wrong_tip;
+  state.counters["marker_rms_mm"] = r.marker_rms_mm;
+  state.counters["marker_max_mm"] = r.marker_max_mm;
+  state.counters["tip_rms_mm"] = r.tip_rms_mm;
+  state.counters["tip_max_mm"] = r.tip_max_mm;
+  state.counters["recognize_med_ms"] = r.recognize.median_ms;
+}
+
+void BM_Protocol(benchmark::State& state) {
+  RecognitionProtocolOptions options;
+  options.frames = EnvInt("NIR_PROTOCOL_FRAMES", 1000);
+  options.recognizer = RecognizerName(state.range(0));
+  if (options.recognizer == "paper") options.pose.method = PoseMethod::kPaperFrame;
+  if (state.range(1)) {
+    options.loose_spheres = 4;
+    options.glints_per_view = 3;
+  }
+  RecognitionProtocolResult result;
+  for (auto _ : state)
+    result = RunRecognitionProtocol(PaperRig(), {PaperTool('A'), PaperTool('B'), PaperTool('C')}, options);
+  Report(state, result);
+  state.SetLabel(options.recognizer + (state.range(1) ? " +4 spheres +glints" : " clean"));
+}
+BENCHMARK(BM_Protocol)->ArgsProduct({{0, 1}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// Rendered images, default detector; two of the paper's tools per frame (the pairs AB, AC, BC in turn).
+void BM_RenderedProtocol(benchmark::State& state) {
+  const bool paper = state.range(0) != 0;
+  const bool interference = state.range(1) != 0;
+  const int frames = EnvInt("NIR_RENDERED_FRAMES", 60);
+  RecognitionProtocolResult r;
+  for (auto _ : state) {
+    r = {};
+    double marker_sq = 0, tip_sq = 0;
+    int marker_n = 0, tip_n = 0;
+    const std::vector<std::vector<std::string>> pairs = {{"ToolA", "ToolB"}, {"ToolA", "ToolC"}, {"ToolB", "ToolC"}};
+    const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B'), PaperTool('C')};
+    FrameProcessorOptions options;
+    options.detector = "default";
+    options.recognizer = paper ? "paper" : "default";
+    options.pose.method = paper ? PoseMethod::kPaperFrame : PoseMethod::kRigidFit;
+    FrameProcessor processor(PaperRig(), tools, options);
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const int count = frames / 3;
+      StereoSimulator simulator(ProtocolScene(pairs[p], interference ? 4 : 0, interference, 100 + p, count));
+      for (int i = 0; i < count; ++i) {
+        const SimulatedFrame frame = simulator.Render(i);
+        const ProcessedFrame processed = processor.Process(frame.frame);
+        ++r.frames;
+        for (std::size_t t = 0; t < tools.size(); ++t) {
+          const ToolPose& out = processed.tracked.tools[t];
+          int k = -1;  // the tool's index in the scene
+          for (std::size_t j = 0; j < pairs[p].size(); ++j)
+            if (pairs[p][j] == tools[t].name) k = static_cast<int>(j);
+          if (k < 0) {
+            r.wrong_identity += out.visible;
+            continue;
+          }
+          const ToolPose* truth_by_name = &frame.truth.tools[k];
+          for (const auto& tp : frame.truth.tools)
+            if (tp.name == tools[t].name) truth_by_name = &tp;
+          const ToolPose& truth = *truth_by_name;
+          const Eigen::Isometry3d& true_pose = frame.state.tracker_from_tool[k];
+          int seen = 0;
+          for (const auto& m : truth.markers) seen += m.has_value();
+          const bool all = seen == 6;
+          r.tool_frames_visible += truth.visible;
+          r.tool_frames_all_markers += truth.visible && all;
+          if (!out.visible) continue;
+          const double tip = (*out.tip - true_pose * *tools[t].tip).norm();
+          tip_sq += tip * tip;
+          ++tip_n;
+          r.tip_max_mm = std::max(r.tip_max_mm, tip);
+          for (std::size_t m = 0; m < out.markers.size(); ++m)
+            if (out.markers[m]) {
+              const double e = (*out.markers[m] - true_pose * tools[t].markers[m]).norm();
+              marker_sq += e * e;
+              ++marker_n;
+              r.marker_max_mm = std::max(r.marker_max_mm, e);
+            }
+          if (tip > 2.0) {
+            ++r.wrong_tip;
+            continue;
+          }
+          r.found += truth.visible;
+          r.found_all_markers += truth.visible && all;
+        }
+      }
+    }
+    r.marker_rms_mm = marker_n ? std::sqrt(marker_sq / marker_n) : 0;
+    r.tip_rms_mm = tip_n ? std::sqrt(tip_sq / tip_n) : 0;
+  }
+  Report(state, r);
+  state.SetLabel(std::string(paper ? "paper" : "default") + (interference ? " +4 spheres +glints" : " clean"));
+}
+BENCHMARK(BM_RenderedProtocol)->ArgsProduct({{0, 1}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace nir
