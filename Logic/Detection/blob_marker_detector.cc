@@ -350,7 +350,9 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
         const int wy0 = std::max(0, static_cast<int>(std::floor(shape_centre.y() - disc_radius)));
         const int wy1 = std::min(h - 1, static_cast<int>(std::ceil(shape_centre.y() + disc_radius)));
         double sw = 0.0, swx = 0.0, swy = 0.0, swxx = 0.0, swyy = 0.0, swxy = 0.0;
-        double count = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0;  // unweighted, for the noise
+        // Noise sums: per-pixel variance v = noise^2 + shot * (I - background), times 1, dx, dx^2.
+        double sv = 0.0, svx = 0.0, svy = 0.0, svxx = 0.0, svyy = 0.0;
+        const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
         for (int yy = wy0; yy <= wy1; ++yy) {
           const T* wrow = image.ptr<T>(yy);
           const double dy = yy - shape_centre.y();
@@ -365,11 +367,13 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
             swxx += weight * dx * dx;
             swyy += weight * dy * dy;
             swxy += weight * dx * dy;
-            count += 1.0;
-            sx += dx;
-            sy += dy;
-            sxx += dx * dx;
-            syy += dy * dy;
+            const double variance =
+                noise * noise + shot * std::max(0.0, static_cast<double>(wrow[xx]) - local_background);
+            sv += variance;
+            svx += variance * dx;
+            svy += variance * dy;
+            svxx += variance * dx * dx;
+            svyy += variance * dy * dy;
           }
         }
         if (sw <= 0.0) {
@@ -380,11 +384,11 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
         centre = shape_centre + Eigen::Vector2d(mx, my);
         spread << swxx / sw - mx * mx, swxy / sw - mx * my, swxy / sw - mx * my, swyy / sw - my * my;
         spread += Eigen::Matrix2d::Identity() / 12.0;
-        // var(centre_x) = noise^2 * sum (x - cx)^2 / (sum w)^2 over the weighted pixels; the mean
-        // of both axes is reported.
-        const double sum_sq_x = sxx - 2.0 * mx * sx + count * mx * mx;
-        const double sum_sq_y = syy - 2.0 * my * sy + count * my * my;
-        sigma2 = noise * noise * 0.5 * (sum_sq_x + sum_sq_y) / (sw * sw);
+        // var(centre_x) = sum v_i (x_i - cx)^2 / (sum w)^2 over the weighted pixels, plus the model
+        // floor; the mean of both axes is reported.
+        const double sum_sq_x = svxx - 2.0 * mx * svx + sv * mx * mx;
+        const double sum_sq_y = svyy - 2.0 * my * svy + sv * my * my;
+        sigma2 = 0.5 * (sum_sq_x + sum_sq_y) / (sw * sw) + options.sigma_floor_px * options.sigma_floor_px;
       } else {
         sigma2 = (1.0 / 12.0) / shape.n;  // quantisation of a binary centroid
       }

@@ -36,6 +36,12 @@ struct BlobDetectorOptions {
   // Saturated when the peak reaches this fraction of full scale (255 for 8-bit images; for 16-bit
   // ones the smallest 2^b - 1 at or above the brightest scanned pixel: 10-, 12- and 16-bit sensors).
   double saturation_fraction = 0.995;
+  // Uncertainty model (sigma_px): pixel variance = background noise^2 + shot * (I - background) in
+  // DN^2, with shot in DN^2 per DN on an 8-bit scale (1 / (electrons per DN): 255 / 10000 for a 10 ke-
+  // full well, the simulator's default sensor), plus a floor for the method's own error (noiseless
+  // renders: 0.002 px at the centre of the frame, docs/detection.md).
+  double shot_noise_dn2_per_dn = 0.0255;
+  double sigma_floor_px = 0.003;
   // Correct the centroid for the lens's curvature over the blob (second order; see docs).
   bool correct_distortion_bias = true;
 };

@@ -59,6 +59,13 @@ TEST_F(BlobDetectorTest, FindsEverySphereAccuratelyOverTheWorkingRange) {
       EXPECT_EQ(detections.markers.size(), view.truth.size()) << "depth " << depth;
       for (double e : errors) ASSERT_TRUE(std::isfinite(e)) << "missed a sphere at depth " << depth;
       EXPECT_LT(Rms(errors), 0.03) << "depth " << depth;  // the target
+      // The uncertainty estimate is of the right size: per-axis RMS error vs RMS sigma_px.
+      double sigma_sq = 0.0;
+      for (const auto& m : detections.markers) sigma_sq += m.sigma_px * m.sigma_px;
+      const double per_axis_rms = Rms(errors) / std::sqrt(2.0);
+      const double rms_sigma = std::sqrt(sigma_sq / detections.markers.size());
+      EXPECT_GT(rms_sigma, 0.4 * per_axis_rms) << "depth " << depth;
+      EXPECT_LT(rms_sigma, 2.5 * per_axis_rms) << "depth " << depth;
       for (const auto& m : detections.markers) {
         EXPECT_GT(m.sigma_px, 0.0);
         EXPECT_LT(m.sigma_px, 0.05);
