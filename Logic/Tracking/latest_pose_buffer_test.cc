@@ -129,7 +129,9 @@ TEST(LatestPoseBuffer, ConsumerSeesConsistentFramesWhileTheProducerRuns) {
   });
   std::uint64_t last_sequence = 0;
   int torn = 0;
-  for (int k = 0; k < 20000; ++k) {
+  // Read until the producer has put a few thousand frames (it may start late on a loaded machine).
+  const auto deadline = Clock::now() + std::chrono::seconds(20);
+  for (int k = 0; (k < 20000 || last_sequence < 2000) && Clock::now() < deadline; ++k) {
     const PoseSnapshot s = buffer.Latest();
     EXPECT_GE(s.sequence, last_sequence);
     last_sequence = s.sequence;
@@ -141,7 +143,7 @@ TEST(LatestPoseBuffer, ConsumerSeesConsistentFramesWhileTheProducerRuns) {
   stop.store(true);
   producer.join();
   EXPECT_EQ(torn, 0);
-  EXPECT_GT(last_sequence, 0u);
+  EXPECT_GE(last_sequence, 2000u);
 }
 
 }  // namespace
