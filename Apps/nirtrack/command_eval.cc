@@ -55,7 +55,7 @@ NIR_REGISTER_COMMAND(eval, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--out", args->out, "Folder for report.md, report.json and the charts")->required();
   app.add_option("--frames", args->frames,
                  "Recognition frames per condition, stability frames per position, dynamic poses "
-                 "(default 150 / 100 / 100; quick 12 / 12 / 16)")
+                 "(default 500 / 100 / 100; quick 12 / 12 / 16)")
       ->check(CLI::Range(2, 100000));
   app.add_option("--seed", args->seed, "Seed of every random placement and of the noise")->capture_default_str();
   app.add_flag("--quick", args->quick, "Reduced run (a few frames per experiment), for CI");

@@ -159,6 +159,11 @@ cv::Mat RenderChart(const Chart& chart) {
           const cv::Point2d b = local(s.x[i] + s.bar_width / 2, s.y[i]);
           cv::rectangle(canvas, cv::Point(cvRound(a.x), cvRound(a.y)), cv::Point(cvRound(b.x) - 1, cvRound(b.y)),
                         s.color, cv::FILLED);
+          if (s.value_labels) {
+            const std::string text = s.y[i] < 0.1 ? fmt::format("{:.3f}", s.y[i]) : fmt::format("{:.2f}", s.y[i]);
+            PutText(canvas, text, cv::Point(cvRound((a.x + b.x) / 2), cvRound(std::min(a.y, b.y)) - 4), 0.36, 1,
+                    kBlack, 0);
+          }
         }
         break;
       case ChartSeries::Kind::kStep:

@@ -24,6 +24,7 @@ struct ChartSeries {
                              // kHorizontalLine: y[0] only
   double bar_width = 0.8;    // kBars, in x units
   bool dashed = false;       // kLine, kHorizontalLine
+  bool value_labels = false; // kBars: print each bar's value above it
 };
 
 struct Chart {

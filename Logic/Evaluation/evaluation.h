@@ -29,7 +29,7 @@ void SelectExperiment(const std::string& name, EvaluationOptions& options);
 
 // Frame counts the options imply.
 struct EvaluationSizes {
-  int recognition_frames = 150;
+  int recognition_frames = 500;  // 2 tools each: 1000 tool-frames, enough to resolve 99.9 %
   int stability_positions = 8, stability_frames = 100;
   int static_trials = 8;
   int dynamic_poses = 100;

@@ -90,7 +90,7 @@ std::vector<Chart> StabilityCharts(const StabilityResult& r) {
     paper.y = {kPaperStabilityMm[axis]};
     paper.dashed = true;
     chart.series.push_back(paper);
-    chart.y_range = std::make_pair(0.0, top * 1.45);
+    chart.y_range = std::make_pair(0.0, top * 1.7);
     charts.push_back(chart);
   }
   return charts;
@@ -193,6 +193,7 @@ std::vector<Chart> StaticCharts(const StaticResult& r) {
     if (!arm) continue;
     ChartSeries s{names[k], SeriesColor(static_cast<int>(k)), ChartSeries::Kind::kBars};
     s.bar_width = width * 0.95;
+    s.value_labels = true;
     for (std::size_t p = 0; p < arm->per_position.size(); ++p) {
       s.x.push_back(p - 0.4 + width * (k + 0.5) + width / 2);
       s.y.push_back(arm->per_position[p].rmse);
@@ -211,14 +212,15 @@ std::vector<Chart> StaticCharts(const StaticResult& r) {
   }
   ChartSeries paper{"paper (Table 5)", cv::Scalar(60, 60, 60), ChartSeries::Kind::kBars};
   paper.bar_width = width * 0.95;
+  paper.value_labels = true;
   for (int i = 0; i < 4; ++i) {
     paper.x.push_back(i - 0.4 + width * (keys.size() + 0.5));
     paper.y.push_back(kPaperStaticRmseMm[i]);
     top2 = std::max(top2, kPaperStaticRmseMm[i]);
   }
   by_step.series.push_back(paper);
-  by_position.y_range = std::make_pair(0.0, std::max(0.01, top1) * 1.5);
-  by_step.y_range = std::make_pair(0.0, top2 * 1.5);
+  by_position.y_range = std::make_pair(0.0, std::max(0.01, top1) * 1.6);
+  by_step.y_range = std::make_pair(0.0, top2 * 1.6);
   charts.push_back(by_position);
   charts.push_back(by_step);
   return charts;
@@ -238,6 +240,7 @@ Chart RecognitionChart(const std::vector<RecognitionResult>& results) {
   for (std::size_t a = 0; a < arms; ++a) {
     ChartSeries s{results[0].arm_labels[a], SeriesColor(static_cast<int>(a)), ChartSeries::Kind::kBars};
     s.bar_width = width * 0.95;
+    s.value_labels = true;
     for (std::size_t c = 0; c < results.size(); ++c) {
       s.x.push_back(c - 0.4 + width * (a + 0.5));
       s.y.push_back(100.0 * results[c].counts[a].rate());
@@ -247,6 +250,7 @@ Chart RecognitionChart(const std::vector<RecognitionResult>& results) {
   }
   ChartSeries paper{"paper", cv::Scalar(60, 60, 60), ChartSeries::Kind::kBars};
   paper.bar_width = width * 0.95;
+  paper.value_labels = true;
   for (std::size_t c = 0; c < results.size(); ++c) {
     paper.x.push_back(c - 0.4 + width * (arms + 0.5));
     paper.y.push_back(results[c].loose_spheres ? 95.0 : 96.0);
@@ -373,7 +377,9 @@ std::string ReportMarkdown(const EvaluationReport& report, const std::string& co
     md << "## 1. Recognition\n\nTwo of the paper's tools A, B, C per frame (all three configured, so A/B mirror "
           "confusions count), placed at random facing the rig within 50 deg at 1.2-1.8 m. *Found*: visible "
           "tool-frames reported with the right identity and the tip within 2 mm of the truth. *Wrong*: reported "
-          "poses of a tool that is absent, or with the tip more than 2 mm off (counted apart, never as found).\n\n";
+          "poses of a tool that is absent, or with the tip more than 2 mm off (counted apart, never as found). "
+          "With the calibrated rig, tips are compared after one rigid registration of its tracker frame to the true "
+          "one per run (its left-camera frame is itself estimated; the registration is listed below).\n\n";
     md << "| condition | pipeline / rig | visible | found | found % | paper | missed | wrong (identity / tip) | "
           "found % with all 6 markers | largest tip error of found (mm) |\n|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : report.recognition) {
@@ -386,7 +392,13 @@ std::string ReportMarkdown(const EvaluationReport& report, const std::string& co
                           k.max_found_tip_error_mm);
       }
     }
-    md << "\n![recognition](recognition.png)\n\n";
+    md << "\nFrame registration of the calibrated rig (rotation, translation):";
+    for (const auto& r : report.recognition)
+      for (std::size_t a = 0; a < r.arms.size(); ++a)
+        if (r.counts[a].registration_rotation_deg > 0.0)
+          md << fmt::format(" {} with {} loose: {:.4f} deg, {:.2f} mm;", r.arm_labels[a], r.loose_spheres,
+                            r.counts[a].registration_rotation_deg, r.counts[a].registration_translation_mm);
+    md << "\n\n![recognition](recognition.png)\n\n";
   }
   if (report.stability) {
     const StabilityResult& r = *report.stability;

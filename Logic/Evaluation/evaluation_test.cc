@@ -86,10 +86,10 @@ TEST(PoseSampling, PlacementsRespectTheLimits) {
     const Eigen::Vector3d normal = pose->linear() * *tool.facing;
     const double angle = std::acos(normal.dot((RigCentre(rig) - centroid).normalized())) * 180 / M_PI;
     EXPECT_LE(angle, limits.max_facing_angle_deg + 1e-6);
-    EXPECT_TRUE(ToolInBothImages(rig, tool, *pose, limits.margin_px));
+    EXPECT_TRUE(ToolAndTipInBothImages(rig, tool, *pose, limits.margin_px));
   }
   // Far behind the cameras: not in the images.
-  EXPECT_FALSE(ToolInBothImages(rig, tool, AbsentPose(), 0.0));
+  EXPECT_FALSE(ToolAndTipInBothImages(rig, tool, AbsentPose(), 0.0));
 }
 
 // One reduced evaluation shared by the tests below.
@@ -145,10 +145,14 @@ TEST_F(ReducedEvaluation, DefaultPipelineRecognizesWithoutWrongPoses) {
 TEST_F(ReducedEvaluation, StabilityIsSubMillimetreAndDefaultBeatsPlainCentroid) {
   ASSERT_TRUE(report_->stability);
   for (const auto& arm : report_->stability->arms) {
-    EXPECT_EQ(arm.frames_tracked, arm.frames_total) << arm.key;
+    const bool paper = arm.key.rfind("paper", 0) == 0;
+    // The paper's pipeline loses the tool in some placements (its recognizer); the others never do.
+    if (paper) EXPECT_GT(arm.frames_tracked, arm.frames_total / 3) << arm.key;
+    else EXPECT_EQ(arm.frames_tracked, arm.frames_total) << arm.key;
     for (int axis = 0; axis < 3; ++axis) {
       EXPECT_GT(arm.rms_mm[axis], 0.0) << arm.key;  // fresh noise every frame: the tip does move
-      EXPECT_LT(arm.rms_mm[axis], 0.5) << arm.key << " axis " << axis;
+      // The paper's pixel-level edges and 3-marker frame (eq. 18-21) jitter far more.
+      EXPECT_LT(arm.rms_mm[axis], paper ? 1.0 : 0.1) << arm.key << " axis " << axis;
     }
   }
   const StabilityArm* def = nullptr;

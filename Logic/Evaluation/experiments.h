@@ -47,6 +47,9 @@ struct RecognitionCounts {
   int wrong_tip = 0;               // right tool, tip > 2 mm from truth
   double max_found_tip_error_mm = 0.0;      // largest tip error among the found
   std::vector<double> wrong_tip_errors_mm;  // tip errors of the wrong_tip cases
+  // Calibrated rig: the rigid registration of its tracker frame to the true one applied before
+  // comparing tips (identity for the true rig); see recognition_experiment.cc.
+  double registration_rotation_deg = 0.0, registration_translation_mm = 0.0;
   double rate() const { return tool_frames_visible ? double(found) / tool_frames_visible : 0.0; }
 };
 struct RecognitionResult {

@@ -22,7 +22,7 @@ Eigen::Vector3d RigViewingAxis(const StereoRig& rig) {
   return (Eigen::Vector3d::UnitZ() + right_axis).normalized();
 }
 
-bool ToolInBothImages(const StereoRig& rig, const ToolDefinition& tool,
+bool ToolAndTipInBothImages(const StereoRig& rig, const ToolDefinition& tool,
                       const Eigen::Isometry3d& tracker_from_tool, double margin_px) {
   std::vector<Eigen::Vector3d> points = tool.markers;
   if (tool.tip) points.push_back(*tool.tip);
@@ -64,7 +64,7 @@ std::optional<Eigen::Isometry3d> SampleToolPlacement(const StereoRig& rig, const
     for (const auto& other : avoid) too_close = too_close || (other - centroid).norm() < min_separation_mm;
     if (too_close) continue;
     const Eigen::Isometry3d pose = FacingPoseAt(rig, tool, centroid, limits, rng);
-    if (ToolInBothImages(rig, tool, pose, limits.margin_px)) return pose;
+    if (ToolAndTipInBothImages(rig, tool, pose, limits.margin_px)) return pose;
   }
   return std::nullopt;
 }

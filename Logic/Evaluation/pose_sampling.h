@@ -26,7 +26,7 @@ Eigen::Vector3d RigViewingAxis(const StereoRig& rig);
 
 // True if every marker centre and the tip (if any) of `tool` at `tracker_from_tool` projects inside
 // both images at least margin_px from the border.
-bool ToolInBothImages(const StereoRig& rig, const ToolDefinition& tool,
+bool ToolAndTipInBothImages(const StereoRig& rig, const ToolDefinition& tool,
                       const Eigen::Isometry3d& tracker_from_tool, double margin_px);
 
 // Orientation facing the rig centre from `centroid`, tilted by up to max_facing_angle_deg at random and

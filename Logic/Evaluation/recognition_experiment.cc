@@ -11,12 +11,33 @@
 #include "Evaluation/experiments.h"
 #include "Evaluation/pose_sampling.h"
 #include "Evaluation/pose_sequence_motion.h"
+#include "Geometry/rigid_fit.h"
 #include "Simulation/stereo_simulator.h"
 
 namespace nir {
 namespace {
 
 constexpr double kWrongTipMm = 2.0;
+
+// The calibrated rig's left-camera frame is itself an estimate: its principal point and orientation
+// errors turn the whole reconstruction by a fraction of a milliradian about the camera, about 1-2 mm
+// at 1.8 m. Like the paper's CMM (moves, not absolute positions) and any navigation system (which
+// registers the tracker to the patient), absolute poses are compared after one rigid registration of
+// the tracker frame to the truth per run: a least-squares fit of every reported marker (Arun et al.
+// 1987, Geometry/rigid_fit.h), refitted once without the markers more than 1 mm off (wrong poses).
+Eigen::Isometry3d RegisterToTruth(const std::vector<Eigen::Vector3d>& reported,
+                                  const std::vector<Eigen::Vector3d>& truth) {
+  if (reported.size() < 3) return Eigen::Isometry3d::Identity();
+  RigidFitResult fit = FitRigid(reported, truth);
+  std::vector<Eigen::Vector3d> kept_reported, kept_truth;
+  for (std::size_t i = 0; i < reported.size(); ++i)
+    if (fit.residuals[i] <= 1.0) {
+      kept_reported.push_back(reported[i]);
+      kept_truth.push_back(truth[i]);
+    }
+  if (kept_reported.size() >= 3) fit = FitRigid(kept_reported, kept_truth);
+  return fit.target_from_source;
+}
 
 RecognitionResult RunCondition(const ExperimentSetup& setup, int frames, int loose_count,
                                std::uint64_t seed) {
@@ -67,44 +88,74 @@ RecognitionResult RunCondition(const ExperimentSetup& setup, int frames, int loo
     result.arms.push_back(arm.key());
     result.arm_labels.push_back(arm.label());
   }
+  // Per arm and tool-frame, what was reported; counted after the calibrated arms' frame registration.
+  struct Record {
+    bool truth_visible = false, present = false, all_markers = false, reported = false;
+    std::optional<Eigen::Vector3d> tip;
+    Eigen::Vector3d true_tip = Eigen::Vector3d::Zero();
+  };
+  std::vector<std::vector<Record>> records(arms.size());
+  std::vector<std::vector<Eigen::Vector3d>> reported_markers(arms.size()), true_markers(arms.size());
   for (int f = 0; f < frames; ++f) {
     const SimulatedFrame frame = simulator.Render(f);
     for (std::size_t a = 0; a < arms.size(); ++a) {
       const TrackedFrame tracked = arms[a].Track(frame.frame);
-      RecognitionCounts& c = result.counts[a];
       for (std::size_t t = 0; t < tools.size(); ++t) {
         const ToolPose& truth = frame.truth.tools[t];
-        const bool present = poses[t][f].translation().z() > 0.0;
+        const ToolPose& reported = tracked.tools[t];
+        Record r;
+        r.truth_visible = truth.visible;
+        r.present = poses[t][f].translation().z() > 0.0;
         int markers_seen = 0;
         for (const auto& m : truth.markers) markers_seen += m.has_value();
-        const ToolPose& reported = tracked.tools[t];
-        const Eigen::Vector3d true_tip = frame.state.tracker_from_tool[t] * *tools[t].tip;
-        const bool tip_ok =
-            reported.visible && reported.tip && (*reported.tip - true_tip).norm() <= kWrongTipMm;
-        if (truth.visible) {
-          ++c.tool_frames_visible;
-          const bool all = markers_seen == static_cast<int>(tools[t].markers.size());
-          c.tool_frames_all_markers += all;
-          if (tip_ok) {
-            ++c.found;
-            c.max_found_tip_error_mm = std::max(c.max_found_tip_error_mm, (*reported.tip - true_tip).norm());
-            c.found_all_markers += all;
-          }
-          if (!reported.visible) ++c.missed;
-        }
-        if (reported.visible && !tip_ok) {
-          ++c.wrong;
-          if (!present) ++c.wrong_identity;
-          else {
-            ++c.wrong_tip;
-            c.wrong_tip_errors_mm.push_back(reported.tip ? (*reported.tip - true_tip).norm() : -1.0);
-          }
-        }
+        r.all_markers = markers_seen == static_cast<int>(tools[t].markers.size());
+        r.reported = reported.visible;
+        if (reported.visible) r.tip = reported.tip;
+        r.true_tip = frame.state.tracker_from_tool[t] * *tools[t].tip;
+        if (reported.visible && r.present)
+          for (std::size_t m = 0; m < reported.markers.size(); ++m)
+            if (reported.markers[m]) {
+              reported_markers[a].push_back(*reported.markers[m]);
+              true_markers[a].push_back(frame.state.tracker_from_tool[t] * tools[t].markers[m]);
+            }
+        records[a].push_back(r);
       }
     }
     if (setup.progress && (f + 1) % 25 == 0)
       setup.progress("recognition (" + std::to_string(loose_count) + " loose spheres): frame " +
                      std::to_string(f + 1) + "/" + std::to_string(frames));
+  }
+  for (std::size_t a = 0; a < arms.size(); ++a) {
+    RecognitionCounts& c = result.counts[a];
+    const Eigen::Isometry3d true_from_tracker =
+        arms[a].rig_label() == "calibrated" ? RegisterToTruth(reported_markers[a], true_markers[a])
+                                            : Eigen::Isometry3d::Identity();
+    c.registration_rotation_deg = Eigen::AngleAxisd(true_from_tracker.linear()).angle() * 180.0 / M_PI;
+    c.registration_translation_mm = true_from_tracker.translation().norm();
+    for (const Record& r : records[a]) {
+      const std::optional<double> tip_error =
+          r.tip ? std::optional<double>((true_from_tracker * *r.tip - r.true_tip).norm()) : std::nullopt;
+      const bool tip_ok = r.reported && tip_error && *tip_error <= kWrongTipMm;
+      if (r.truth_visible) {
+        ++c.tool_frames_visible;
+        c.tool_frames_all_markers += r.all_markers;
+        if (tip_ok) {
+          ++c.found;
+          c.found_all_markers += r.all_markers;
+          c.max_found_tip_error_mm = std::max(c.max_found_tip_error_mm, *tip_error);
+        }
+        if (!r.reported) ++c.missed;
+      }
+      if (r.reported && !tip_ok) {
+        ++c.wrong;
+        if (!r.present) {
+          ++c.wrong_identity;
+        } else {
+          ++c.wrong_tip;
+          c.wrong_tip_errors_mm.push_back(tip_error.value_or(-1.0));
+        }
+      }
+    }
   }
   return result;
 }
@@ -131,6 +182,8 @@ nlohmann::json ToJson(const RecognitionResult& r) {
                        {"wrong_tip", c.wrong_tip},
                        {"wrong_tip_errors_mm", c.wrong_tip_errors_mm},
                        {"max_found_tip_error_mm", c.max_found_tip_error_mm},
+                       {"frame_registration_rotation_deg", c.registration_rotation_deg},
+                       {"frame_registration_translation_mm", c.registration_translation_mm},
                        {"success_rate", c.rate()}};
   }
   return {{"frames", r.frames},

@@ -44,8 +44,8 @@ StaticResult RunStaticAccuracyExperiment(const ExperimentSetup& setup, int trial
         base = FacingPoseAt(setup.true_rig, tools[0], centroid, limits, rng);
         Eigen::Isometry3d last = base;
         last.translation().x() += steps.back();
-        if (ToolInBothImages(setup.true_rig, tools[0], base, limits.margin_px) &&
-            ToolInBothImages(setup.true_rig, tools[0], last, limits.margin_px))
+        if (ToolAndTipInBothImages(setup.true_rig, tools[0], base, limits.margin_px) &&
+            ToolAndTipInBothImages(setup.true_rig, tools[0], last, limits.margin_px))
           break;
       }
       if (attempt == 1000)
