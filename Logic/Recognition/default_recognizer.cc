@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -36,8 +37,8 @@ struct Hypothesis {
   int count = 0;
 };
 
-// Non-collinear triples, best conditioned first (largest smallest-height), capped for big tools.
-std::vector<std::array<int, 3>> BaseTriples(const std::vector<Eigen::Vector3d>& markers) {
+// Well-conditioned (non-collinear) triples, best conditioned first.
+std::vector<std::pair<double, std::array<int, 3>>> ScoredTriples(const std::vector<Eigen::Vector3d>& markers) {
   std::vector<std::pair<double, std::array<int, 3>>> scored;
   const int n = static_cast<int>(markers.size());
   for (int a = 0; a < n; ++a)
@@ -53,10 +54,73 @@ std::vector<std::array<int, 3>> BaseTriples(const std::vector<Eigen::Vector3d>& 
       }
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& x, const auto& y) { return x.first > y.first; });
+  return scored;
+}
+
+// Base triples to seed hypotheses from: a greedy set cover such that every set of min_visible
+// markers (the fewest a tool may be seen with) contains a base triple, so any visible subset seeds
+// its hypothesis (Chvatal 1979, greedy set cover). Falls back to the best conditioned triples when
+// there are too many subsets to enumerate.
+std::vector<std::array<int, 3>> BaseTriples(const std::vector<Eigen::Vector3d>& markers, int min_visible) {
+  const auto scored = ScoredTriples(markers);
+  const int n = static_cast<int>(markers.size());
+  const int k = std::clamp(min_visible, 3, n);
+  double subsets = 1.0;
+  for (int i = 0; i < k; ++i) subsets = subsets * (n - i) / (i + 1);
   std::vector<std::array<int, 3>> triples;
-  for (const auto& s : scored) {
-    if (static_cast<int>(triples.size()) >= kMaxBaseTriples) break;
-    triples.push_back(s.second);
+  if (subsets > 20000.0 || n > 32) {  // too many to enumerate, or beyond a 32-bit mask
+    for (const auto& s : scored) {
+      if (static_cast<int>(triples.size()) >= kMaxBaseTriples) break;
+      triples.push_back(s.second);
+    }
+    return triples;
+  }
+  // Every k-subset as a bit mask.
+  std::vector<std::uint32_t> uncovered;
+  std::vector<int> pick(k);
+  for (int i = 0; i < k; ++i) pick[i] = i;
+  while (true) {
+    std::uint32_t mask = 0;
+    for (int i : pick) mask |= 1u << i;
+    uncovered.push_back(mask);
+    int i = k - 1;
+    while (i >= 0 && pick[i] == n - k + i) --i;
+    if (i < 0) break;
+    ++pick[i];
+    for (int j = i + 1; j < k; ++j) pick[j] = pick[j - 1] + 1;
+  }
+  auto triple_mask = [](const std::array<int, 3>& t) {
+    return (1u << t[0]) | (1u << t[1]) | (1u << t[2]);
+  };
+  // Which triples each subset contains, and how many uncovered subsets each triple would cover.
+  std::vector<std::vector<int>> contained(uncovered.size());
+  std::vector<int> gain(scored.size(), 0);
+  for (std::size_t u = 0; u < uncovered.size(); ++u)
+    for (std::size_t t = 0; t < scored.size(); ++t) {
+      const std::uint32_t m = triple_mask(scored[t].second);
+      if ((m & uncovered[u]) == m) {
+        contained[u].push_back(static_cast<int>(t));
+        ++gain[t];
+      }
+    }
+  std::vector<bool> covered(uncovered.size(), false);
+  // Subsets without any well-conditioned triple (e.g. all collinear) can never be seeded.
+  for (std::size_t u = 0; u < uncovered.size(); ++u) covered[u] = contained[u].empty();
+  // A seed's pose predicts the other markers: prefer well-conditioned triples (weight saturates at a
+  // 25 mm smallest height).
+  auto weight = [&](int t) { return gain[t] * std::min(1.0, scored[t].first / 25.0); };
+  while (true) {
+    int best = -1;
+    for (std::size_t t = 0; t < scored.size(); ++t)
+      if (gain[t] > 0 && (best < 0 || weight(static_cast<int>(t)) > weight(best))) best = static_cast<int>(t);
+    if (best < 0) break;
+    triples.push_back(scored[best].second);
+    const std::uint32_t m = triple_mask(scored[best].second);
+    for (std::size_t u = 0; u < uncovered.size(); ++u) {
+      if (covered[u] || (m & uncovered[u]) != m) continue;
+      covered[u] = true;
+      for (int t : contained[u]) --gain[t];
+    }
   }
   return triples;
 }
@@ -199,6 +263,9 @@ struct DefaultRecognizer::Impl {
     std::vector<int> assignment;
     for (int iteration = 0; iteration < 2; ++iteration) {
       assignment = Assign(model, pose, pool);
+      const int assigned = static_cast<int>(
+          std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
+      if (assigned < model.min_visible) return false;
       if (!Fit(model, assignment, &pose, &fit)) return false;
     }
     // Per-marker gate: drop the worst offender and refit until every residual is within tolerance.
@@ -313,13 +380,14 @@ struct DefaultRecognizer::Impl {
       if (a.count != b.count) return a.count > b.count;
       return a.rms_mm < b.rms_mm;
     });
+    // Blocked: claimed by an accepted tool or contested by an ambiguity. Claimed only: accepted.
     std::vector<bool> left_blocked(left.markers.size(), false),
-        right_blocked(right.markers.size(), false), tool_decided(tools.size(), false),
-        removed(hypotheses.size(), false);
-    auto uses_blocked = [&](const Hypothesis& h) {
+        right_blocked(right.markers.size(), false), left_claimed(left.markers.size(), false),
+        right_claimed(right.markers.size(), false), tool_decided(tools.size(), false),
+        tool_accepted(tools.size(), false), removed(hypotheses.size(), false);
+    auto uses = [&](const Hypothesis& h, const std::vector<bool>& l, const std::vector<bool>& r) {
       for (int c : h.assignment)
-        if (c >= 0 && (left_blocked[candidates[c].left] || right_blocked[candidates[c].right]))
-          return true;
+        if (c >= 0 && (l[candidates[c].left] || r[candidates[c].right])) return true;
       return false;
     };
     auto conflicts = [&](const Hypothesis& a, const Hypothesis& b) {
@@ -331,13 +399,14 @@ struct DefaultRecognizer::Impl {
       }
       return false;
     };
-    auto block = [&](const Hypothesis& h) {
+    auto block = [&](const Hypothesis& h, bool accepted) {
       for (int c : h.assignment)
         if (c >= 0) {
-          left_blocked[candidates[c].left] = true;
-          right_blocked[candidates[c].right] = true;
+          left_blocked[candidates[c].left] = right_blocked[candidates[c].right] = true;
+          if (accepted) left_claimed[candidates[c].left] = right_claimed[candidates[c].right] = true;
         }
       tool_decided[h.tool] = true;
+      if (accepted) tool_accepted[h.tool] = true;
     };
 
     FrameMatches result;
@@ -346,28 +415,31 @@ struct DefaultRecognizer::Impl {
       const int i = order[rank];
       if (removed[i]) continue;
       const Hypothesis& h = hypotheses[i];
-      if (tool_decided[h.tool] || uses_blocked(h)) {
+      if (tool_decided[h.tool] || uses(h, left_blocked, right_blocked)) {
         removed[i] = true;
         continue;
       }
       // An equally complete rival explanation of the same tool or of any of these detections makes
-      // the identity or the pose uncertain: neither is reported.
+      // the identity or the pose uncertain: neither is reported. A rival stays possible unless its
+      // tool or its detections belong to a tool already accepted (an ambiguous one still counts).
       std::vector<int> rivals;
-      for (std::size_t other = rank + 1; other < order.size(); ++other) {
+      for (std::size_t other = 0; other < order.size(); ++other) {
         const int j = order[other];
+        if (j == i) continue;
         if (hypotheses[j].count < h.count) break;
-        if (removed[j] || tool_decided[hypotheses[j].tool] || uses_blocked(hypotheses[j])) continue;
+        if (tool_accepted[hypotheses[j].tool] || uses(hypotheses[j], left_claimed, right_claimed)) continue;
         if (conflicts(h, hypotheses[j])) rivals.push_back(j);
       }
       removed[i] = true;
-      block(h);
       if (!rivals.empty()) {
+        block(h, false);
         for (int j : rivals) {
           removed[j] = true;
-          block(hypotheses[j]);
+          block(hypotheses[j], false);
         }
         continue;
       }
+      block(h, true);
       ToolMatch match;
       match.tool = h.tool;
       match.markers.resize(h.assignment.size());
@@ -415,7 +487,7 @@ DefaultRecognizer::DefaultRecognizer(const StereoRig& rig, const std::vector<Too
         model.distance(a, b) = (tool.markers[a] - tool.markers[b]).norm();
         extent = std::max(extent, model.distance(a, b));
       }
-    model.base_triples = BaseTriples(tool.markers);
+    model.base_triples = BaseTriples(tool.markers, model.min_visible);
     if (model.base_triples.empty())
       throw std::invalid_argument("DefaultRecognizer: tool " + tool.name +
                                   " has no well-conditioned (non-collinear) marker triple");

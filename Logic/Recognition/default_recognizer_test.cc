@@ -266,6 +266,18 @@ TEST_F(DefaultRecognizerTest, ConflictingDetections) {
   EXPECT_EQ(matches.stray_markers.size(), 1u);
 }
 
+// A rival stays a rival after its tool was found ambiguous elsewhere. A with A5, A6 hidden shows
+// {A1..A4}, which A (a quarter turn) and C explain equally: A and C are ambiguous. C with A1, A3 hidden
+// shows {A2, A4, A5, A6}, which B explains as well as C: with C undecided, B must not be reported.
+TEST_F(DefaultRecognizerTest, AmbiguousToolStillBlocksItsLookAlike) {
+  DefaultRecognizer recognizer(rig_, tools_);
+  SyntheticScene scene =
+      Scene({FacingPose(Centre(-170, 0, 1500), 10), std::nullopt, FacingPose(Centre(170, 20, 1550), -30)});
+  scene.hidden = {{0, 4}, {0, 5}, {2, 0}, {2, 2}};
+  const SyntheticFrame frame = Frame(scene);
+  EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
+}
+
 // Two copies of the same tool: which one is "ToolA" is undecidable, so neither is reported.
 TEST_F(DefaultRecognizerTest, TwoCopiesOfOneToolAreNotReported) {
   DefaultRecognizer recognizer(rig_, {tools_[0]});

@@ -174,30 +174,44 @@ FrameMatches PaperRecognizer::Recognize(const ViewDetections& left, const ViewDe
   FrameMatches result;
   std::vector<bool> left_used(left.markers.size(), false), right_used(right.markers.size(), false);
   for (const auto& [type, tool_index] : impl_->tool_of_type) {
-    const PaperViewTool* l = nullptr;
-    const PaperViewTool* r = nullptr;
-    int count_l = 0, count_r = 0;
-    for (const auto& t : in_left.tools)
-      if (t.type == type) l = &t, ++count_l;
-    for (const auto& t : in_right.tools)
-      if (t.type == type) r = &t, ++count_r;
-    // Matching by type and order (sec. 2.4) needs one tool of the type in each view.
-    if (count_l != 1 || count_r != 1) continue;
-    ToolMatch match;
-    match.tool = tool_index;
-    match.markers.resize(6);
-    for (int m = 0; m < 6; ++m) {
-      const int li = l->markers[m], ri = r->markers[m];
-      const TriangulatedPoint p =
-          Triangulate(left.markers[li].normalized, right.markers[ri].normalized,
-                      impl_->rig.right_from_left, TriangulationMethod::kPaperClosedForm);
-      match.markers[m].left = li;
-      match.markers[m].right = ri;
-      match.markers[m].point = p.point_left;
-      left_used[li] = true;
-      right_used[ri] = true;
+    // Matching by type and order (sec. 2.4). When a view holds several groups of one type (false
+    // sides from other markers), the paper does not say which to take: every left/right pairing is
+    // triangulated and kept only if its inter-marker distances are the tool's; a unique survivor is
+    // the match, several mean not visible.
+    const ToolDefinition& tool = impl_->tools[tool_index];
+    std::vector<ToolMatch> survivors;
+    for (const auto& l : in_left.tools) {
+      if (l.type != type) continue;
+      for (const auto& r : in_right.tools) {
+        if (r.type != type) continue;
+        ToolMatch match;
+        match.tool = tool_index;
+        match.markers.resize(6);
+        for (int m = 0; m < 6; ++m) {
+          const int li = l.markers[m], ri = r.markers[m];
+          const TriangulatedPoint p =
+              Triangulate(left.markers[li].normalized, right.markers[ri].normalized,
+                          impl_->rig.right_from_left, TriangulationMethod::kPaperClosedForm);
+          match.markers[m].left = li;
+          match.markers[m].right = ri;
+          match.markers[m].point = p.point_left;
+        }
+        bool consistent = true;
+        for (int a = 0; a < 6 && consistent; ++a)
+          for (int b = a + 1; b < 6 && consistent; ++b) {
+            const double measured = (*match.markers[a].point - *match.markers[b].point).norm();
+            const double expected = (tool.markers[a] - tool.markers[b]).norm();
+            consistent = std::abs(measured - expected) <= impl_->options.distance_tolerance_mm;
+          }
+        if (consistent) survivors.push_back(std::move(match));
+      }
     }
-    result.tools.push_back(std::move(match));
+    if (survivors.size() != 1) continue;
+    for (const MarkerMatch& m : survivors[0].markers) {
+      left_used[m.left] = true;
+      right_used[m.right] = true;
+    }
+    result.tools.push_back(std::move(survivors[0]));
   }
   std::sort(result.tools.begin(), result.tools.end(),
             [](const ToolMatch& a, const ToolMatch& b) { return a.tool < b.tool; });

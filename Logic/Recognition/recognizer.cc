@@ -12,7 +12,12 @@ std::unique_ptr<Recognizer> MakeRecognizer(const std::string& name, const Stereo
                                            const std::vector<ToolDefinition>& tools) {
   if (name == "default") return std::make_unique<DefaultRecognizer>(rig, tools);
   if (name == "paper") return std::make_unique<PaperRecognizer>(rig, tools);
-  throw std::invalid_argument("unknown recognizer '" + name + "' (expected default or paper)");
+  if (name == "paper-px") {  // extension: the paper's t_s read in px^2 (docs/recognition.md)
+    PaperRecognizerOptions options;
+    options.pixel_unit = 1.0;
+    return std::make_unique<PaperRecognizer>(rig, tools, options);
+  }
+  throw std::invalid_argument("unknown recognizer '" + name + "' (expected default, paper or paper-px)");
 }
 
 }  // namespace nir

@@ -26,7 +26,7 @@
 namespace nir {
 namespace {
 
-const char* RecognizerName(int64_t i) { return i ? "paper" : "default"; }
+const char* RecognizerName(int64_t i) { return i == 0 ? "default" : (i == 1 ? "paper" : "paper-px"); }
 
 int EnvInt(const char* name, int fallback) {
   const char* value = std::getenv(name);
@@ -136,7 +136,8 @@ void BM_Protocol(benchmark::State& state) {
   RecognitionProtocolOptions options;
   options.frames = EnvInt("NIR_PROTOCOL_FRAMES", 1000);
   options.recognizer = RecognizerName(state.range(0));
-  if (options.recognizer == "paper") options.pose.method = PoseMethod::kPaperFrame;
+  if (state.range(0)) options.pose.method = PoseMethod::kPaperFrame;
+  options.noise_px = EnvInt("NIR_PROTOCOL_NOISE_MPX", 20) / 1000.0;
   if (state.range(1)) {
     options.loose_spheres = 4;
     options.glints_per_view = 3;
@@ -147,23 +148,40 @@ void BM_Protocol(benchmark::State& state) {
   Report(state, result);
   state.SetLabel(options.recognizer + (state.range(1) ? " +4 spheres +glints" : " clean"));
 }
-BENCHMARK(BM_Protocol)->ArgsProduct({{0, 1}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Protocol)->ArgsProduct({{0, 1, 2}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond);
+
+struct RenderedCounts : RecognitionProtocolResult {
+  int tool_frames_detected5 = 0;  // >= 5 markers found by the detector in both views
+};
+
+// A detection within 0.5 px of the sphere's true centre.
+bool Detected(const SphereViewTruth& truth, const ViewDetections& detections) {
+  if (!truth.visible || !truth.centre_px) return false;
+  for (const auto& d : detections.markers)
+    if ((d.pixel - *truth.centre_px).norm() < 0.5) return true;
+  return false;
+}
 
 // Rendered images, default detector; two of the paper's tools per frame (the pairs AB, AC, BC in turn).
 void BM_RenderedProtocol(benchmark::State& state) {
-  const bool paper = state.range(0) != 0;
+  // arm: 0 default; 1 paper recognizer (t_s in mm^2), 2 (t_s in px^2), both on the default detector;
+  // 3 and 4 the same on the paper's detector.
+  const int arm = static_cast<int>(state.range(0));
+  const bool paper = arm != 0;
   const bool interference = state.range(1) != 0;
   const int frames = EnvInt("NIR_RENDERED_FRAMES", 60);
-  RecognitionProtocolResult r;
+  RenderedCounts r;
+  int found_detected5 = 0;
   for (auto _ : state) {
     r = {};
     double marker_sq = 0, tip_sq = 0;
     int marker_n = 0, tip_n = 0;
+    found_detected5 = 0;
     const std::vector<std::vector<std::string>> pairs = {{"ToolA", "ToolB"}, {"ToolA", "ToolC"}, {"ToolB", "ToolC"}};
     const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B'), PaperTool('C')};
     FrameProcessorOptions options;
-    options.detector = "default";
-    options.recognizer = paper ? "paper" : "default";
+    options.detector = arm >= 3 ? "paper" : "default";
+    options.recognizer = arm == 0 ? "default" : (arm % 2 ? "paper" : "paper-px");
     options.pose.method = paper ? PoseMethod::kPaperFrame : PoseMethod::kRigidFit;
     FrameProcessor processor(PaperRig(), tools, options);
     for (std::size_t p = 0; p < pairs.size(); ++p) {
@@ -187,9 +205,15 @@ void BM_RenderedProtocol(benchmark::State& state) {
             if (tp.name == tools[t].name) truth_by_name = &tp;
           const ToolPose& truth = *truth_by_name;
           const Eigen::Isometry3d& true_pose = frame.state.tracker_from_tool[k];
-          int seen = 0;
+          int seen = 0, detected = 0;
           for (const auto& m : truth.markers) seen += m.has_value();
+          for (int m = 0; m < 6; ++m) {
+            const int sphere = k * 6 + m;  // tool markers first, in scene order
+            detected += Detected(frame.left[sphere], processed.left) &&
+                        Detected(frame.right[sphere], processed.right);
+          }
           const bool all = seen == 6;
+          r.tool_frames_detected5 += detected >= 5;
           r.tool_frames_visible += truth.visible;
           r.tool_frames_all_markers += truth.visible && all;
           if (!out.visible) continue;
@@ -210,6 +234,7 @@ void BM_RenderedProtocol(benchmark::State& state) {
           }
           r.found += truth.visible;
           r.found_all_markers += truth.visible && all;
+          found_detected5 += detected >= 5;
         }
       }
     }
@@ -217,9 +242,13 @@ void BM_RenderedProtocol(benchmark::State& state) {
     r.tip_rms_mm = tip_n ? std::sqrt(tip_sq / tip_n) : 0;
   }
   Report(state, r);
-  state.SetLabel(std::string(paper ? "paper" : "default") + (interference ? " +4 spheres +glints" : " clean"));
+  state.counters["detected5"] = r.tool_frames_detected5;
+  state.counters["detected5_rate_pct"] =
+      r.tool_frames_detected5 ? 100.0 * found_detected5 / r.tool_frames_detected5 : 0.0;
+  const char* labels[] = {"default", "paper mm2", "paper px2", "paper det + paper mm2", "paper det + paper px2"};
+  state.SetLabel(std::string(labels[arm]) + (interference ? " +4 spheres +glints" : " clean"));
 }
-BENCHMARK(BM_RenderedProtocol)->ArgsProduct({{0, 1}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderedProtocol)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace nir
