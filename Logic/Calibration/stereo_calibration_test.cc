@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
+#include <random>
 
 #include "Calibration/calibration_target.h"
 #include "Sequence/sequence_folder.h"
@@ -26,37 +29,26 @@ BoardSequenceOptions TestBoardOptions() {
   return options;
 }
 
-// Renders and writes the sequence once, detects, calibrates; shared by the tests below.
-class StereoCalibrationFromRendered : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    truth_ = new StereoRig(PaperRig());
-    const fs::path folder = fs::path(NIR_TEST_TMP_DIR) / "stereo_calibration" / "boards";
-    fs::remove_all(folder);
-    WriteBoardSequence(*truth_, TestBoardOptions(), folder.string());
-    const SequenceReader sequence(folder.string());
-    target_ = new CalibrationTarget(ParseCalibrationTarget("checkerboard:9x6:50"));
-    views_ = new std::vector<StereoBoardView>(
-        DetectStereoBoardViews(sequence, *target_, CornerDetector::kClassic));
-    result_ = new StereoCalibrationResult(
-        CalibrateStereo(*views_, *target_, cv::Size(truth_->left.width(), truth_->left.height())));
+// Corners projected exactly through the true rig plus Gaussian noise: the calibration's input without
+// rendering, for the tests of its logic (outliers, refusals).
+std::vector<StereoBoardView> ProjectedViews(const StereoRig& rig, const BoardSequenceOptions& options,
+                                            double sigma_px, unsigned seed) {
+  std::mt19937 random(seed);
+  std::normal_distribution<float> noise(0.f, static_cast<float>(sigma_px));
+  std::vector<StereoBoardView> views;
+  const auto poses = SampleBoardPoses(rig, options);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    StereoBoardView view;
+    view.name = std::to_string(i);
+    for (const auto& p : ProjectBoardCorners(rig.left, options.board, poses[i]))
+      view.left.emplace_back(p->x() + noise(random), p->y() + noise(random));
+    for (const auto& p :
+         ProjectBoardCorners(rig.right, options.board, rig.right_from_left * poses[i]))
+      view.right.emplace_back(p->x() + noise(random), p->y() + noise(random));
+    views.push_back(view);
   }
-  static void TearDownTestSuite() {
-    delete truth_;
-    delete target_;
-    delete views_;
-    delete result_;
-  }
-  static StereoRig* truth_;
-  static CalibrationTarget* target_;
-  static std::vector<StereoBoardView>* views_;
-  static StereoCalibrationResult* result_;
-};
-
-StereoRig* StereoCalibrationFromRendered::truth_ = nullptr;
-CalibrationTarget* StereoCalibrationFromRendered::target_ = nullptr;
-std::vector<StereoBoardView>* StereoCalibrationFromRendered::views_ = nullptr;
-StereoCalibrationResult* StereoCalibrationFromRendered::result_ = nullptr;
+  return views;
+}
 
 void ExpectIntrinsicsNearTruth(const CameraModel& estimate, const CameraModel& truth,
                                const std::vector<double>& sigma, const std::string& side) {
@@ -85,79 +77,98 @@ void ExpectIntrinsicsNearTruth(const CameraModel& estimate, const CameraModel& t
   }
 }
 
-TEST_F(StereoCalibrationFromRendered, EveryViewFoundAndUsed) {
-  ASSERT_EQ(views_->size(), static_cast<std::size_t>(kViews));
-  for (const auto& view : *views_) {
+// The whole chain on rendered images: render, write and read the sequence, detect, calibrate. One
+// test, because rendering dominates its run time and CTest runs each test in its own process.
+TEST(StereoCalibration, RenderedBoardsReproduceTrueRig) {
+  const StereoRig truth = PaperRig();
+  const fs::path folder = fs::path(NIR_TEST_TMP_DIR) / "stereo_calibration" /
+                          ("boards-" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  WriteBoardSequence(truth, TestBoardOptions(), folder.string());
+  const SequenceReader sequence(folder.string());
+  const CalibrationTarget target = ParseCalibrationTarget("checkerboard:9x6:50");
+  const std::vector<StereoBoardView> views =
+      DetectStereoBoardViews(sequence, target, CornerDetector::kClassic);
+  fs::remove_all(folder);
+  ASSERT_EQ(views.size(), static_cast<std::size_t>(kViews));
+  for (const auto& view : views) {
     EXPECT_EQ(view.left.size(), 54u) << view.name;
     EXPECT_EQ(view.right.size(), 54u) << view.name;
   }
-  EXPECT_EQ(result_->views_given, kViews);
-  EXPECT_EQ(result_->views_used, kViews);
-}
+  const StereoCalibrationResult result =
+      CalibrateStereo(views, target, cv::Size(truth.left.width(), truth.left.height()));
+  EXPECT_EQ(result.views_given, kViews);
+  EXPECT_EQ(result.views_used, kViews);
+  EXPECT_TRUE(result.intrinsics_refined_in_stereo);
 
-TEST_F(StereoCalibrationFromRendered, IntrinsicsReproduceTruth) {
-  ExpectIntrinsicsNearTruth(result_->rig.left, truth_->left, result_->left_intrinsics_std, "left");
-  ExpectIntrinsicsNearTruth(result_->rig.right, truth_->right, result_->right_intrinsics_std,
-                            "right");
-}
+  ExpectIntrinsicsNearTruth(result.rig.left, truth.left, result.left_intrinsics_std, "left");
+  ExpectIntrinsicsNearTruth(result.rig.right, truth.right, result.right_intrinsics_std, "right");
 
-TEST_F(StereoCalibrationFromRendered, ExtrinsicsReproduceTruth) {
-  const Eigen::Isometry3d& estimate = result_->rig.right_from_left;
-  const Eigen::Isometry3d& truth = truth_->right_from_left;
-  const double translation_error = (estimate.translation() - truth.translation()).norm();
+  const Eigen::Isometry3d& estimate = result.rig.right_from_left;
+  const double translation_error =
+      (estimate.translation() - truth.right_from_left.translation()).norm();
   const double rotation_error_deg =
-      Eigen::AngleAxisd(estimate.linear() * truth.linear().transpose()).angle() * 180.0 / M_PI;
+      Eigen::AngleAxisd(estimate.linear() * truth.right_from_left.linear().transpose()).angle() *
+      180.0 / M_PI;
   EXPECT_LT(translation_error, 0.5);
   EXPECT_LT(rotation_error_deg, 0.05);
   RecordProperty("translation_error_mm", std::to_string(translation_error));
   RecordProperty("rotation_error_deg", std::to_string(rotation_error_deg));
-}
 
-TEST_F(StereoCalibrationFromRendered, ResidualsAtCornerNoiseLevel) {
   // Corner localisation in these renders is a few hundredths of a pixel; a model error (wrong
   // distortion, wrong corner order) shows up as tenths.
-  EXPECT_LT(result_->rms_left_px, 0.1);
-  EXPECT_LT(result_->rms_right_px, 0.1);
-  EXPECT_LT(result_->rms_stereo_px, 0.1);
-  EXPECT_LT(result_->epipolar_rms_px, 0.1);
-  EXPECT_GT(result_->tilt_spread_deg, 15.0);
-  EXPECT_TRUE(result_->rig.rms_reprojection_px.has_value());
+  EXPECT_LT(result.rms_left_px, 0.1);
+  EXPECT_LT(result.rms_right_px, 0.1);
+  EXPECT_LT(result.rms_stereo_px, 0.1);
+  EXPECT_LT(result.epipolar_rms_px, 0.1);
+  EXPECT_GT(result.tilt_spread_deg, 15.0);
+  ASSERT_TRUE(result.rig.rms_reprojection_px.has_value());
+  EXPECT_DOUBLE_EQ(*result.rig.rms_reprojection_px, result.rms_stereo_px);
 }
 
-TEST_F(StereoCalibrationFromRendered, DropsAndNamesOutlierView) {
-  // Corrupt one view's right corners: it must be dropped, by name.
-  std::vector<StereoBoardView> views = *views_;
+TEST(StereoCalibration, DropsAndNamesOutlierView) {
+  const StereoRig truth = PaperRig();
+  std::vector<StereoBoardView> views = ProjectedViews(truth, TestBoardOptions(), 0.05, 1);
   // Shift alternate corners of one view by +-1 px: no board pose explains that.
   for (std::size_t k = 0; k < views[3].right.size(); ++k) {
     views[3].right[k].x += (k % 2 == 0) ? 1.f : -1.f;
   }
-  const StereoCalibrationResult result = CalibrateStereo(views, *target_, cv::Size(1280, 1024));
+  const StereoCalibrationResult result =
+      CalibrateStereo(views, ParseCalibrationTarget("checkerboard:9x6:50"), cv::Size(1280, 1024));
   EXPECT_FALSE(result.views[3].used);
   EXPECT_NE(result.views[3].dropped_reason.find("reprojection RMS"), std::string::npos)
       << result.views[3].dropped_reason;
   EXPECT_EQ(result.views_used, kViews - 1);
   EXPECT_LT(result.rms_stereo_px, 0.1);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    if (i != 3) EXPECT_TRUE(result.views[i].used) << i;
+  }
 }
 
-TEST_F(StereoCalibrationFromRendered, RefusesTooFewViews) {
-  const std::vector<StereoBoardView> few(views_->begin(), views_->begin() + 5);
+TEST(StereoCalibration, RefusesTooFewViews) {
+  const StereoRig truth = PaperRig();
+  const std::vector<StereoBoardView> views = ProjectedViews(truth, TestBoardOptions(), 0.05, 2);
+  const CalibrationTarget target = ParseCalibrationTarget("checkerboard:9x6:50");
+  const std::vector<StereoBoardView> few(views.begin(), views.begin() + 5);
   try {
-    CalibrateStereo(few, *target_, cv::Size(1280, 1024));
+    CalibrateStereo(few, target, cv::Size(1280, 1024));
     FAIL() << "calibrated from 5 views";
   } catch (const CalibrationError& e) {
     EXPECT_NE(std::string(e.what()).find("at least 6"), std::string::npos) << e.what();
   }
   // Boards missing in one image do not count.
-  std::vector<StereoBoardView> one_sided = *views_;
+  std::vector<StereoBoardView> one_sided = views;
   for (int i = 0; i < 9; ++i) one_sided[i].right.clear();
-  EXPECT_THROW(CalibrateStereo(one_sided, *target_, cv::Size(1280, 1024)), CalibrationError);
+  EXPECT_THROW(CalibrateStereo(one_sided, target, cv::Size(1280, 1024)), CalibrationError);
 }
 
-TEST_F(StereoCalibrationFromRendered, RefusesRepeatedPlacement) {
-  std::vector<StereoBoardView> repeated(8, (*views_)[0]);
+TEST(StereoCalibration, RefusesRepeatedPlacement) {
+  const StereoRig truth = PaperRig();
+  const std::vector<StereoBoardView> views = ProjectedViews(truth, TestBoardOptions(), 0.05, 3);
+  std::vector<StereoBoardView> repeated(8, views[0]);
   for (std::size_t i = 0; i < repeated.size(); ++i) repeated[i].name = std::to_string(i);
   try {
-    CalibrateStereo(repeated, *target_, cv::Size(1280, 1024));
+    CalibrateStereo(repeated, ParseCalibrationTarget("checkerboard:9x6:50"), cv::Size(1280, 1024));
     FAIL() << "calibrated from one placement repeated";
   } catch (const CalibrationError& e) {
     EXPECT_NE(std::string(e.what()).find("alike"), std::string::npos) << e.what();
@@ -174,17 +185,7 @@ TEST(StereoCalibration, RefusesParallelBoards) {
   options.max_tilt_deg = 0.0;
   options.max_roll_deg = 0.0;
   options.min_depth_mm = 1600.0;  // nearer, the untilted board does not fit in both images
-  const auto poses = SampleBoardPoses(rig, options);
-  std::vector<StereoBoardView> views;
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    StereoBoardView view;
-    view.name = std::to_string(i);
-    for (const auto& p : ProjectBoardCorners(rig.left, options.board, poses[i]))
-      view.left.emplace_back(p->x(), p->y());
-    for (const auto& p : ProjectBoardCorners(rig.right, options.board, rig.right_from_left * poses[i]))
-      view.right.emplace_back(p->x(), p->y());
-    views.push_back(view);
-  }
+  const std::vector<StereoBoardView> views = ProjectedViews(rig, options, 0.0, 4);
   try {
     CalibrateStereo(views, ParseCalibrationTarget("checkerboard:9x6:50"), cv::Size(1280, 1024));
     FAIL() << "calibrated from parallel boards";
