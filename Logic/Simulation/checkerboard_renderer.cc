@@ -3,6 +3,8 @@
 // co-located illumination (irradiance ~ cos(theta) / d^2). See checkerboard_renderer.h.
 #include "Simulation/checkerboard_renderer.h"
 
+#include "Simulation/lens_ray_cache.h"
+
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
@@ -33,16 +35,19 @@ int Checkerboard::ShadeAt(double x, double y) const {
 }
 
 CheckerboardRenderer::CheckerboardRenderer(const CameraModel& camera) : camera_(camera) {
+  // The simulator's lens ray cache (shared with the sphere renderer): normalized coordinates of
+  // every pixel corner through the distorted lens, NaN-free only inside the one-to-one region.
+  LensRayCache lens(camera);
   const int w = camera.width() + 1, h = camera.height() + 1;
   corner_rays_.assign(static_cast<std::size_t>(w) * h, Eigen::Vector3f::Zero());
-  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
-    for (int v = rows.start; v < rows.end; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const auto ray = camera_.PixelToRay(Eigen::Vector2d(u - 0.5, v - 0.5));
-        if (ray) corner_rays_[static_cast<std::size_t>(v) * w + u] = ray->cast<float>();
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      float x = 0.f, y = 0.f;
+      if (lens.Corner(u, v, &x, &y)) {
+        corner_rays_[static_cast<std::size_t>(v) * w + u] = Eigen::Vector3f(x, y, 1.f).normalized();
       }
     }
-  });
+  }
 }
 
 cv::Mat CheckerboardRenderer::RenderSignal(const Checkerboard& board,

@@ -1,6 +1,6 @@
 // Renders a planar checkerboard calibration target through a camera model: every pixel's footprint is
-// found by casting rays through its corners (CameraModel::PixelToRay, so the lens distortion is the
-// exact inverse of the one the calibration estimates) onto the board plane; pixels whose four corners
+// found by casting rays through its corners (the simulator's LensRayCache, i.e. CameraModel's
+// undistortion, the exact inverse of the distortion the calibration estimates) onto the board plane; pixels whose four corners
 // fall in one square take its shade, the others are supersampled (bilinear in board coordinates
 // between the corners) to integrate the square edges' area coverage. The signal is Lambertian under
 // illuminators beside the lens: irradiance falls as 1/d^2 and the radiance seen goes as the cosine of
@@ -48,7 +48,7 @@ struct CheckerboardExposure {
 
 class CheckerboardRenderer {
  public:
-  // Precomputes the rays through every pixel corner (u - 0.5, v - 0.5) of the camera.
+  // Precomputes the rays through every pixel corner (u - 0.5, v - 0.5) of the camera (LensRayCache).
   explicit CheckerboardRenderer(const CameraModel& camera);
   const CameraModel& camera() const { return camera_; }
 
