@@ -170,7 +170,7 @@ std::vector<Chart> StaticCharts(const StaticResult& r) {
                                           "paper / calibrated rig"};
   std::vector<Chart> charts;
   Chart by_position;
-  by_position.title = "Static accuracy: RMSE of the 5-20 mm moves at each position";
+  by_position.title = "Static accuracy: RMSE of the 5-20 mm moves at each position (no bar: no move measured)";
   by_position.x_label = "position (distance along the viewing axis, offset)";
   by_position.y_label = "RMSE of the move (mm)";
   by_position.size = cv::Size(1000, 400);
@@ -193,7 +193,6 @@ std::vector<Chart> StaticCharts(const StaticResult& r) {
     if (!arm) continue;
     ChartSeries s{names[k], SeriesColor(static_cast<int>(k)), ChartSeries::Kind::kBars};
     s.bar_width = width * 0.95;
-    s.value_labels = true;
     for (std::size_t p = 0; p < arm->per_position.size(); ++p) {
       s.x.push_back(p - 0.4 + width * (k + 0.5) + width / 2);
       s.y.push_back(arm->per_position[p].rmse);
@@ -201,6 +200,7 @@ std::vector<Chart> StaticCharts(const StaticResult& r) {
     }
     by_position.series.push_back(s);
     ChartSeries t = s;
+    t.value_labels = true;
     t.x.clear();
     t.y.clear();
     for (std::size_t i = 0; i < arm->per_step.size(); ++i) {
@@ -220,7 +220,7 @@ std::vector<Chart> StaticCharts(const StaticResult& r) {
   }
   by_step.series.push_back(paper);
   by_position.y_range = std::make_pair(0.0, std::max(0.01, top1) * 1.6);
-  by_step.y_range = std::make_pair(0.0, top2 * 1.6);
+  by_step.y_range = std::make_pair(0.0, top2 * 1.9);
   charts.push_back(by_position);
   charts.push_back(by_step);
   return charts;
@@ -437,7 +437,7 @@ std::string ReportMarkdown(const EvaluationReport& report, const std::string& co
     md << "| paper (Table 5) | 0.62 | 0.93 | 1.22 | 1.18 | | | | |\n";
     for (const auto& a : r.arms) {
       md << "| " << a.label;
-      for (const auto& s : a.per_step) md << " | " << Mm(s.rmse);
+      for (const auto& s : a.per_step) md << " | " << (s.count ? Mm(s.rmse) : std::string("n/a"));
       md << fmt::format(" | {} | {} | {} | {} |\n", Mm(a.overall.rmse), Mm(a.overall.mae), Mm(a.overall.max_abs),
                         a.moves_missing);
     }
@@ -448,7 +448,11 @@ std::string ReportMarkdown(const EvaluationReport& report, const std::string& co
     md << "\n";
     for (std::size_t p = 0; p < r.positions.size(); ++p) {
       md << "| " << r.positions[p].name << " |";
-      for (const auto& a : r.arms) md << " " << Mm(a.per_position[p].rmse) << " / " << Mm(a.per_position[p].mae) << " |";
+      for (const auto& a : r.arms) {
+        const ErrorStatistics& e = a.per_position[p];
+        md << " " << (e.count ? Mm(e.rmse) + " / " + Mm(e.mae) + fmt::format(" ({} moves)", e.count)
+                              : std::string("no move measured")) << " |";
+      }
       md << "\n";
     }
     md << "\n![static accuracy](static_accuracy.png)\n\n";
