@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "Simulation/stereo_simulator.h"
-#include "Streaming/latency_benchmark.h"
+#include "Streaming/latency_measurement.h"
 #include "Tracking/frame_processor.h"
 
 namespace {

@@ -1,5 +1,5 @@
-// Latency measurement of the live tracker (see latency_benchmark.h).
-#include "Streaming/latency_benchmark.h"
+// Latency measurement of the live tracker (see latency_measurement.h).
+#include "Streaming/latency_measurement.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
