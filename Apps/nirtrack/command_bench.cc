@@ -2,6 +2,7 @@
 // (docs/interfaces.md). Medians over frames; ratios between columns are what to compare, since absolute
 // times on a shared machine are noisy.
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
@@ -43,7 +44,11 @@ double ElapsedMs(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
+constexpr int kToolCounts[] = {1, 2, 3, 10, 25};
+
 int RunBench(const BenchArguments& args) {
+  // Per-client connect/disconnect lines of the latency run would bury the figures.
+  spdlog::set_level(spdlog::level::warn);
   if (args.frames < 1) throw std::invalid_argument("--frames must be at least 1");
   nir::Scene scene = nir::LoadScene(args.scene);
   const nir::StereoRig rig = scene.rig;
@@ -118,7 +123,7 @@ int RunBench(const BenchArguments& args) {
   // Recognition against the number of tools (synthetic centres, the paper's Table 4 protocol: 4 loose
   // spheres), both recognizers where the paper's applies (its three tool types).
   nlohmann::json by_tools = nlohmann::json::object();
-  for (int count : {1, 2, 3, 10, 25}) {
+  for (int count : kToolCounts) {
     const auto timing_tools = nir::TimingTools(count);
     nir::TimingFrameOptions frame_options;
     frame_options.frames = args.timing_frames;
@@ -185,7 +190,8 @@ int RunBench(const BenchArguments& args) {
   std::cout << fmt::format("whole stereo frame      default {:8.3f}  paper {:8.3f}  (tools visible per frame {:.2f} / {:.2f})\n",
                            frame_default, frame_paper, visible_default, visible_paper);
   std::cout << "recognize by tool count (synthetic centres, 4 loose spheres):\n";
-  for (const auto& [count, entry] : by_tools.items()) {
+  for (int count : kToolCounts) {
+    const auto& entry = by_tools[std::to_string(count)];
     std::cout << fmt::format("  {:>2} tools             default {:8.3f}", count, entry["default"].get<double>());
     if (entry.contains("paper")) std::cout << fmt::format("  paper {:8.3f}", entry["paper"].get<double>());
     std::cout << "\n";
