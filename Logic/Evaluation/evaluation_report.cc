@@ -90,7 +90,7 @@ std::vector<Chart> StabilityCharts(const StabilityResult& r) {
     paper.y = {kPaperStabilityMm[axis]};
     paper.dashed = true;
     chart.series.push_back(paper);
-    chart.y_range = std::make_pair(0.0, top * 1.7);
+    chart.y_range = std::make_pair(0.0, top * 2.0);
     charts.push_back(chart);
   }
   return charts;
