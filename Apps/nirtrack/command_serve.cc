@@ -16,82 +16,19 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "Capture/sequence_source.h"
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
-#include "Simulation/scene.h"
-#include "Simulation/simulated_source.h"
 #include "Streaming/openigtlink_server.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/pipeline.h"
 #include "Tracking/serve_config.h"
 #include "command_registry.h"
-#ifdef NIR_HAVE_ARAVIS
-#include "Capture/aravis_stereo_source.h"
-#endif
+#include "frame_source_setup.h"
 
 namespace {
 
 std::atomic<int> g_signal{0};
 extern "C" void OnSignal(int signal) { g_signal = signal; }
-
-struct SourceSetup {
-  std::unique_ptr<nir::FrameSource> source;
-  nir::StereoRig rig;
-  std::vector<nir::ToolDefinition> tools;
-};
-
-std::vector<nir::ToolDefinition> DefaultTools() {
-  return nir::LoadToolDefinitions({std::string(NIR_RESOURCES_DIR) + "/Tools"});
-}
-
-SourceSetup MakeSource(const nir::ServeConfig& c) {
-  SourceSetup s;
-  if (!c.input.empty()) {
-    nir::SequenceSourceOptions options;
-    options.rate_hz = c.rate;
-    options.loop = c.loop;
-    auto source = std::make_unique<nir::SequenceSource>(c.input, options);
-    const auto& reader = source->reader();
-    if (!c.rig.empty()) s.rig = nir::LoadRig(c.rig);
-    else if (reader.has_rig()) s.rig = reader.LoadRig();
-    else throw std::invalid_argument(c.input + " has no rig.yml: give the rig with --rig F");
-    if (!c.tools.empty()) s.tools = nir::LoadToolDefinitions(c.tools);
-    else if (reader.has_tools()) s.tools = reader.LoadTools();
-    else throw std::invalid_argument(c.input + " has no tools/: give tool definitions with --tools");
-    s.source = std::move(source);
-  } else if (!c.cameras.empty()) {
-#ifdef NIR_HAVE_ARAVIS
-    if (c.rig.empty()) throw std::invalid_argument("--cameras needs the calibrated rig: give it with --rig F");
-    s.rig = nir::LoadRig(c.rig);
-    s.tools = c.tools.empty() ? DefaultTools() : nir::LoadToolDefinitions(c.tools);
-    nir::AravisStereoOptions options;
-    options.camera.frame_rate_hz = c.rate;
-    s.source = std::make_unique<nir::AravisStereoSource>(c.cameras[0], c.cameras[1], options);
-#else
-    throw std::runtime_error(
-        "--cameras: this nirtrack was built without Aravis camera capture (aravis-0.8 was not found at "
-        "build time); install it (scripts/install-deps.sh) and rebuild");
-#endif
-  } else {
-    nir::Scene scene = c.scene.empty() ? nir::DefaultScene() : nir::LoadScene(c.scene);
-    scene.seed = c.seed;
-    s.rig = scene.rig;
-    if (!c.rig.empty())
-      throw std::invalid_argument("--rig does not apply to the simulated scene (its rig is the scene's; use --scene)");
-    if (!c.tools.empty()) {
-      s.tools = nir::LoadToolDefinitions(c.tools);
-    } else {
-      for (const auto& tool : scene.tools) s.tools.push_back(tool.definition);
-    }
-    nir::SimulatedSourceOptions options;
-    options.rate_hz = c.rate;
-    options.frames = 0;  // endless: the scene's motion continues
-    s.source = std::make_unique<nir::SimulatedSource>(std::move(scene), options);
-  }
-  if (s.tools.empty()) throw std::invalid_argument("no tool definitions to track");
-  return s;
-}
 
 // The command-line value of every option given there, over the config file's values.
 struct Binding {
@@ -134,7 +71,16 @@ int RunServe(ServeArguments& args) {
   // Standard output carries "listening on" and --json; logs and metrics go to standard error.
   if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
   const nir::ServeConfig config = ResolveConfig(args);
-  SourceSetup setup = MakeSource(config);
+  nir::app::FrameSourceRequest request;
+  request.input = config.input;
+  request.cameras = config.cameras;
+  request.scene = config.scene;
+  request.rig = config.rig;
+  request.tools = config.tools;
+  request.rate_hz = config.rate;
+  request.loop = config.loop;
+  request.seed = config.seed;
+  nir::app::FrameSourceSetup setup = nir::app::MakeFrameSource(request);
 
   nir::FrameProcessorOptions processor_options;
   processor_options.detector = config.detector;

@@ -10,16 +10,11 @@
 #include <memory>
 #include <stdexcept>
 
-#include "Capture/sequence_source.h"
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
-#include "Simulation/scene.h"
-#include "Simulation/simulated_source.h"
 #include "Tracking/frame_processor.h"
 #include "command_registry.h"
-#ifdef NIR_HAVE_ARAVIS
-#include "Capture/aravis_stereo_source.h"
-#endif
+#include "frame_source_setup.h"
 
 #ifdef NIR_HAVE_VTK
 #include <vtkActor.h>
@@ -62,56 +57,23 @@ struct ViewArguments {
   double rate = 60.0;
 };
 
-struct ViewSource {
-  std::unique_ptr<nir::FrameSource> source;
-  nir::StereoRig rig;
-  std::vector<nir::ToolDefinition> tools;
-};
+using ViewSource = nir::app::FrameSourceSetup;
 
-// The same sources as `nirtrack serve` (docs/interfaces.md: "source flags as serve").
+// The same sources as `nirtrack serve` (docs/interfaces.md: "source flags as serve"); a snapshot takes
+// frames as fast as they come.
 ViewSource MakeViewSource(const ViewArguments& a) {
-  ViewSource s;
-  if (!a.input.empty()) {
-    nir::SequenceSourceOptions options;
-    options.rate_hz = a.snapshot.empty() ? a.rate : 0.0;
-    auto source = std::make_unique<nir::SequenceSource>(a.input, options);
-    const auto& reader = source->reader();
-    if (!a.rig.empty()) s.rig = nir::LoadRig(a.rig);
-    else if (reader.has_rig()) s.rig = reader.LoadRig();
-    else throw std::invalid_argument(a.input + " has no rig.yml: give the rig with --rig F");
-    if (!a.tools.empty()) s.tools = nir::LoadToolDefinitions(a.tools);
-    else if (reader.has_tools()) s.tools = reader.LoadTools();
-    else throw std::invalid_argument(a.input + " has no tools/: give tool definitions with --tools");
-    s.source = std::move(source);
-  } else if (!a.cameras.empty()) {
-#ifdef NIR_HAVE_ARAVIS
+  nir::app::FrameSourceRequest request;
+  request.input = a.input;
+  if (!a.cameras.empty()) {
     const auto comma = a.cameras.find(',');
-    if (comma == std::string::npos) throw std::invalid_argument("--cameras takes LEFT,RIGHT");
-    if (a.rig.empty()) throw std::invalid_argument("--cameras needs the calibrated rig: give it with --rig F");
-    s.rig = nir::LoadRig(a.rig);
-    s.tools = nir::LoadToolDefinitions(
-        a.tools.empty() ? std::vector<std::string>{std::string(NIR_RESOURCES_DIR) + "/Tools"} : a.tools);
-    s.source = std::make_unique<nir::AravisStereoSource>(a.cameras.substr(0, comma),
-                                                         a.cameras.substr(comma + 1));
-#else
-    throw std::runtime_error("--cameras: this nirtrack was built without Aravis camera capture");
-#endif
-  } else {
-    nir::Scene scene = a.scene.empty() ? nir::DefaultScene() : nir::LoadScene(a.scene);
-    if (!a.rig.empty()) throw std::invalid_argument("--rig does not apply to the simulated scene (use --scene)");
-    s.rig = scene.rig;
-    if (!a.tools.empty()) {
-      s.tools = nir::LoadToolDefinitions(a.tools);
-    } else {
-      for (const auto& tool : scene.tools) s.tools.push_back(tool.definition);
-    }
-    nir::SimulatedSourceOptions options;
-    options.rate_hz = a.snapshot.empty() ? a.rate : 0.0;
-    options.frames = 0;
-    s.source = std::make_unique<nir::SimulatedSource>(std::move(scene), options);
+    if (comma == std::string::npos) throw std::invalid_argument("--cameras takes LEFT_ID,RIGHT_ID");
+    request.cameras = {a.cameras.substr(0, comma), a.cameras.substr(comma + 1)};
   }
-  if (s.tools.empty()) throw std::invalid_argument("no tool definitions to track");
-  return s;
+  request.scene = a.scene;
+  request.rig = a.rig;
+  request.tools = a.tools;
+  request.rate_hz = a.snapshot.empty() ? a.rate : 0.0;
+  return nir::app::MakeFrameSource(request);
 }
 
 #ifdef NIR_HAVE_VTK
