@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "Detection/detection_timing.h"
@@ -106,19 +107,24 @@ int RunBench(const BenchArguments& args) {
     options.detector = detector;
     options.recognizer = recognizer;
     nir::FrameProcessor processor(rig, tools, options);
-    std::vector<double> samples;
+    std::vector<double> total, detect, recognize, pose;
     int visible = 0;
     for (int r = 0; r < args.repeats; ++r) {
       for (const auto& frame : frames) {
         const nir::ProcessedFrame processed = processor.Process(frame);
-        samples.push_back(processed.timings.total_ms);
+        total.push_back(processed.timings.total_ms);
+        detect.push_back(processed.timings.detect_left_ms + processed.timings.detect_right_ms);
+        recognize.push_back(processed.timings.recognize_ms);
+        pose.push_back(processed.timings.pose_ms);
         for (const auto& t : processed.tracked.tools) visible += t.visible;
       }
     }
-    return std::make_pair(Median(samples), static_cast<double>(visible) / (args.repeats * frames.size()));
+    nlohmann::json breakdown = {{"detect_both_views", Median(detect)}, {"recognize", Median(recognize)},
+                                {"pose", Median(pose)}};
+    return std::make_tuple(Median(total), static_cast<double>(visible) / total.size(), breakdown);
   };
-  const auto [frame_default, visible_default] = time_stereo_frame("default", "default");
-  const auto [frame_paper, visible_paper] = time_stereo_frame("paper", "paper");
+  const auto [frame_default, visible_default, breakdown_default] = time_stereo_frame("default", "default");
+  const auto [frame_paper, visible_paper, breakdown_paper] = time_stereo_frame("paper", "paper");
 
   // Recognition against the number of tools (synthetic centres, the paper's Table 4 protocol: 4 loose
   // spheres), both recognizers where the paper's applies (its three tool types).
@@ -153,6 +159,7 @@ int RunBench(const BenchArguments& args) {
                                   {"pixel_pass", Median(pixel_pass)}};
   out["stages"]["recognize"] = {{"default", recognize_default}, {"paper", recognize_paper}};
   out["stages"]["stereo_frame"] = {{"default", frame_default}, {"paper", frame_paper}};
+  out["stereo_frame_breakdown"] = {{"default", breakdown_default}, {"paper", breakdown_paper}};
   out["tools_visible_per_frame"] = {{"default", visible_default}, {"paper", visible_paper}};
   out["tools_recognized_per_frame"] = {{"default", found_default}, {"paper", found_paper}};
   out["recognize_by_tool_count"] = by_tools;
@@ -189,6 +196,9 @@ int RunBench(const BenchArguments& args) {
   std::cout << fmt::format("recognize               default {:8.3f}  paper {:8.3f}\n", recognize_default, recognize_paper);
   std::cout << fmt::format("whole stereo frame      default {:8.3f}  paper {:8.3f}  (tools visible per frame {:.2f} / {:.2f})\n",
                            frame_default, frame_paper, visible_default, visible_paper);
+  std::cout << fmt::format("  default: detect both views {:.3f}, recognize {:.3f}, pose {:.3f}\n",
+                           breakdown_default["detect_both_views"].get<double>(),
+                           breakdown_default["recognize"].get<double>(), breakdown_default["pose"].get<double>());
   std::cout << "recognize by tool count (synthetic centres, 4 loose spheres):\n";
   for (int count : kToolCounts) {
     const auto& entry = by_tools[std::to_string(count)];
