@@ -2,25 +2,13 @@
 // tools (18 markers), two loose spheres and a glint, noise on. Target (issue 3): >= 100 frames/s.
 #include <benchmark/benchmark.h>
 
-#include <nlohmann/json.hpp>
 
 #include "Simulation/stereo_simulator.h"
 
 namespace {
 
-nir::Scene ThreeToolScene() {
-  return nir::ParseScene(nlohmann::json::parse(R"({
-    "tools": [
-      {"definition": "ToolA", "motion": {"type": "smooth_random", "centre": [215, 0, 1400],
-        "extent": [250, 200, 300], "max_angle_deg": 25, "period_s": 4}},
-      {"definition": "ToolB", "motion": {"type": "smooth_random", "centre": [100, -150, 1500],
-        "extent": [60, 60, 60], "max_angle_deg": 15, "period_s": 6}},
-      {"definition": "ToolC", "motion": {"type": "smooth_random", "centre": [330, 150, 1600],
-        "extent": [60, 60, 60], "max_angle_deg": 15, "period_s": 7}}],
-    "loose_spheres": [{"position": [380, 170, 1500]}, {"position": [0, 150, 1300]}],
-    "glints": [{"tool": "ToolA", "start": [0, 120, -10], "end": [2, 150, -11]}]})"),
-                         "", "benchmark");
-}
+// The scene `nirtrack bench` uses: the paper's three tools, 4 loose spheres, glints.
+nir::Scene ThreeToolScene() { return nir::LoadScene(NIR_RESOURCES_DIR "/Scenes/bench.json"); }
 
 void BM_StereoFrame1280x1024ThreeTools(benchmark::State& state) {
   nir::StereoSimulator simulator(ThreeToolScene());

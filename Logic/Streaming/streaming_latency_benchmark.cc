@@ -6,7 +6,6 @@
 
 #include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
 
 #include "Simulation/stereo_simulator.h"
 #include "Streaming/latency_measurement.h"
@@ -14,17 +13,8 @@
 
 namespace {
 
-nir::Scene ThreeToolScene() {
-  return nir::ParseScene(nlohmann::json::parse(R"({
-    "tools": [
-      {"definition": "ToolA", "motion": {"type": "smooth_random", "centre": [215, 0, 1400],
-        "extent": [250, 200, 300], "max_angle_deg": 25, "period_s": 4}},
-      {"definition": "ToolB", "motion": {"type": "smooth_random", "centre": [100, -150, 1500],
-        "extent": [60, 60, 60], "max_angle_deg": 15, "period_s": 6}},
-      {"definition": "ToolC", "motion": {"type": "smooth_random", "centre": [330, 150, 1600],
-        "extent": [60, 60, 60], "max_angle_deg": 15, "period_s": 7}}]})"),
-                         "", "latency benchmark");
-}
+// The scene `nirtrack bench` uses: the paper's three tools, 4 loose spheres, glints.
+nir::Scene ThreeToolScene() { return nir::LoadScene(NIR_RESOURCES_DIR "/Scenes/bench.json"); }
 
 struct Fixture {
   std::vector<nir::StereoFrame> frames;
