@@ -15,6 +15,9 @@ struct ToolPose {
   Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();  // only meaningful if visible
   std::optional<Eigen::Vector3d> tip;                                   // tracker frame
   double fre_mm = 0.0;
+  // Predicted RMS error of the tip (sqrt of the trace of its covariance, propagated from the markers'
+  // triangulation errors), mm; 0 when unknown (no tip, or the recognizer gives no covariances).
+  double tip_error_mm = 0.0;
   std::vector<std::optional<Eigen::Vector3d>> markers;                  // tracker frame, definition order
 };
 

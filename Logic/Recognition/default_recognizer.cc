@@ -35,6 +35,12 @@ struct Hypothesis {
   Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();
   double rms_mm = 0.0;
   int count = 0;
+  // Unassigned markers that the hypothesis predicts in plain sight of both cameras, where neither view
+  // shows anything (see MissingMarkerRefuted).
+  int refuted = 0;
+  // Evidence for the hypothesis in the global interpretation: two per matched marker, minus one per
+  // refuted one, so a contradicted hypothesis loses a tie but never outweighs an extra matched marker.
+  int score() const { return 2 * count - refuted; }
 };
 
 // Well-conditioned (non-collinear) triples, best conditioned first.
@@ -144,6 +150,8 @@ struct DefaultRecognizer::Impl {
   std::vector<StereoCandidate> candidates;
   std::vector<double> tolerance;                             // per candidate, mm
   std::vector<std::vector<std::pair<double, int>>> neighbours;  // sorted by distance
+  const ViewDetections* frame_left = nullptr;
+  const ViewDetections* frame_right = nullptr;
 
   double Tolerance(int candidate) const { return tolerance[candidate]; }
 
@@ -367,79 +375,155 @@ struct DefaultRecognizer::Impl {
     for (Hypothesis& h : kept) hypotheses->push_back(std::move(h));
   }
 
+  // ---- Negative evidence (hypothesis verification by the features a model predicts but the image
+  // lacks; Grimson, "Object Recognition by Computer", MIT Press 1990, ch. 10) ----
+
+  // True when `view` has a reason not to show a sphere at point_left (tracker frame): its image would
+  // touch the border or leave the lens's one-to-one region, or it falls on a detection (hidden behind,
+  // or merged with, another sphere) or on a region the detector rejected (merged blob, glint, ...).
+  bool AbsenceExplained(int view, const Eigen::Vector3d& point_left, double radius_mm) const {
+    const CameraModel& camera = view == 0 ? rig.left : rig.right;
+    const ViewDetections& detections = view == 0 ? *frame_left : *frame_right;
+    const Eigen::Vector3d point = view == 0 ? point_left : rig.right_from_left * point_left;
+    if (point.z() <= 0.0) return true;
+    const double radius_px = camera.focal_px() * radius_mm / point.z();
+    const auto pixel = camera.Project(point, radius_px + 2.0);
+    if (!pixel) return true;
+    const double near_px = std::max(radius_px, 2.0) + 1.0;
+    for (const MarkerObservation& m : detections.markers)
+      if ((m.pixel - *pixel).squaredNorm() < near_px * near_px) return true;
+    const double grow = radius_px + 1.0;
+    for (const RejectedRegion& r : detections.rejected) {
+      const cv::Rect& box = r.bounding_box;
+      if (pixel->x() >= box.x - grow && pixel->x() <= box.x + box.width - 1 + grow &&
+          pixel->y() >= box.y - grow && pixel->y() <= box.y + box.height - 1 + grow)
+        return true;
+    }
+    return false;
+  }
+
+  // Markers of the hypothesis left unmatched although both cameras should show them in plain sight.
+  // The hypothesis already faces both cameras, so its markers' fronts are turned to them.
+  int RefutedMarkers(const ToolModel& model, const Hypothesis& h) const {
+    int refuted = 0;
+    const double radius_mm = 0.5 * model.definition->marker_diameter_mm;
+    for (int m = 0; m < model.marker_count; ++m) {
+      if (h.assignment[m] >= 0) continue;
+      const Eigen::Vector3d p = h.tracker_from_tool * model.definition->markers[m];
+      if (!AbsenceExplained(0, p, radius_mm) && !AbsenceExplained(1, p, radius_mm)) ++refuted;
+    }
+    return refuted;
+  }
+
+  // ---- Global interpretation ----
+  // An interpretation is a set of hypotheses in which every tool appears at most once and every
+  // detection explains at most one marker; its score is the sum of the hypotheses' scores. The best
+  // interpretation is found exactly (maximum-weight independent set of the conflict graph, by branch
+  // and bound, per connected component). A hypothesis is reported only when every best interpretation
+  // contains it, i.e. leaving it out costs score: when two explanations of the same detections are as
+  // good, neither is reported ("when unsure, not visible").
+  bool Conflict(const Hypothesis& a, const Hypothesis& b) const {
+    if (a.tool == b.tool) return true;
+    for (int ca : a.assignment) {
+      if (ca < 0) continue;
+      for (int cb : b.assignment)
+        if (cb >= 0 && SharesDetection(candidates[ca], candidates[cb])) return true;
+    }
+    return false;
+  }
+
+  // Best total score over conflict-free subsets of `members` (indices into scores / conflicts, best
+  // score first), leaving out `excluded` (-1: none). Returns -1 when the search exceeds its budget.
+  static int BestInterpretation(const std::vector<int>& scores, const std::vector<std::uint64_t>& conflicts,
+                                int excluded, std::uint64_t* best_set) {
+    const int n = static_cast<int>(scores.size());
+    std::vector<int> suffix(n + 1, 0);  // sum of scores from i on: the bound
+    for (int i = n - 1; i >= 0; --i) suffix[i] = suffix[i + 1] + scores[i];
+    int best = 0;
+    std::uint64_t best_chosen = 0;
+    long budget = 200000;
+    bool exhausted = false;
+    auto search = [&](auto&& self, int i, int score, std::uint64_t chosen, std::uint64_t blocked) -> void {
+      if (--budget < 0) {
+        exhausted = true;
+        return;
+      }
+      if (score > best) {
+        best = score;
+        best_chosen = chosen;
+      }
+      if (i == n || score + suffix[i] <= best) return;
+      const std::uint64_t bit = std::uint64_t{1} << i;
+      if (i != excluded && !(blocked & bit)) self(self, i + 1, score + scores[i], chosen | bit, blocked | conflicts[i]);
+      self(self, i + 1, score, chosen, blocked);
+    };
+    search(search, 0, 0, 0, 0);
+    if (exhausted) return -1;
+    if (best_set) *best_set = best_chosen;
+    return best;
+  }
+
+  // Indices of the hypotheses to report, by tool.
+  std::vector<int> CertainHypotheses(const std::vector<Hypothesis>& hypotheses) const {
+    const int n = static_cast<int>(hypotheses.size());
+    std::vector<std::vector<int>> adjacent(n);
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        if (Conflict(hypotheses[i], hypotheses[j])) {
+          adjacent[i].push_back(j);
+          adjacent[j].push_back(i);
+        }
+    std::vector<int> reported;
+    std::vector<bool> visited(n, false);
+    for (int start = 0; start < n; ++start) {
+      if (visited[start]) continue;
+      std::vector<int> component = {start};
+      visited[start] = true;
+      for (std::size_t k = 0; k < component.size(); ++k)
+        for (int j : adjacent[component[k]])
+          if (!visited[j]) {
+            visited[j] = true;
+            component.push_back(j);
+          }
+      // Too large to search exactly (never seen in practice): unsure, so nothing of it is reported.
+      if (component.size() > 64) continue;
+      std::sort(component.begin(), component.end(),
+                [&](int a, int b) { return hypotheses[a].score() > hypotheses[b].score(); });
+      const int m = static_cast<int>(component.size());
+      std::vector<int> scores(m);
+      std::vector<std::uint64_t> conflicts(m, 0);
+      for (int a = 0; a < m; ++a) {
+        scores[a] = hypotheses[component[a]].score();
+        for (int b = 0; b < m; ++b)
+          if (a != b && Conflict(hypotheses[component[a]], hypotheses[component[b]]))
+            conflicts[a] |= std::uint64_t{1} << b;
+      }
+      std::uint64_t best_set = 0;
+      const int best = BestInterpretation(scores, conflicts, -1, &best_set);
+      if (best < 0) continue;
+      for (int a = 0; a < m; ++a) {
+        if (!(best_set & (std::uint64_t{1} << a))) continue;
+        const int without = BestInterpretation(scores, conflicts, a, nullptr);
+        if (without >= 0 && without < best) reported.push_back(component[a]);
+      }
+    }
+    return reported;
+  }
+
   FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) {
     BuildFrameState(left, right);
+    frame_left = &left;
+    frame_right = &right;
     std::vector<Hypothesis> hypotheses;
     for (const ToolModel& model : models) Hypothesize(model, &hypotheses);
 
-    // Best explanations first: more markers, then smaller residual.
-    std::vector<int> order(hypotheses.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-    std::sort(order.begin(), order.end(), [&](int x, int y) {
-      const Hypothesis &a = hypotheses[x], &b = hypotheses[y];
-      if (a.count != b.count) return a.count > b.count;
-      return a.rms_mm < b.rms_mm;
-    });
-    // Blocked: claimed by an accepted tool or contested by an ambiguity. Claimed only: accepted.
-    std::vector<bool> left_blocked(left.markers.size(), false),
-        right_blocked(right.markers.size(), false), left_claimed(left.markers.size(), false),
-        right_claimed(right.markers.size(), false), tool_decided(tools.size(), false),
-        tool_accepted(tools.size(), false), removed(hypotheses.size(), false);
-    auto uses = [&](const Hypothesis& h, const std::vector<bool>& l, const std::vector<bool>& r) {
-      for (int c : h.assignment)
-        if (c >= 0 && (l[candidates[c].left] || r[candidates[c].right])) return true;
-      return false;
-    };
-    auto conflicts = [&](const Hypothesis& a, const Hypothesis& b) {
-      if (a.tool == b.tool) return true;
-      for (int ca : a.assignment) {
-        if (ca < 0) continue;
-        for (int cb : b.assignment)
-          if (cb >= 0 && SharesDetection(candidates[ca], candidates[cb])) return true;
-      }
-      return false;
-    };
-    auto block = [&](const Hypothesis& h, bool accepted) {
-      for (int c : h.assignment)
-        if (c >= 0) {
-          left_blocked[candidates[c].left] = right_blocked[candidates[c].right] = true;
-          if (accepted) left_claimed[candidates[c].left] = right_claimed[candidates[c].right] = true;
-        }
-      tool_decided[h.tool] = true;
-      if (accepted) tool_accepted[h.tool] = true;
-    };
+    for (Hypothesis& h : hypotheses) h.refuted = RefutedMarkers(models[h.tool], h);
 
+    std::vector<int> reported = CertainHypotheses(hypotheses);
     FrameMatches result;
     std::vector<bool> left_used(left.markers.size(), false), right_used(right.markers.size(), false);
-    for (std::size_t rank = 0; rank < order.size(); ++rank) {
-      const int i = order[rank];
-      if (removed[i]) continue;
+    for (int i : reported) {
       const Hypothesis& h = hypotheses[i];
-      if (tool_decided[h.tool] || uses(h, left_blocked, right_blocked)) {
-        removed[i] = true;
-        continue;
-      }
-      // An equally complete rival explanation of the same tool or of any of these detections makes
-      // the identity or the pose uncertain: neither is reported. A rival stays possible unless its
-      // tool or its detections belong to a tool already accepted (an ambiguous one still counts).
-      std::vector<int> rivals;
-      for (std::size_t other = 0; other < order.size(); ++other) {
-        const int j = order[other];
-        if (j == i) continue;
-        if (hypotheses[j].count < h.count) break;
-        if (tool_accepted[hypotheses[j].tool] || uses(hypotheses[j], left_claimed, right_claimed)) continue;
-        if (conflicts(h, hypotheses[j])) rivals.push_back(j);
-      }
-      removed[i] = true;
-      if (!rivals.empty()) {
-        block(h, false);
-        for (int j : rivals) {
-          removed[j] = true;
-          block(hypotheses[j], false);
-        }
-        continue;
-      }
-      block(h, true);
       ToolMatch match;
       match.tool = h.tool;
       match.markers.resize(h.assignment.size());
@@ -449,6 +533,7 @@ struct DefaultRecognizer::Impl {
         match.markers[m].left = candidates[c].left;
         match.markers[m].right = candidates[c].right;
         match.markers[m].point = candidates[c].point;
+        match.markers[m].covariance = candidates[c].covariance;
         left_used[candidates[c].left] = true;
         right_used[candidates[c].right] = true;
       }

@@ -216,8 +216,8 @@ TEST_F(DefaultRecognizerTest, GhostConfigurationOnOneEpipolarPlane) {
 }
 
 // Half out of view: the tool's x axis toward -u, origin near the left image edge. With only A6 outside
-// (x = -70.7 mm) it is found from five markers; with A5 and A6 outside the remaining {A1..A4} is
-// ambiguous and nothing is reported.
+// (x = -70.7 mm) it is found from five markers; with A5 and A6 outside, {A1..A4} is also C1..C4, but
+// C's fifth marker would be in view (negative evidence), so it is A.
 TEST_F(DefaultRecognizerTest, ToolHalfOutOfView) {
   DefaultRecognizer recognizer(rig_, tools_);
   const double z = 1500.0;
@@ -243,8 +243,69 @@ TEST_F(DefaultRecognizerTest, ToolHalfOutOfView) {
     const Eigen::Isometry3d pose = pose_at(30.0);
     const SyntheticFrame frame = Frame(Scene({pose}));
     ASSERT_EQ(frame.markers_seen_in_both[0], 4);
-    EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
+    // A1..A4 are also C1..C4, but C's fifth marker would lie inside both images, in plain sight,
+    // where nothing is; A's missing A5 and A6 are beyond the left image's edge. A is the explanation.
+    const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+    ASSERT_EQ(matches.tools.size(), 1u);
+    EXPECT_EQ(matches.tools[0].tool, 0);
+    EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 0), 4);
+    EXPECT_LT(PoseError(matches.tools[0], 0, pose), 1.0);
+    // The origin 20 mm beyond the edge leaves only A2 and A3 in view: below the minimum of four.
+    const SyntheticFrame fewer = Frame(Scene({pose_at(-20.0)}));
+    ASSERT_LT(fewer.markers_seen_in_both[0], 4);
+    EXPECT_TRUE(recognizer.Recognize(fewer.left, fewer.right).tools.empty());
   }
+}
+
+// Negative evidence. A with A5 lost: the remaining five are also C without C5. Lost without a trace
+// (covered in both views), both explanations leave a marker unexplained in plain sight: nothing is
+// reported. Lost in a blob the detector rejected (merged with a sphere in front, in one view), A's
+// absence is explained and C's is not: A is reported.
+TEST_F(DefaultRecognizerTest, MissingMarkerInPlainSightRefutesAHypothesis) {
+  const Eigen::Isometry3d pose = FacingPose(Centre(-30, 20, 1550), 20.0, -10.0, 15.0);
+  DefaultRecognizer recognizer(rig_, tools_);
+  SyntheticScene scene = Scene({pose});
+  scene.hidden = {{0, 4}};
+  SyntheticFrame frame = Frame(scene);
+  EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
+
+  const auto a5 = rig_.right.Project(rig_.right_from_left * (pose * tools_[0].markers[4]));
+  ASSERT_TRUE(a5.has_value());
+  RejectedRegion merged;
+  merged.bounding_box = cv::Rect(static_cast<int>(a5->x()) - 8, static_cast<int>(a5->y()) - 6, 20, 12);
+  merged.pixel = *a5;
+  merged.reason = RejectReason::kMerged;
+  frame.right.rejected.push_back(merged);
+  const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+  ASSERT_EQ(matches.tools.size(), 1u);
+  EXPECT_EQ(matches.tools[0].tool, 0);
+  EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 0), 5);
+  EXPECT_LT(PoseError(matches.tools[0], 0, pose), 1.0);
+}
+
+// Global consistency: A without A3 and C without C5, side by side. C's five detections are also A
+// without A5, and a tool is in one place only: the interpretation {A here, C there} explains ten
+// detections, every other one fewer, so both are reported (tool by tool, each looked ambiguous).
+TEST_F(DefaultRecognizerTest, OneToolInOnePlaceResolvesLocalAmbiguity) {
+  const Eigen::Isometry3d a = FacingPose(Centre(-130, 0, 1500), 15.0, 10.0, 0.0);
+  const Eigen::Isometry3d c = FacingPose(Centre(140, 30, 1650), -40.0, -10.0, 10.0);
+  DefaultRecognizer recognizer(rig_, tools_);
+  SyntheticScene scene = Scene({a, std::nullopt, c});
+  scene.hidden = {{0, 2}, {2, 4}};
+  const SyntheticFrame frame = Frame(scene);
+  const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+  ASSERT_EQ(matches.tools.size(), 2u);
+  EXPECT_EQ(matches.tools[0].tool, 0);
+  EXPECT_EQ(matches.tools[1].tool, 2);
+  EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 0), 5);
+  EXPECT_EQ(CheckAgainstTruth(matches.tools[1], frame, 2), 5);
+  EXPECT_LT(PoseError(matches.tools[0], 0, a), 1.0);
+  EXPECT_LT(PoseError(matches.tools[1], 2, c), 1.0);
+  // C alone without C5: A or C, and nothing tells them apart.
+  SyntheticScene alone = Scene({std::nullopt, std::nullopt, c});
+  alone.hidden = {{2, 4}};
+  const SyntheticFrame c_only = Frame(alone);
+  EXPECT_TRUE(recognizer.Recognize(c_only.left, c_only.right).tools.empty());
 }
 
 // Conflicting detections: a loose sphere exactly where C's A5 would be when A is fully visible makes

@@ -9,6 +9,31 @@
 
 namespace nir {
 
+Eigen::Matrix3d TriangulationCovariance(const StereoRig& rig, const Eigen::Vector3d& point_left,
+                                        double sigma_left_px, double sigma_right_px) {
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  for (int v = 0; v < 2; ++v) {
+    const CameraModel& camera = v == 0 ? rig.left : rig.right;
+    const Eigen::Matrix3d rotation =
+        v == 0 ? Eigen::Matrix3d(Eigen::Matrix3d::Identity()) : Eigen::Matrix3d(rig.right_from_left.linear());
+    const Eigen::Vector3d x = v == 0 ? point_left : rig.right_from_left * point_left;
+    const Eigen::Vector2d n = x.head<2>() / x.z();
+    // d(normalized)/d(point): the pinhole; d(pixel)/d(normalized): the lens, by central differences.
+    Eigen::Matrix<double, 2, 3> pinhole;
+    pinhole << 1.0 / x.z(), 0.0, -n.x() / x.z(), 0.0, 1.0 / x.z(), -n.y() / x.z();
+    constexpr double h = 1e-5;
+    Eigen::Matrix2d lens;
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector2d step = Eigen::Vector2d::Unit(k) * h;
+      lens.col(k) = (camera.NormalizedToPixel(n + step) - camera.NormalizedToPixel(n - step)) / (2.0 * h);
+    }
+    const Eigen::Matrix<double, 2, 3> jacobian = lens * pinhole * rotation;
+    const double sigma = v == 0 ? sigma_left_px : sigma_right_px;
+    information += jacobian.transpose() * jacobian / (sigma * sigma);
+  }
+  return information.inverse();
+}
+
 std::vector<StereoCandidate> FindStereoCandidates(const StereoRig& rig, const ViewDetections& left,
                                                   const ViewDetections& right,
                                                   const CandidateOptions& options) {
@@ -41,6 +66,7 @@ std::vector<StereoCandidate> FindStereoCandidates(const StereoRig& rig, const Vi
       candidate.point = tri.point_left;
       candidate.epipolar_px = distance * focal_right;
       candidate.sigma_mm = z * z / (0.5 * (focal_left + focal_right) * baseline) * sigma_disparity;
+      candidate.covariance = TriangulationCovariance(rig, tri.point_left, sigma_l, sigma_r);
       candidates.push_back(candidate);
     }
   }

@@ -19,6 +19,7 @@ struct StereoCandidate {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // tracker (left camera) frame, mm
   double epipolar_px = 0.0;      // |distance| of the right centre to the left centre's epipolar line
   double sigma_mm = 0.0;         // 1-sigma position uncertainty (depth dominated), mm
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // of point, mm^2 (TriangulationCovariance)
 };
 
 struct CandidateOptions {
@@ -29,6 +30,13 @@ struct CandidateOptions {
   double default_sigma_px = 0.1;
   TriangulationMethod method = TriangulationMethod::kOptimal;
 };
+
+// First-order covariance of a point triangulated from two views with isotropic centre noise sigma_px:
+// the inverse of the summed Fisher information J^T J / sigma^2 of the two projections, J the Jacobian
+// of pixel position with respect to the point through pinhole and lens (Hartley & Zisserman, "Multiple
+// View Geometry", 5.2.6 and 12.6; Foerstner & Wrobel, "Photogrammetric Computer Vision", 2016, 13.2).
+Eigen::Matrix3d TriangulationCovariance(const StereoRig& rig, const Eigen::Vector3d& point_left,
+                                        double sigma_left_px, double sigma_right_px);
 
 // All pairs within the tolerance, in front of both cameras, within the depth range.
 std::vector<StereoCandidate> FindStereoCandidates(const StereoRig& rig, const ViewDetections& left,

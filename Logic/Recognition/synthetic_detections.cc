@@ -64,7 +64,8 @@ SyntheticFrame MakeSyntheticFrame(const StereoRig& rig, const std::vector<ToolDe
     for (std::size_t t = 0; t < tools.size(); ++t) seen[view][t].assign(tools[t].markers.size(), false);
     const CameraModel& camera = view == 0 ? rig.left : rig.right;
     std::vector<Projected>& list = in_view[view];
-    // Overlapping sphere images merge into one blob that a detector rejects: drop both.
+    // Overlapping sphere images merge into one blob that a detector rejects: drop both, and report
+    // their region as rejected.
     std::vector<bool> merged(list.size(), false);
     for (std::size_t i = 0; i < list.size(); ++i)
       for (std::size_t j = i + 1; j < list.size(); ++j) {
@@ -73,13 +74,27 @@ SyntheticFrame MakeSyntheticFrame(const StereoRig& rig, const std::vector<ToolDe
         if ((list[i].pixel - list[j].pixel).norm() < limit) merged[i] = merged[j] = true;
       }
     std::vector<Projected> kept;
-    for (std::size_t i = 0; i < list.size(); ++i)
-      if (!merged[i]) kept.push_back(list[i]);
+    ViewDetections& detections = view == 0 ? frame.left : frame.right;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      if (!merged[i]) {
+        kept.push_back(list[i]);
+        continue;
+      }
+      // What a blob detector reports for it: a rejected region covering the sphere's image.
+      RejectedRegion region;
+      const double r = list[i].radius_px;
+      region.bounding_box = cv::Rect(static_cast<int>(std::floor(list[i].pixel.x() - r)),
+                                     static_cast<int>(std::floor(list[i].pixel.y() - r)),
+                                     static_cast<int>(std::ceil(2.0 * r)) + 1,
+                                     static_cast<int>(std::ceil(2.0 * r)) + 1);
+      region.pixel = list[i].pixel;
+      region.reason = RejectReason::kMerged;
+      detections.rejected.push_back(region);
+    }
     std::uniform_real_distribution<double> u(0.0, camera.width() - 1.0), v(0.0, camera.height() - 1.0);
     for (int g = 0; g < options.glints_per_view; ++g)
       kept.push_back({Eigen::Vector2d(u(rng), v(rng)), 2.0, {-2, -1}});
     if (options.shuffle) std::shuffle(kept.begin(), kept.end(), rng);
-    ViewDetections& detections = view == 0 ? frame.left : frame.right;
     std::vector<DetectionOwner>& owners = view == 0 ? frame.left_owner : frame.right_owner;
     for (const Projected& p : kept) {
       MarkerObservation observation;

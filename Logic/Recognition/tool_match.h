@@ -12,6 +12,8 @@ struct MarkerMatch {
   int left = -1;    // index into the left ViewDetections::markers, -1 if not seen
   int right = -1;   // index into the right ViewDetections::markers
   std::optional<Eigen::Vector3d> point;   // triangulated, tracker (left camera) frame, mm
+  // First-order covariance of point, mm^2; zero when the recognizer does not estimate it.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
 };
 
 struct ToolMatch {

@@ -3,6 +3,8 @@
 // Zhu 2022, sec. 2.6); tip, FRE and the reference-tool re-expression.
 #include "Reconstruction/tool_pose_estimation.h"
 
+#include "Reconstruction/target_registration_error.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -126,6 +128,23 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   pose.visible = true;
   pose.markers = points;  // without the markers the gate dropped
   if (tool.tip && !pose.tip) pose.tip = pose.tracker_from_tool * *tool.tip;
+  if (tool.tip && options.method == PoseMethod::kRigidFit) {
+    std::vector<Eigen::Vector3d> fitted;
+    std::vector<Eigen::Matrix3d> covariances;
+    for (std::size_t m = 0; m < points.size(); ++m)
+      if (points[m] && !match.markers[m].covariance.isZero()) {
+        fitted.push_back(pose.tracker_from_tool * tool.markers[m]);
+        covariances.push_back(match.markers[m].covariance);
+      }
+    const auto tip_covariance = PredictTargetCovariance(fitted, covariances, *pose.tip);
+    if (tip_covariance) pose.tip_error_mm = std::sqrt(std::max(tip_covariance->trace(), 0.0));
+    if (tip_covariance && options.max_tip_error_mm > 0.0 && pose.tip_error_mm > options.max_tip_error_mm) {
+      ToolPose hidden;
+      hidden.name = tool.name;
+      hidden.markers = pose.markers;
+      return hidden;
+    }
+  }
   return pose;
 }
 

@@ -6,7 +6,7 @@
 //    n_z = n_x x n_y, T = A1, tip = R P_ins + T. Needs markers 0, 1 and 3 (A1, A2, A4). The tip is
 //    computed from the raw (not exactly orthonormal) R as printed; the reported matrix is its nearest
 //    rotation.
-// Then: tip from the tool definition, FRE, and optionally everything re-expressed relative to a
+// Then: tip from the tool definition, its predicted error (target_registration_error.h) and gate, FRE, and optionally everything re-expressed relative to a
 // reference tool (reference_from_tool = tracker_from_reference^-1 * tracker_from_tool).
 #pragma once
 
@@ -32,6 +32,10 @@ struct PoseOptions {
   // Markers whose residual exceeds this are dropped (kRigidFit) or make the tool not visible
   // (kPaperFrame).
   double max_marker_error_mm = 2.0;
+  // A tool whose tip's predicted RMS error (target_registration_error.h) exceeds this is not visible:
+  // at 0.5 mm a tip more than 2 mm off is a 4-sigma event even along the worst axis. kRigidFit only,
+  // and only where the recognizer gives marker covariances. <= 0 disables the gate.
+  double max_tip_error_mm = 0.5;
   // Name of a configured tool: when set, every pose, tip, marker and stray marker is reported in that
   // tool's frame, and nothing is visible in a frame where the reference tool is not.
   std::optional<std::string> reference_tool;

@@ -142,3 +142,46 @@ TEST(ToolPoseEstimation, MethodNames) {
 
 }  // namespace
 }  // namespace nir
+
+namespace nir {
+namespace {
+
+// The tip gate: markers with stereo-like covariances. Small ones give a visible tool whose predicted tip
+// error is the propagated one (target_registration_error_test checks the propagation against Monte
+// Carlo); ten times larger ones push the predicted tip error past 0.5 mm and the tool is not visible.
+// The paper's frame and matches without covariances are not gated.
+TEST(ToolPoseEstimation, PredictedTipErrorGatesTheTool) {
+  const ToolDefinition tool = PaperTool('A');
+  const Eigen::Isometry3d truth = TruthPose();
+  // Lateral sigma 0.02 mm, depth sigma 0.08 mm, both times `scale`.
+  auto with_covariance = [&](double scale) {
+    ToolMatch match = MatchOf(tool, truth);
+    const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+    for (auto& m : match.markers)
+      m.covariance = scale * scale *
+                     (0.02 * 0.02 * (Eigen::Matrix3d::Identity() - z * z.transpose()) + 0.08 * 0.08 * z * z.transpose());
+    return match;
+  };
+  const ToolPose precise = EstimateToolPose(tool, with_covariance(1.0));
+  ASSERT_TRUE(precise.visible);
+  EXPECT_GT(precise.tip_error_mm, 0.05);
+  EXPECT_LT(precise.tip_error_mm, 0.5);
+  const ToolPose poor = EstimateToolPose(tool, with_covariance(10.0));
+  EXPECT_FALSE(poor.visible);
+  EXPECT_FALSE(poor.tip.has_value());
+  // Ten times the marker sigma is ten times the predicted tip error (linear propagation).
+  PoseOptions ungated;
+  ungated.max_tip_error_mm = 0.0;
+  const ToolPose poor_ungated = EstimateToolPose(tool, with_covariance(10.0), ungated);
+  ASSERT_TRUE(poor_ungated.visible);
+  EXPECT_NEAR(poor_ungated.tip_error_mm, 10.0 * precise.tip_error_mm, 1e-9);
+  const ToolPose unknown = EstimateToolPose(tool, MatchOf(tool, truth));
+  EXPECT_TRUE(unknown.visible);
+  EXPECT_EQ(unknown.tip_error_mm, 0.0);
+  PoseOptions paper;
+  paper.method = PoseMethod::kPaperFrame;
+  EXPECT_TRUE(EstimateToolPose(tool, with_covariance(10.0), paper).visible);
+}
+
+}  // namespace
+}  // namespace nir

@@ -69,6 +69,8 @@ ToolPose ToolPoseFromJson(const json& value, const std::string& key) {
     pose.tip = PointFromJson(*it, key + ".tip");
   if (auto it = value.find("fre"); it != value.end() && !it->is_null())
     pose.fre_mm = NumberAt(*it, key + ".fre");
+  if (auto it = value.find("tip_error"); it != value.end() && !it->is_null())
+    pose.tip_error_mm = NumberAt(*it, key + ".tip_error");
   if (auto it = value.find("markers"); it != value.end() && !it->is_null()) {
     if (!it->is_array()) Fail(key + ".markers", "expected an array");
     for (std::size_t i = 0; i < it->size(); ++i) {
@@ -95,6 +97,7 @@ nlohmann::json TrackedFrameToJson(const TrackedFrame& frame) {
       tool["matrix"] = matrix;
       if (pose.tip) tool["tip"] = PointToJson(*pose.tip);
       tool["fre"] = pose.fre_mm;
+      if (pose.tip && pose.tip_error_mm > 0.0) tool["tip_error"] = pose.tip_error_mm;
     }
     json markers = json::array();
     for (const auto& marker : pose.markers) markers.push_back(marker ? PointToJson(*marker) : json());

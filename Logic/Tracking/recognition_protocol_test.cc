@@ -22,6 +22,21 @@ TEST(RecognitionProtocol, DefaultRecognizerWithLooseSpheresAndGlints) {
   EXPECT_LT(result.tip_max_mm, 2.0);
 }
 
+// Harsh centre noise (0.05 px, about three times what the detector achieves on rendered frames): poses
+// whose tip cannot be trusted must be withheld (the predicted-tip-error gate), never reported wrong.
+// Without the gate about 2 in 1000 tool-frames here had tips 2.2-2.6 mm off.
+TEST(RecognitionProtocol, HarshNoiseWithholdsPosesRatherThanReportingWrongTips) {
+  RecognitionProtocolOptions options;
+  options.frames = 1500;
+  options.noise_px = 0.05;
+  const auto result =
+      RunRecognitionProtocol(PaperRig(), {PaperTool('A'), PaperTool('B'), PaperTool('C')}, options);
+  EXPECT_EQ(result.wrong_identity, 0);
+  EXPECT_EQ(result.wrong_tip, 0);
+  EXPECT_LT(result.tip_max_mm, 2.0);
+  EXPECT_GT(result.found, 500);  // still tracked where the geometry allows (near, facing)
+}
+
 TEST(RecognitionProtocol, PaperRecognizerSideBySide) {
   RecognitionProtocolOptions options;
   options.frames = 100;

@@ -1,6 +1,7 @@
 """Shared fixtures: the nirtrack binary, a scratch folder, the shipped resources."""
 import os
 import pathlib
+import shutil
 import subprocess
 
 import pytest
@@ -23,8 +24,11 @@ def resources() -> pathlib.Path:
 def scratch(tmp_path_factory, request) -> pathlib.Path:
     base = os.environ.get("NIR_TEST_TMP")
     if base:
+        # Fresh on every run: a test that refuses to overwrite its own earlier output must not fail
+        # on a rerun.
         folder = pathlib.Path(base) / request.node.name
-        folder.mkdir(parents=True, exist_ok=True)
+        shutil.rmtree(folder, ignore_errors=True)
+        folder.mkdir(parents=True)
         return folder
     return tmp_path_factory.mktemp(request.node.name)
 

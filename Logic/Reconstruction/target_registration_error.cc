@@ -1,0 +1,44 @@
+// Target error propagation through a rigid fit; see target_registration_error.h.
+#include "Reconstruction/target_registration_error.h"
+
+#include <Eigen/Dense>
+
+namespace nir {
+namespace {
+
+// d(p + w x p + t) / d(w, t) at w = t = 0.
+Eigen::Matrix<double, 3, 6> PointJacobian(const Eigen::Vector3d& p) {
+  Eigen::Matrix<double, 3, 6> j;
+  j.leftCols<3>() << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;  // -[p]x
+  j.rightCols<3>().setIdentity();
+  return j;
+}
+
+}  // namespace
+
+std::optional<Eigen::Matrix3d> PredictTargetCovariance(const std::vector<Eigen::Vector3d>& fitted_markers,
+                                                       const std::vector<Eigen::Matrix3d>& marker_covariances,
+                                                       const Eigen::Vector3d& target) {
+  const std::size_t n = fitted_markers.size();
+  if (n < 3 || marker_covariances.size() != n) return std::nullopt;
+  // Rotations about the markers' centroid keep the normal equations well scaled.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : fitted_markers) centroid += p;
+  centroid /= static_cast<double>(n);
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 6> noise = Eigen::Matrix<double, 6, 6>::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Matrix<double, 3, 6> j = PointJacobian(fitted_markers[i] - centroid);
+    normal += j.transpose() * j;
+    noise += j.transpose() * marker_covariances[i] * j;
+  }
+  Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(normal);
+  lu.setThreshold(1e-9);
+  if (lu.rank() < 6) return std::nullopt;  // collinear markers: rotation about their line is free
+  const Eigen::Matrix<double, 6, 6> inverse = lu.inverse();
+  const Eigen::Matrix<double, 6, 6> parameters = inverse * noise * inverse;
+  const Eigen::Matrix<double, 3, 6> jt = PointJacobian(target - centroid);
+  return Eigen::Matrix3d(jt * parameters * jt.transpose());
+}
+
+}  // namespace nir

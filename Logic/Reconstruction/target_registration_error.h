@@ -1,0 +1,24 @@
+// Predicted error of a point carried by a rigid-body fit (the tool tip): first-order propagation of the
+// markers' localisation covariances through the least-squares rigid fit (Arun et al. 1987) to a target
+// point. The fit is linearised about the fitted pose, p_i = q_i + w x q_i + t, and solved by the normal
+// equations N x = sum J_i^T e_i with J_i = [-[q_i]x, I]; for an unweighted fit the parameter covariance
+// is the sandwich N^-1 (sum J_i^T C_i J_i) N^-1, and the target's is J_t Cov J_t^T. With isotropic
+// equal marker errors it reduces to Fitzpatrick, West & Maurer, "Predicting error in rigid-body
+// point-based registration", IEEE TMI 17(5), 1998, eq. 46; this form also holds for the depth-dominated
+// errors of stereo triangulation.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+namespace nir {
+
+// fitted_markers: the markers where the fit puts them (tracker frame, mm); marker_covariances: their
+// measured positions' covariances (mm^2), same order; target: where the fit puts the target. Returns
+// the target's 3x3 covariance, or nullopt with fewer than 3 markers or a degenerate (collinear) set.
+std::optional<Eigen::Matrix3d> PredictTargetCovariance(const std::vector<Eigen::Vector3d>& fitted_markers,
+                                                       const std::vector<Eigen::Matrix3d>& marker_covariances,
+                                                       const Eigen::Vector3d& target);
+
+}  // namespace nir

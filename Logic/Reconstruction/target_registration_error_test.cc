@@ -1,0 +1,106 @@
+// Predicted target error against Monte Carlo truth: markers perturbed with known covariances, fitted
+// by the same least-squares rigid fit the tracker uses (Geometry/rigid_fit.h), the target's empirical
+// covariance compared with the prediction; and the isotropic closed form of Fitzpatrick et al. 1998.
+#include "Reconstruction/target_registration_error.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <random>
+
+#include "Geometry/rigid_fit.h"
+#include "Geometry/tool_definition.h"
+
+namespace nir {
+namespace {
+
+Eigen::Isometry3d SomePose() {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, 1.0, -0.4).normalized()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(80.0, -30.0, 1500.0);
+  return pose;
+}
+
+// Depth-elongated covariance, as stereo triangulation gives: sigma along z, lateral elsewhere.
+Eigen::Matrix3d StereoLikeCovariance(double lateral, double depth, const Eigen::Vector3d& axis) {
+  const Eigen::Vector3d d = axis.normalized();
+  return lateral * lateral * (Eigen::Matrix3d::Identity() - d * d.transpose()) + depth * depth * d * d.transpose();
+}
+
+TEST(TargetRegistrationError, MatchesMonteCarloOfTheRigidFit) {
+  const ToolDefinition tool = PaperTool('A');
+  const Eigen::Isometry3d pose = SomePose();
+  const Eigen::Vector3d tip = pose * *tool.tip;
+  std::vector<Eigen::Vector3d> fitted;
+  std::vector<Eigen::Matrix3d> covariances;
+  for (const auto& m : tool.markers) {
+    fitted.push_back(pose * m);
+    covariances.push_back(StereoLikeCovariance(0.01, 0.08, pose * m));
+  }
+  const auto predicted = PredictTargetCovariance(fitted, covariances, tip);
+  ASSERT_TRUE(predicted.has_value());
+
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  const int trials = 20000;
+  Eigen::Matrix3d empirical = Eigen::Matrix3d::Zero();
+  for (int k = 0; k < trials; ++k) {
+    std::vector<Eigen::Vector3d> measured;
+    for (std::size_t i = 0; i < fitted.size(); ++i) {
+      const Eigen::Matrix3d l = covariances[i].llt().matrixL();
+      measured.push_back(fitted[i] + l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    }
+    const Eigen::Vector3d e = FitRigid(tool.markers, measured).target_from_source * *tool.tip - tip;
+    empirical += e * e.transpose();
+  }
+  empirical /= trials;
+  // Trace (the mean squared tip error) to 3 %: its Monte Carlo standard error is below 1 % here.
+  EXPECT_NEAR(std::sqrt(predicted->trace()), std::sqrt(empirical.trace()), 0.03 * std::sqrt(empirical.trace()));
+  // Every entry, relative to the largest.
+  EXPECT_LT((*predicted - empirical).cwiseAbs().maxCoeff(), 0.06 * empirical.cwiseAbs().maxCoeff());
+}
+
+// Isotropic, equal marker errors: <TRE^2> = <FLE^2>/N (1 + 1/3 sum_k d_k^2 / f_k^2) (Fitzpatrick, West &
+// Maurer 1998, eq. 46), d_k the target's distance from principal axis k of the markers, f_k the markers'
+// RMS distance from it.
+TEST(TargetRegistrationError, ReducesToFitzpatricksFormulaForIsotropicErrors) {
+  const ToolDefinition tool = PaperTool('C');
+  const double sigma = 0.1;  // per axis, so <FLE^2> = 3 sigma^2
+  std::vector<Eigen::Matrix3d> covariances(tool.markers.size(), sigma * sigma * Eigen::Matrix3d::Identity());
+  const Eigen::Vector3d target = *tool.tip;
+  const auto predicted = PredictTargetCovariance(tool.markers, covariances, target);
+  ASSERT_TRUE(predicted.has_value());
+
+  const int n = static_cast<int>(tool.markers.size());
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& m : tool.markers) centroid += m;
+  centroid /= n;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& m : tool.markers) scatter += (m - centroid) * (m - centroid).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(scatter);
+  double sum = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d u = axes.eigenvectors().col(k);
+    auto distance_sq = [&](const Eigen::Vector3d& p) {
+      const Eigen::Vector3d r = p - centroid;
+      return (r - r.dot(u) * u).squaredNorm();
+    };
+    double f_sq = 0.0;
+    for (const auto& m : tool.markers) f_sq += distance_sq(m);
+    sum += distance_sq(target) / (f_sq / n);
+  }
+  const double expected = 3.0 * sigma * sigma / n * (1.0 + sum / 3.0);
+  EXPECT_NEAR(predicted->trace(), expected, 1e-9 * expected + 1e-12);
+}
+
+TEST(TargetRegistrationError, RefusesTooFewOrCollinearMarkers) {
+  const Eigen::Matrix3d c = 0.01 * Eigen::Matrix3d::Identity();
+  EXPECT_FALSE(PredictTargetCovariance({{0, 0, 0}, {10, 0, 0}}, {c, c}, {0, 0, 100}).has_value());
+  EXPECT_FALSE(
+      PredictTargetCovariance({{0, 0, 0}, {10, 0, 0}, {25, 0, 0}}, {c, c, c}, {0, 0, 100}).has_value());
+  EXPECT_FALSE(PredictTargetCovariance({{0, 0, 0}, {10, 0, 0}, {0, 10, 0}}, {c, c}, {0, 0, 100}).has_value());
+}
+
+}  // namespace
+}  // namespace nir
