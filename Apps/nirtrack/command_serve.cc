@@ -86,6 +86,7 @@ int RunServe(ServeArguments& args) {
   processor_options.detector = config.detector;
   processor_options.recognizer = config.recognizer;
   processor_options.pose.method = nir::PoseMethodFromString(config.pose_method);
+  processor_options.parallel_views = std::thread::hardware_concurrency() >= 2;
   std::optional<std::string> reference;
   if (!config.reference.empty()) {
     reference = config.reference;

@@ -51,32 +51,39 @@ bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t m
   const int w = image.cols, h = image.rows;
   region.clear();
   stack.clear();
-  stack.push_back(y0 * w + x0);
+  // The stack holds x and y side by side: no division per pixel.
+  stack.push_back(x0);
+  stack.push_back(y0);
   visited[y0 * w + x0] = 1;
   marked.push_back(y0 * w + x0);
   bool overflow = false;
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
+  const T* const origin = image.ptr<T>(0);
   while (!stack.empty()) {
-    const int index = stack.back();
+    const int y = stack.back();
     stack.pop_back();
-    const int x = index % w, y = index / w;
+    const int x = stack.back();
+    stack.pop_back();
+    const int index = y * w + x;
+    const T* centre = origin + y * step + x;
     if (region.size() < max_pixels) {
-      region.push_back({x, y, Pixel<T>(image, x, y)});
+      region.push_back({x, y, static_cast<float>(*centre)});
     } else {
       overflow = true;
     }
     if (x > 0 && y > 0 && x < w - 1 && y < h - 1) {
       // Interior: the eight neighbours without bounds checks.
       const int offsets[8] = {-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1};
-      const T* centre = image.ptr<T>(y) + x;
-      const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
-      const T* neighbours[8] = {centre - step - 1, centre - step, centre - step + 1, centre - 1,
-                                centre + 1,        centre + step - 1, centre + step, centre + step + 1};
+      const std::ptrdiff_t pixel_offsets[8] = {-step - 1, -step, -step + 1, -1, 1, step - 1, step, step + 1};
+      const int dx[8] = {-1, 0, 1, -1, 1, -1, 0, 1};
+      const int dy[8] = {-1, -1, -1, 0, 0, 1, 1, 1};
       for (int k = 0; k < 8; ++k) {
         const int n = index + offsets[k];
-        if (visited[n] || *neighbours[k] <= threshold) continue;
+        if (visited[n] || centre[pixel_offsets[k]] <= threshold) continue;
         visited[n] = 1;
         marked.push_back(n);
-        stack.push_back(n);
+        stack.push_back(x + dx[k]);
+        stack.push_back(y + dy[k]);
       }
       continue;
     }
@@ -91,7 +98,8 @@ bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t m
         if (visited[n] || row[nx] <= threshold) continue;
         visited[n] = 1;
         marked.push_back(n);
-        stack.push_back(n);
+        stack.push_back(nx);
+        stack.push_back(ny);
       }
     }
   }
@@ -222,22 +230,24 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
       // Shape from the pixels above half maximum: independent of brightness and exposure.
       const double half = local_background + 0.5 * (peak - local_background);
       Moments shape;
-      double sxx = 0.0, syy = 0.0, sxy = 0.0;
+      double sn = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;  // scalars: no memory chain
       const double x_ref = box_centre.x(), y_ref = box_centre.y();  // keeps the sums small
       for (const RegionPixel& p : region) {
         if (p.value < half) continue;
         const double dx = p.x - x_ref, dy = p.y - y_ref;
-        shape.n += 1.0;
-        shape.mean += Eigen::Vector2d(dx, dy);
+        sn += 1.0;
+        sx += dx;
+        sy += dy;
         sxx += dx * dx;
         syy += dy * dy;
         sxy += dx * dy;
       }
-      if (shape.n < 1.0) {
+      if (sn < 1.0) {
         reject(box, box_centre, RejectReason::kOther);
         continue;
       }
-      shape.mean /= shape.n;
+      shape.n = sn;
+      shape.mean = Eigen::Vector2d(sx, sy) / sn;
       shape.cov << sxx / shape.n - shape.mean.x() * shape.mean.x(), sxy / shape.n - shape.mean.x() * shape.mean.y(),
           sxy / shape.n - shape.mean.x() * shape.mean.y(), syy / shape.n - shape.mean.y() * shape.mean.y();
       shape.mean += Eigen::Vector2d(x_ref, y_ref);
