@@ -131,6 +131,119 @@ struct Moments {
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
 };
 
+// A blob of two overlapping sphere images (kMerged), and what SplitMergedBlob needs of it.
+struct MergedBlob {
+  Eigen::Vector2d centre;          // of the pixels above half maximum
+  Eigen::Matrix2d to_undistorted;  // pixel offsets -> locally undistorted, round-marker units
+  Eigen::Vector2d major;           // long axis, undistorted units
+  double waist = 0.0;              // where the discs meet, along major from centre
+  double half = 0.0;               // half-maximum level
+  double peak = 0.0;
+  bool saturated = false;
+};
+
+// Circle through points by least squares: Kasa's algebraic fit (I. Kasa, IEEE Trans. Instrum. Meas.
+// 25(1), 1976) refined by Gauss-Newton on the geometric distances (Chernov, "Circular and Linear
+// Regression", CRC 2010, ch. 4). Returns false when degenerate.
+bool FitCircle(const std::vector<Eigen::Vector2d>& points, Eigen::Vector2d* centre, double* radius,
+               double* rms) {
+  const int n = static_cast<int>(points.size());
+  if (n < 5) return false;
+  Eigen::MatrixXd a(n, 3);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) {
+    a.row(i) << points[i].x(), points[i].y(), 1.0;
+    b(i) = -points[i].squaredNorm();
+  }
+  const Eigen::Vector3d abc = a.colPivHouseholderQr().solve(b);
+  Eigen::Vector2d c(-0.5 * abc(0), -0.5 * abc(1));
+  double r_sq = c.squaredNorm() - abc(2);
+  if (!(r_sq > 0.0)) return false;
+  double r = std::sqrt(r_sq);
+  for (int iteration = 0; iteration < 5; ++iteration) {
+    Eigen::Matrix3d jtj = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d jtr = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector2d& p : points) {
+      const Eigen::Vector2d d = p - c;
+      const double distance = d.norm();
+      if (distance < 1e-9) return false;
+      const Eigen::Vector3d j(-d.x() / distance, -d.y() / distance, -1.0);
+      const double residual = distance - r;
+      jtj += j * j.transpose();
+      jtr += j * residual;
+    }
+    const Eigen::Vector3d step = jtj.ldlt().solve(-jtr);
+    if (!step.allFinite()) return false;
+    c += step.head<2>();
+    r += step(2);
+    if (step.norm() < 1e-6) break;
+  }
+  double sum_sq = 0.0;
+  for (const Eigen::Vector2d& p : points) sum_sq += std::pow((p - c).norm() - r, 2);
+  *centre = c;
+  *radius = r;
+  *rms = std::sqrt(sum_sq / n);
+  return r > 0.0 && c.allFinite();
+}
+
+// Largest angular gap between the points seen from `centre`, radians.
+double LargestAngularGap(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector2d& centre) {
+  std::vector<double> angles;
+  for (const auto& p : points) angles.push_back(std::atan2(p.y() - centre.y(), p.x() - centre.x()));
+  std::sort(angles.begin(), angles.end());
+  double gap = 2.0 * M_PI - (angles.back() - angles.front());
+  for (std::size_t i = 1; i < angles.size(); ++i) gap = std::max(gap, angles[i] - angles[i - 1]);
+  return gap;
+}
+
+// The markers of a merged blob, each from a circle fitted to its own side's half-maximum edge (sub-pixel
+// crossings between a pixel above half maximum and a 4-neighbour below it), leaving out the edge near
+// the waist where the two images meet. A side is kept only when its edge is a clean arc of more than a
+// half circle of a marker's size; its centre uncertainty is the fit's (larger than a whole marker's).
+template <typename T>
+std::vector<MarkerObservation> SplitMergedBlob(const cv::Mat& image, const std::vector<RegionPixel>& region,
+                                               const MergedBlob& blob, const MarkerSizeRange& size,
+                                               const BlobDetectorOptions& options) {
+  std::vector<Eigen::Vector2d> sides[2];
+  const int offsets[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+  for (const RegionPixel& p : region) {
+    if (p.value < blob.half) continue;
+    for (const auto& o : offsets) {
+      const int qx = p.x + o[0], qy = p.y + o[1];
+      if (qx < 0 || qy < 0 || qx >= image.cols || qy >= image.rows) continue;
+      const double q = Pixel<T>(image, qx, qy);
+      if (q >= blob.half) continue;
+      const double t = (p.value - blob.half) / (p.value - q);  // linear crossing of the half level
+      const Eigen::Vector2d crossing(p.x + t * o[0], p.y + t * o[1]);
+      const Eigen::Vector2d u = blob.to_undistorted * (crossing - blob.centre);
+      const double along = u.dot(blob.major) - blob.waist;
+      if (std::abs(along) < options.split_waist_exclusion_px) continue;
+      sides[along < 0.0 ? 0 : 1].push_back(u);
+    }
+  }
+  std::vector<MarkerObservation> markers;
+  const Eigen::Matrix2d to_pixels = blob.to_undistorted.inverse();
+  for (const auto& points : sides) {
+    Eigen::Vector2d centre;
+    double radius = 0.0, rms = 0.0;
+    if (points.size() < 12 || !FitCircle(points, &centre, &radius, &rms)) continue;
+    if (2.0 * radius < size.min_diameter_px || 2.0 * radius > size.max_diameter_px) continue;
+    if (rms > options.split_max_rms_px) continue;
+    if (LargestAngularGap(points, centre) > M_PI) continue;  // less than half a circle: too weak
+    MarkerObservation marker;
+    marker.pixel = blob.centre + to_pixels * centre;
+    marker.area_px = M_PI * radius * radius;
+    marker.circularity = 1.0 - rms / radius;
+    marker.peak = blob.peak;
+    marker.saturated = blob.saturated;
+    // Centre of a circle fitted to n points over a partial arc: about 2 rms sqrt(2 / n), with a floor
+    // well above a whole marker's centroid uncertainty.
+    marker.sigma_px = std::max(options.split_sigma_floor_px, 2.0 * rms * std::sqrt(2.0 / points.size()));
+    markers.push_back(marker);
+  }
+  return markers;
+}
+
 template <typename T>
 ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
                            const BlobDetectorOptions& options) {
@@ -331,7 +444,27 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
         const double minor_diameter = 4.0 * std::sqrt(lambda_min);
         const bool waisted = central_min < options.merged_waist_ratio * outer_max;
         const bool marker_wide = minor_diameter >= size.min_diameter_px && minor_diameter <= size.max_diameter_px;
-        reject(box, shape_centre, waisted && marker_wide ? RejectReason::kMerged : RejectReason::kNotRound);
+        const bool merged = waisted && marker_wide;
+        reject(box, shape_centre, merged ? RejectReason::kMerged : RejectReason::kNotRound);
+        if (merged && options.split_merged) {
+          // The narrowest central bin is where the two discs meet.
+          int waist_bin = centre_bin;
+          for (int b = std::max(0, centre_bin - third / 2); b <= std::min(bins - 1, centre_bin + third / 2); ++b)
+            if (width[b] < width[waist_bin]) waist_bin = b;
+          MergedBlob blob;
+          blob.centre = shape.mean;
+          blob.to_undistorted = to_undistorted;
+          blob.major = major;
+          blob.waist = waist_bin + 0.5 - half_length;
+          blob.half = half;
+          blob.peak = peak;
+          blob.saturated = peak >= options.saturation_fraction * full_scale;
+          for (MarkerObservation& m : SplitMergedBlob<T>(image, region, blob, size, options))
+            if (const auto normalized = camera.PixelToNormalized(m.pixel)) {
+              m.normalized = *normalized;
+              result.markers.push_back(m);
+            }
+        }
         continue;
       }
       if (diameter < size.min_diameter_px) {

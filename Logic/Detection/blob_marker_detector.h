@@ -33,6 +33,12 @@ struct BlobDetectorOptions {
   double min_axis_ratio = 0.8;     // sqrt(lambda_min / lambda_max) of the second moments
   double max_radial_rmse = 0.15;   // normalised RMSE of boundary radii (the paper's circularity)
   double merged_waist_ratio = 0.85;  // merged: narrowest central width < this * widest width
+  // Merged blobs of two spheres are still rejected as a whole (and reported so), but each side whose
+  // half-maximum edge is a clean arc of more than half a circle gives a marker, centred by a circle fit.
+  bool split_merged = true;
+  double split_waist_exclusion_px = 1.5;  // edge points this close to the waist belong to neither side
+  double split_max_rms_px = 0.25;         // edge residual of a clean arc
+  double split_sigma_floor_px = 0.05;     // least centre uncertainty claimed for a split marker
   // Saturated when the peak reaches this fraction of full scale (255 for 8-bit images; for 16-bit
   // ones the smallest 2^b - 1 at or above the brightest scanned pixel: 10-, 12- and 16-bit sensors).
   double saturation_fraction = 0.995;

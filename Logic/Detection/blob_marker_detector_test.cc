@@ -131,8 +131,16 @@ TEST_F(BlobDetectorTest, RejectsEachKindOfNonMarkerWithItsReason) {
   const cv::Mat image = FinishImage(canvas, TestImageStyle{}, rng);
   const ViewDetections detections = detector_.Detect(image, camera);
 
-  ASSERT_EQ(detections.markers.size(), 1u);
-  EXPECT_LT((detections.markers[0].pixel - Eigen::Vector2d(640, 500)).norm(), 0.1);
+  // The good marker, and the two touching spheres split out of their merged blob.
+  ASSERT_EQ(detections.markers.size(), 3u);
+  auto marker_near = [&](const Eigen::Vector2d& where, double tolerance) {
+    int count = 0;
+    for (const auto& m : detections.markers) count += (m.pixel - where).norm() < tolerance;
+    return count;
+  };
+  EXPECT_EQ(marker_near({640, 500}, 0.1), 1);
+  EXPECT_EQ(marker_near({400, 800}, 0.15), 1);
+  EXPECT_EQ(marker_near({413.4, 800}, 0.15), 1);
   auto reason_at = [&](const Eigen::Vector2d& where) -> std::string {
     for (const auto& r : detections.rejected)
       if ((r.pixel - where).norm() < 12.0) return ToString(r.reason);
@@ -146,24 +154,46 @@ TEST_F(BlobDetectorTest, RejectsEachKindOfNonMarkerWithItsReason) {
   EXPECT_EQ(reason_at({1000, 599}), "not_round");
 }
 
-// Rendered clutter: glints and spheres partly hidden behind nearer ones are never reported as markers.
-TEST_F(BlobDetectorTest, RenderedGlintsAndOverlapsAreNotReportedAsMarkers) {
+// Rendered clutter: glints are never reported as markers. A sphere partly hidden behind a nearer one
+// merges with it into one blob, reported as merged; each side of it whose edge is a clean arc is still
+// a marker, centred by a circle fit: the front sphere (whole edge but the waist) to a few hundredths of
+// a pixel, the back one (hidden by about a third, so not in the truth's visible list) within four of its
+// reported sigmas.
+TEST_F(BlobDetectorTest, RenderedGlintsAreNotMarkersAndMergedPairsAreSplit) {
   const CameraModel& camera = rig_.left;
   SphereRenderer renderer(camera, SensorParameters{});
-  int not_round = 0;
+  int not_round = 0, back_found = 0;
   for (unsigned seed = 1; seed <= 4; ++seed) {
     const testing::RenderedView view = testing::ClutteredView(renderer, seed, 2);
     const ViewDetections detections = detector_.Detect(view.image, camera);
+    auto nearest = [&](const Eigen::Vector2d& t) {
+      const MarkerObservation* best = nullptr;
+      for (const auto& m : detections.markers)
+        if (!best || (m.pixel - t).norm() < (best->pixel - t).norm()) best = &m;
+      return best;
+    };
     for (const auto& t : view.truth) {
-      double best = 1e9;
-      for (const auto& m : detections.markers) best = std::min(best, (m.pixel - t).norm());
-      EXPECT_LT(best, 0.2) << "seed " << seed << " missed " << t.transpose();
+      const MarkerObservation* m = nearest(t);
+      ASSERT_NE(m, nullptr);
+      EXPECT_LT((m->pixel - t).norm(), 0.2) << "seed " << seed << " missed " << t.transpose();
+    }
+    for (const auto& t : view.overlapping) {
+      const MarkerObservation* m = nearest(t);
+      ASSERT_NE(m, nullptr);
+      EXPECT_LT((m->pixel - t).norm(), 0.05) << "seed " << seed << " front sphere " << t.transpose();
     }
     for (const auto& m : detections.markers) {
       double best = 1e9;
       for (const auto& t : view.truth) best = std::min(best, (m.pixel - t).norm());
       for (const auto& t : view.overlapping) best = std::min(best, (m.pixel - t).norm());
-      EXPECT_LT(best, 1.0) << "seed " << seed << " false detection at " << m.pixel.transpose();
+      double back = 1e9;
+      for (const auto& t : view.hidden) back = std::min(back, (m.pixel - t).norm());
+      if (back < best) {
+        ++back_found;
+        EXPECT_LT(back, 4.0 * m.sigma_px) << "seed " << seed << " back sphere " << m.pixel.transpose();
+      } else {
+        EXPECT_LT(best, 0.2) << "seed " << seed << " false detection at " << m.pixel.transpose();
+      }
     }
     int merged = 0;
     for (const auto& r : detections.rejected) {
@@ -173,6 +203,7 @@ TEST_F(BlobDetectorTest, RenderedGlintsAndOverlapsAreNotReportedAsMarkers) {
     EXPECT_EQ(merged, 2) << "seed " << seed;  // the two overlapping pairs
   }
   EXPECT_GE(not_round, 12);  // the 3 glints of each view
+  EXPECT_GE(back_found, 4);  // of 8 back spheres: those with more than half their edge in view
 }
 
 TEST_F(BlobDetectorTest, FlagsSaturatedMarkersAndStillCentresThem) {
