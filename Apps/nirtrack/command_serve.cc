@@ -86,6 +86,7 @@ int RunServe(ServeArguments& args) {
   processor_options.detector = config.detector;
   processor_options.recognizer = config.recognizer;
   processor_options.pose.method = nir::PoseMethodFromString(config.pose_method);
+  processor_options.pose.max_tip_error_mm = config.max_tip_error;
   processor_options.parallel_views = std::thread::hardware_concurrency() >= 2;
   std::optional<std::string> reference;
   if (!config.reference.empty()) {
@@ -215,6 +216,9 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
        &nir::ServeConfig::recognizer);
   Bind(*args, app.add_option("--pose-method", c.pose_method, "rigid or paper")->check(CLI::IsMember({"rigid", "paper"})),
        &nir::ServeConfig::pose_method);
+  Bind(*args, app.add_option("--max-tip-error", c.max_tip_error,
+                             "Not visible when the tip's predicted RMS error exceeds this, mm (default 0.5; 0: off)"),
+       &nir::ServeConfig::max_tip_error);
   Bind(*args, app.add_option("--host", c.host, "Address to bind (default 127.0.0.1; 0.0.0.0 for every interface)"),
        &nir::ServeConfig::host);
   Bind(*args, app.add_option("--port", c.port, "TCP port (default 18944; 0 picks a free one)"), &nir::ServeConfig::port);

@@ -26,6 +26,7 @@ struct TrackArguments {
   std::string detector = "default";
   std::string recognizer = "default";
   std::string pose_method = "rigid";
+  double max_tip_error = 0.5;
   std::string reference;
   bool json = false;
 };
@@ -54,6 +55,7 @@ int RunTrack(const TrackArguments& args) {
   options.detector = args.detector;
   options.recognizer = args.recognizer;
   options.pose.method = nir::PoseMethodFromString(args.pose_method);
+  options.pose.max_tip_error_mm = args.max_tip_error;
   if (!args.reference.empty()) options.pose.reference_tool = args.reference;
   nir::FrameProcessor processor(rig, tools, options);
 
@@ -124,6 +126,10 @@ NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--pose-method", args->pose_method,
                  "rigid (least-squares fit of all markers) or paper (eq. 18-21)")
       ->check(CLI::IsMember({"rigid", "paper"}));
+  app.add_option("--max-tip-error", args->max_tip_error,
+                 "Not visible when the tip's predicted RMS error exceeds this, mm (0: no gate)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
   app.add_option("--reference", args->reference, "Report poses relative to this configured tool");
   app.add_flag("--json", args->json, "Print the summary as one JSON object (stderr without --out)");
   return [args] { return RunTrack(*args); };
