@@ -120,15 +120,19 @@ BENCHMARK(BM_Accuracy)
     ->Unit(benchmark::kMillisecond);
 
 // Misses and false detections per 1000 whole markers over 50 cluttered views of the left camera
-// (22 markers, 3 glints, 2 pairs of overlapping spheres each). args: variant.
+// (22 markers, 3 glints, 2 pairs of overlapping spheres each). args: variant. A detection counts as
+// found within 1 px of a whole or front sphere, or 4 of its sigmas of a partly hidden one; any other
+// is false.
 void BM_Robustness(benchmark::State& state) {
   const MarkerDetector& detector = Variant(static_cast<int>(state.range(0)));
   const CameraModel& camera = Rig().left;
   std::vector<testing::RenderedView> frames;
   for (int i = 0; i < 50; ++i) frames.push_back(testing::ClutteredView(Renderer(0, 1), 100 + i, 2));
   int markers = 0, missed = 0, false_detections = 0, hidden_accepted = 0, overlapping = 0, overlapping_found = 0;
+  int hidden = 0, hidden_found = 0;
   for (auto _ : state) {
     markers = missed = false_detections = hidden_accepted = overlapping = overlapping_found = 0;
+    hidden = hidden_found = 0;
     for (const auto& frame : frames) {
       const ViewDetections detections = detector.Detect(frame.image, camera);
       auto near = [&](const std::vector<Eigen::Vector2d>& points, const Eigen::Vector2d& p, double radius) {
@@ -146,8 +150,15 @@ void BM_Robustness(benchmark::State& state) {
         ++overlapping;
         for (const auto& m : detections.markers) overlapping_found += (m.pixel - t).norm() < 1.0;
       }
+      hidden += static_cast<int>(frame.hidden.size());
       for (const auto& m : detections.markers) {
         if (near(frame.truth, m.pixel, 1.0) || near(frame.overlapping, m.pixel, 1.0)) continue;
+        // A partly hidden sphere split out of its merged blob, at its true centre: a detection, not a
+        // false one.
+        if (near(frame.hidden, m.pixel, 4.0 * m.sigma_px)) {
+          ++hidden_found;
+          continue;
+        }
         ++false_detections;
         hidden_accepted += near(frame.hidden, m.pixel, 12.0);
       }
@@ -160,6 +171,8 @@ void BM_Robustness(benchmark::State& state) {
   state.counters["false_at_hidden_per_1000"] = 1000.0 * hidden_accepted / markers;
   state.counters["overlapping_front_found"] = overlapping_found;
   state.counters["overlapping_front"] = overlapping;
+  state.counters["partly_hidden"] = hidden;
+  state.counters["partly_hidden_found"] = hidden_found;
 }
 BENCHMARK(BM_Robustness)->Arg(0)->Arg(4)->Iterations(1)->Unit(benchmark::kMillisecond);
 
