@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
-#include <thread>
 #include <tuple>
 #include <nlohmann/json.hpp>
 
@@ -172,10 +171,7 @@ int RunBench(const BenchArguments& args) {
     latency_options.rate_hz = args.rate_hz;
     latency_options.clients = args.clients;
     latency_options.duration_s = args.latency_seconds;
-    // As nirtrack serve runs it: the two views detected side by side when there are two cores.
-    nir::FrameProcessorOptions serve_options;
-    serve_options.parallel_views = std::thread::hardware_concurrency() >= 2;
-    auto processor = std::make_shared<nir::FrameProcessor>(rig, tools, serve_options);
+    auto processor = std::make_shared<nir::FrameProcessor>(rig, tools);
     const nir::StreamingLatencyResult latency =
         nir::MeasureStreamingLatency(frames, nir::MakeFrameFunction(processor), tools, latency_options);
     out["latency"] = nir::StreamingLatencyToJson(latency);

@@ -87,7 +87,6 @@ int RunServe(ServeArguments& args) {
   processor_options.recognizer = config.recognizer;
   processor_options.pose.method = nir::PoseMethodFromString(config.pose_method);
   processor_options.pose.max_tip_error_mm = config.max_tip_error;
-  processor_options.parallel_views = std::thread::hardware_concurrency() >= 2;
   std::optional<std::string> reference;
   if (!config.reference.empty()) {
     reference = config.reference;

@@ -2,7 +2,9 @@
 // determinant correction that rules out reflections).
 #include "Geometry/rigid_fit.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -10,11 +12,14 @@
 namespace nir {
 namespace {
 
-// Second-largest over largest singular value of the centred point spread: ~0 for collinear points.
+// Second-largest over largest eigenvalue of the centred point spread (symmetric, positive
+// semi-definite: its eigenvalues are its singular values): ~0 for collinear points. Closed-form 3x3
+// eigenvalues (Eigen's computeDirect), several times cheaper than an SVD.
 double Planarity(const Eigen::Matrix3d& scatter) {
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(scatter);
-  const Eigen::Vector3d s = svd.singularValues();
-  return s(0) > 0.0 ? s(1) / s(0) : 0.0;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.computeDirect(scatter, Eigen::EigenvaluesOnly);
+  const Eigen::Vector3d s = eigen.eigenvalues();  // ascending
+  return s(2) > 0.0 ? std::max(s(1), 0.0) / s(2) : 0.0;
 }
 
 }  // namespace
@@ -87,6 +92,54 @@ RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
     sum_squares += w * result.residuals[i] * result.residuals[i];
   }
   result.rms_mm = std::sqrt(sum_squares / weight_sum);
+  return result;
+}
+
+}  // namespace nir
+
+namespace nir {
+
+RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
+                                const std::array<Eigen::Vector3d, 3>& target) {
+  for (int i = 0; i < 3; ++i)
+    if (!source[i].allFinite() || !target[i].allFinite())
+      throw std::invalid_argument("rigid fit: point " + std::to_string(i) + " is not finite");
+  const Eigen::Vector3d source_mean = (source[0] + source[1] + source[2]) / 3.0;
+  const Eigen::Vector3d target_mean = (target[0] + target[1] + target[2]) / 3.0;
+  const Eigen::Vector3d source_cross = (source[1] - source[0]).cross(source[2] - source[0]);
+  const Eigen::Vector3d target_cross = (target[1] - target[0]).cross(target[2] - target[0]);
+  // Same degeneracy test as FitRigid's, on the triangle's area against its longest side.
+  auto degenerate = [](const std::array<Eigen::Vector3d, 3>& p, const Eigen::Vector3d& cross) {
+    const double longest_sq = std::max({(p[1] - p[0]).squaredNorm(), (p[2] - p[0]).squaredNorm(),
+                                        (p[2] - p[1]).squaredNorm()});
+    return !(cross.squaredNorm() > 1e-8 * longest_sq * longest_sq);
+  };
+  if (degenerate(source, source_cross))
+    throw std::invalid_argument("rigid fit: source points are collinear or coincident");
+  if (degenerate(target, target_cross))
+    throw std::invalid_argument("rigid fit: target points are collinear or coincident");
+  const Eigen::Vector3d n_source = source_cross.normalized(), n_target = target_cross.normalized();
+  // Turn the source plane onto the target plane (the shortest rotation between the normals) ...
+  const Eigen::Matrix3d onto_plane = Eigen::Quaterniond::FromTwoVectors(n_source, n_target).toRotationMatrix();
+  // ... then about the target normal by the least-squares angle.
+  double sin_sum = 0.0, cos_sum = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d a = onto_plane * (source[i] - source_mean), b = target[i] - target_mean;
+    sin_sum += a.cross(b).dot(n_target);
+    cos_sum += a.dot(b);
+  }
+  const Eigen::Matrix3d rotation =
+      Eigen::AngleAxisd(std::atan2(sin_sum, cos_sum), n_target).toRotationMatrix() * onto_plane;
+  RigidFitResult result;
+  result.target_from_source.linear() = rotation;
+  result.target_from_source.translation() = target_mean - rotation * source_mean;
+  double sum_sq = 0.0;
+  result.residuals.resize(3);
+  for (int i = 0; i < 3; ++i) {
+    result.residuals[i] = (result.target_from_source * source[i] - target[i]).norm();
+    sum_sq += result.residuals[i] * result.residuals[i];
+  }
+  result.rms_mm = std::sqrt(sum_sq / 3.0);
   return result;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <vector>
 
 namespace nir {
@@ -20,5 +21,14 @@ struct RigidFitResult {
 RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
                         const std::vector<Eigen::Vector3d>& target,
                         const std::vector<double>& weights = {});
+
+// The same least-squares fit for exactly three points, in closed form: the optimal rotation turns the
+// source triangle's plane onto the target's, then about the target normal by the angle that best
+// aligns the centred points, tan(theta) = sum (a_i x b_i).n / sum a_i.b_i (Horn, "Closed-form solution
+// of absolute orientation using unit quaternions", JOSA A 4(4), 1987, sec. 6, coplanar points). About
+// ten times cheaper than the SVD; the recognizer seeds its hypotheses with it. Throws
+// std::invalid_argument when either triangle is degenerate or a point is not finite.
+RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
+                                const std::array<Eigen::Vector3d, 3>& target);
 
 }  // namespace nir

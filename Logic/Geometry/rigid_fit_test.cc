@@ -77,3 +77,51 @@ TEST(RigidFit, RefusesDegenerateInput) {
 
 }  // namespace
 }  // namespace nir
+
+namespace nir {
+namespace {
+
+// The closed form for three points is the least-squares solution: it agrees with the SVD fit on noisy
+// triangles in any pose, including half turns and triangles seen from behind.
+TEST(RigidFitTriangle, EqualsTheSvdFitOnNoisyTriangles) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> coordinate(-60.0, 60.0);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  for (int trial = 0; trial < 500; ++trial) {
+    const Eigen::Isometry3d motion = RandomMotion(rng);
+    std::array<Eigen::Vector3d, 3> source, target;
+    for (int i = 0; i < 3; ++i) {
+      source[i] = Eigen::Vector3d(coordinate(rng), coordinate(rng), coordinate(rng));
+      target[i] = motion * source[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    }
+    if (trial % 50 == 0) {  // a half turn about the triangle's normal, and one about an in-plane axis
+      Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
+      const Eigen::Vector3d axis = trial % 100 == 0
+                                       ? (source[1] - source[0]).cross(source[2] - source[0]).normalized()
+                                       : (source[1] - source[0]).normalized();
+      half.linear() = Eigen::AngleAxisd(M_PI, axis).toRotationMatrix();
+      for (int i = 0; i < 3; ++i) target[i] = half * source[i];
+    }
+    const RigidFitResult svd = FitRigid({source.begin(), source.end()}, {target.begin(), target.end()});
+    const RigidFitResult closed = FitRigidTriangle(source, target);
+    EXPECT_TRUE(closed.target_from_source.isApprox(svd.target_from_source, 1e-9)) << "trial " << trial;
+    EXPECT_NEAR(closed.rms_mm, svd.rms_mm, 1e-9);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(closed.residuals[i], svd.residuals[i], 1e-9);
+  }
+}
+
+TEST(RigidFitTriangle, RefusesDegenerateTriangles) {
+  const std::array<Eigen::Vector3d, 3> good = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 0, 0),
+                                               Eigen::Vector3d(0, 10, 0)};
+  const std::array<Eigen::Vector3d, 3> line = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 0, 0),
+                                               Eigen::Vector3d(20, 0, 0)};
+  std::array<Eigen::Vector3d, 3> nan = good;
+  nan[1].x() = std::nan("");
+  EXPECT_THROW(FitRigidTriangle(line, good), std::invalid_argument);
+  EXPECT_THROW(FitRigidTriangle(good, line), std::invalid_argument);
+  EXPECT_THROW(FitRigidTriangle(good, nan), std::invalid_argument);
+  EXPECT_NO_THROW(FitRigidTriangle(good, good));
+}
+
+}  // namespace
+}  // namespace nir

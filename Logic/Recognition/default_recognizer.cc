@@ -249,14 +249,14 @@ struct DefaultRecognizer::Impl {
   // Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
   bool Verify(const ToolModel& model, const std::array<int, 3>& roles,
               const std::array<int, 3>& seed, Hypothesis* out) const {
-    std::vector<Eigen::Vector3d> source, target;
+    std::array<Eigen::Vector3d, 3> source, target;
     for (int k = 0; k < 3; ++k) {
-      source.push_back(model.definition->markers[roles[k]]);
-      target.push_back(candidates[seed[k]].point);
+      source[k] = model.definition->markers[roles[k]];
+      target[k] = candidates[seed[k]].point;
     }
     RigidFitResult fit;
     try {
-      fit = FitRigid(source, target);
+      fit = FitRigidTriangle(source, target);  // closed form: the seed is fitted most often
     } catch (const std::invalid_argument&) {
       return false;
     }
@@ -270,7 +270,9 @@ struct DefaultRecognizer::Impl {
     Eigen::Isometry3d pose = fit.target_from_source;
     std::vector<int> assignment;
     for (int iteration = 0; iteration < 2; ++iteration) {
-      assignment = Assign(model, pose, pool);
+      std::vector<int> next = Assign(model, pose, pool);
+      if (iteration > 0 && next == assignment) break;  // the refit would change nothing
+      assignment = std::move(next);
       const int assigned = static_cast<int>(
           std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
       if (assigned < model.min_visible) return false;

@@ -5,8 +5,6 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "Tracking/background_worker.h"
-
 namespace nir {
 namespace {
 
@@ -22,7 +20,6 @@ struct FrameProcessor::Impl {
   FrameProcessorOptions options;
   std::unique_ptr<MarkerDetector> detector;
   std::unique_ptr<Recognizer> recognizer;
-  std::unique_ptr<BackgroundWorker> right_worker;  // with parallel_views
 };
 
 FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
@@ -41,7 +38,6 @@ FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
   impl_->rig = std::move(rig);
   impl_->tools = std::move(tools);
   impl_->options = std::move(options);
-  if (impl_->options.parallel_views) impl_->right_worker = std::make_unique<BackgroundWorker>();
 }
 
 FrameProcessor::~FrameProcessor() = default;
@@ -50,28 +46,11 @@ FrameProcessor& FrameProcessor::operator=(FrameProcessor&&) noexcept = default;
 
 ProcessedFrame FrameProcessor::Process(const StereoFrame& frame) {
   const auto start = std::chrono::steady_clock::now();
-  ViewDetections left, right;
-  double detect_left_ms = 0.0, detect_right_ms = 0.0;
-  auto detect_right = [&] {
-    const auto right_start = std::chrono::steady_clock::now();
-    right = impl_->detector->Detect(frame.right, impl_->rig.right);
-    detect_right_ms = MillisecondsSince(right_start);
-  };
-  if (impl_->right_worker) {
-    impl_->right_worker->Run(detect_right);
-    try {
-      left = impl_->detector->Detect(frame.left, impl_->rig.left);
-    } catch (...) {
-      impl_->right_worker->Wait();  // it uses this frame and these locals: never leave it running
-      throw;
-    }
-    detect_left_ms = MillisecondsSince(start);
-    impl_->right_worker->Wait();
-  } else {
-    left = impl_->detector->Detect(frame.left, impl_->rig.left);
-    detect_left_ms = MillisecondsSince(start);
-    detect_right();
-  }
+  ViewDetections left = impl_->detector->Detect(frame.left, impl_->rig.left);
+  const double detect_left_ms = MillisecondsSince(start);
+  const auto right_start = std::chrono::steady_clock::now();
+  ViewDetections right = impl_->detector->Detect(frame.right, impl_->rig.right);
+  const double detect_right_ms = MillisecondsSince(right_start);
   ProcessedFrame result = ProcessDetections(left, right, frame.name, frame.timestamp());
   result.left = std::move(left);
   result.right = std::move(right);

@@ -1,7 +1,6 @@
 // The synchronous per-frame pipeline: StereoFrame -> marker detections in both views -> recognition
-// -> pose -> TrackedFrame, with the time each stage took. Owns no threads unless parallel_views asks
-// for one (the right view's detection); the threaded pipeline (nirtrack serve) runs one behind a
-// latest-frame buffer.
+// -> pose -> TrackedFrame, with the time each stage took. Owns no threads: the threaded pipeline
+// (nirtrack serve) runs one FrameProcessor per worker, or one behind a queue.
 #pragma once
 
 #include <memory>
@@ -24,9 +23,6 @@ struct FrameProcessorOptions {
   std::string detector = "default";     // MakeMarkerDetector name: "default" or "paper"
   std::string recognizer = "default";   // MakeRecognizer name: "default" or "paper"
   PoseOptions pose;                     // pose method, gates, reference tool
-  // Detect the right view on a second thread while this one detects the left (the live tracker on a
-  // machine with two or more cores). Off: everything on the calling thread (benchmarks of one core).
-  bool parallel_views = false;
 };
 
 // Wall-clock milliseconds per stage (steady_clock), for metrics and `nirtrack bench`.

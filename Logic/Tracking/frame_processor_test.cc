@@ -100,40 +100,6 @@ TEST(FrameProcessor, RejectsBadConfigurationAndImages) {
   EXPECT_FALSE(empty.tracked.tools[0].visible);
   EXPECT_EQ(empty.tracked.frame, "x");
   EXPECT_DOUBLE_EQ(empty.tracked.timestamp, 1.5);
-  // With the right view on its own thread, a bad image is still reported, and the processor goes on.
-  options = {};
-  options.parallel_views = true;
-  FrameProcessor parallel(PaperRig(), tools, options);
-  EXPECT_THROW(parallel.Process(frame), std::invalid_argument);
-  StereoFrame right_only_bad;
-  right_only_bad.left = cv::Mat::zeros(1024, 1280, CV_8UC1);
-  right_only_bad.right = frame.right;
-  EXPECT_THROW(parallel.Process(right_only_bad), std::invalid_argument);
-  right_only_bad.right = right_only_bad.left;
-  EXPECT_NO_THROW(parallel.Process(right_only_bad));
-}
-
-// The right view detected on a second thread gives exactly what the serial order gives.
-TEST(FrameProcessor, ParallelViewsGiveTheSameResult) {
-  const Scene scene = TwoToolScene(4, 2);
-  StereoSimulator simulator(scene);
-  const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B'), PaperTool('C')};
-  FrameProcessorOptions parallel_options;
-  parallel_options.parallel_views = true;
-  FrameProcessor serial(scene.rig, tools), parallel(scene.rig, tools, parallel_options);
-  for (int i = 0; i < scene.frames; ++i) {
-    const SimulatedFrame frame = simulator.Render(i);
-    const ProcessedFrame a = serial.Process(frame.frame), b = parallel.Process(frame.frame);
-    ASSERT_EQ(a.right.markers.size(), b.right.markers.size());
-    for (std::size_t m = 0; m < a.right.markers.size(); ++m)
-      EXPECT_EQ(a.right.markers[m].pixel, b.right.markers[m].pixel);
-    EXPECT_GT(b.timings.detect_right_ms, 0.0);
-    for (std::size_t t = 0; t < tools.size(); ++t) {
-      ASSERT_EQ(a.tracked.tools[t].visible, b.tracked.tools[t].visible);
-      if (a.tracked.tools[t].visible)
-        EXPECT_TRUE(a.tracked.tools[t].tracker_from_tool.isApprox(b.tracked.tools[t].tracker_from_tool, 1e-12));
-    }
-  }
 }
 
 }  // namespace
