@@ -189,6 +189,32 @@ void BM_DetectView(benchmark::State& state) {
 }
 BENCHMARK(BM_DetectView)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond);
 
+// A new image every call, as from a camera: 24 different cluttered views (50 MB with the pixel pass
+// below, beyond the caches), so neither the image nor the branch history is warm. The pixel pass
+// over the same sequence is the memory-bound floor.
+const std::vector<testing::RenderedView>& FreshViews() {
+  static const std::vector<testing::RenderedView> views = [] {
+    std::vector<testing::RenderedView> v;
+    for (unsigned seed = 0; seed < 24; ++seed) v.push_back(testing::ClutteredView(Renderer(0, 1), 300 + seed, 2));
+    return v;
+  }();
+  return views;
+}
+void BM_DetectFreshView(benchmark::State& state) {
+  const MarkerDetector& detector = Variant(static_cast<int>(state.range(0)));
+  const auto& views = FreshViews();
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(views[i++ % views.size()].image, Rig().left));
+  state.SetLabel(kVariantNames[state.range(0)]);
+}
+BENCHMARK(BM_DetectFreshView)->Arg(0)->Unit(benchmark::kMillisecond);
+void BM_PixelPassFreshView(benchmark::State& state) {
+  const auto& views = FreshViews();
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(PixelPass(views[i++ % views.size()].image));
+}
+BENCHMARK(BM_PixelPassFreshView)->Unit(benchmark::kMillisecond);
+
 void BM_SimpleBlobDetectorView(benchmark::State& state) {
   const testing::RenderedView& frame = TimingView();
   for (auto _ : state) benchmark::DoNotOptimize(RunSimpleBlobDetector(frame.image));

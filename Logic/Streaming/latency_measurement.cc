@@ -3,6 +3,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sys/epoll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -83,14 +84,31 @@ StreamingLatencyResult MeasureStreamingLatency(const std::vector<StereoFrame>& f
   server.Start();
 
   std::vector<int> fds;
-  std::vector<std::thread> readers;
   for (int i = 0; i < options.clients; ++i) fds.push_back(Connect(server.port()));
-  for (int fd : fds)
-    readers.emplace_back([fd] {
-      char buffer[65536];
-      while (::recv(fd, buffer, sizeof(buffer), 0) > 0) {
+  // One thread drains every client socket (epoll): N real clients would run elsewhere; N reader threads
+  // here would wake N times per frame on the tracker's own two cores.
+  const int epoll_fd = ::epoll_create1(0);
+  if (epoll_fd < 0) throw std::runtime_error("latency benchmark: epoll_create1 failed");
+  for (int fd : fds) {
+    epoll_event event{};
+    event.events = EPOLLIN;
+    event.data.fd = fd;
+    ::epoll_ctl(epoll_fd, EPOLL_CTL_ADD, fd, &event);
+  }
+  std::thread reader([epoll_fd, open = fds.size()]() mutable {
+    char buffer[65536];
+    epoll_event events[64];
+    while (open > 0) {
+      const int n = ::epoll_wait(epoll_fd, events, 64, 1000);
+      for (int i = 0; i < n; ++i) {
+        const ssize_t got = ::recv(events[i].data.fd, buffer, sizeof(buffer), 0);
+        if (got <= 0) {
+          ::epoll_ctl(epoll_fd, EPOLL_CTL_DEL, events[i].data.fd, nullptr);
+          --open;
+        }
       }
-    });
+    }
+  });
   while (server.client_count() < static_cast<std::size_t>(options.clients))
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
 
@@ -104,8 +122,9 @@ StreamingLatencyResult MeasureStreamingLatency(const std::vector<StereoFrame>& f
   }
   pipeline.Stop();
   const ServerStats stats = server.stats();
-  server.Stop();  // closes the clients' connections: the readers end
-  for (auto& t : readers) t.join();
+  server.Stop();  // closes the clients' connections: the reader ends
+  reader.join();
+  ::close(epoll_fd);
   for (int fd : fds) ::close(fd);
 
   const MetricsSnapshot total = metrics.Total();
