@@ -44,11 +44,13 @@ int RunSimulateBoard(const SimulateBoardArguments& args) {
       fs::remove_all(out / name);
   }
   const nir::StereoRig rig = args.rig.empty() ? nir::PaperRig() : nir::LoadRig(args.rig);
+  nir::Checkerboard board;
+  board.inner_cols = target.inner_cols;
+  board.inner_rows = target.inner_rows;
+  board.square_mm = target.square_mm;
+  board.border_mm = target.square_mm;
   nir::BoardSequenceOptions options;
-  options.board.inner_cols = target.inner_cols;
-  options.board.inner_rows = target.inner_rows;
-  options.board.square_mm = target.square_mm;
-  options.board.border_mm = target.square_mm;
+  options.board = board;
   options.views = args.views;
   options.single_camera_views = args.single_views;
   options.seed = args.seed;

@@ -13,11 +13,13 @@ CalibratedRig CalibrateRenderedRig(const StereoRig& truth, const RigCalibrationO
                                    const std::function<void(const std::string&)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   const CalibrationTarget target = ParseCalibrationTarget(options.board);
+  Checkerboard board;
+  board.inner_cols = target.inner_cols;
+  board.inner_rows = target.inner_rows;
+  board.square_mm = target.square_mm;
+  board.border_mm = target.square_mm;
   BoardSequenceOptions boards;
-  boards.board.inner_cols = target.inner_cols;
-  boards.board.inner_rows = target.inner_rows;
-  boards.board.square_mm = target.square_mm;
-  boards.board.border_mm = target.square_mm;
+  boards.board = board;
   boards.views = options.views;
   boards.seed = options.seed;
   boards.sensor = options.sensor;

@@ -1,8 +1,10 @@
-// Rendered checkerboard calibration sequences: N stereo views of a planar board with poses spread
-// through the working volume of a rig (depths stratified over [min, max], board centres anywhere in
-// the left image, tilts about random in-plane axes), each accepted only if the whole board is seen
-// by both cameras. Written as a sequence folder (docs/interfaces.md) with rig.yml (the true rig),
-// board.json (the board, extension of the format) and truth.jsonl (tool "Board": left_from_board).
+// Rendered calibration board sequences (checkerboard or a textured board such as ChArUco): N stereo
+// views of a planar board with poses spread through the working volume of a rig (depths stratified
+// over [min, max], board centres anywhere in the left image, tilts about random in-plane axes), each
+// accepted only if the whole board is seen by both cameras; optionally views seen by one camera only,
+// and views with part of the board outside the images. Written as a sequence folder
+// (docs/interfaces.md) with rig.yml (the true rig), board.json (the board, extension of the format)
+// and truth.jsonl (tool "Board": left_from_board).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -18,12 +20,19 @@
 namespace nir {
 
 struct BoardSequenceOptions {
-  Checkerboard board;
+  PlanarBoard board;  // a Checkerboard by default
   int views = 20;                // board fully visible in both cameras
   // Extra views per camera where the board need only be fully visible in that camera: they reach the
   // image regions outside the stereo overlap, which the intrinsics (distortion, principal point)
   // need. Written after the stereo views: left-only, then right-only.
   int single_camera_views = 0;
+  // Extra stereo views with part of the board outside the images: between partial_min_fraction and
+  // partial_max_fraction of the board's corners lie inside both images (margin_px in), the rest
+  // outside at least one. Only a board whose corners are identified (ChArUco) can use them. Written
+  // last.
+  int partial_views = 0;
+  double partial_min_fraction = 0.4;
+  double partial_max_fraction = 0.8;
   std::uint64_t seed = 1;
   double min_depth_mm = 1200.0;  // board centre depth in the left camera
   double max_depth_mm = 1800.0;
@@ -36,7 +45,7 @@ struct BoardSequenceOptions {
 };
 
 // left_from_board poses (views stereo poses, then single_camera_views left-only and as many
-// right-only); throws std::runtime_error if the rig cannot see the board fully at the
+// right-only, then partial_views partly outside the images); throws std::runtime_error if the rig cannot see the board fully at the
 // requested depths (after many attempts per view).
 std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
                                                 const BoardSequenceOptions& options);
