@@ -150,6 +150,10 @@ double Coverage(const std::vector<std::vector<cv::Point2f>>& views, cv::Size siz
 std::vector<cv::Point2f> DetectCheckerboardCorners(const cv::Mat& image,
                                                    const CalibrationTarget& target,
                                                    CornerDetector detector) {
+  if (target.is_charuco()) {
+    throw std::invalid_argument("DetectCheckerboardCorners: " + target.ToString() +
+                                " is a ChArUco board (use CharucoDetector)");
+  }
   cv::Mat gray = image;
   if (image.depth() == CV_16U) {
     double max_value = 0.0;

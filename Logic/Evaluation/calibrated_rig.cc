@@ -1,10 +1,11 @@
-// Rendered checkerboards -> Zhang stereo calibration (see calibrated_rig.h).
+// Rendered calibration boards -> Zhang stereo calibration (see calibrated_rig.h).
 #include "Evaluation/calibrated_rig.h"
 
 #include <chrono>
 #include <cmath>
 
 #include "Calibration/calibration_target.h"
+#include "Calibration/simulated_target.h"
 #include "Simulation/checkerboard_sequence.h"
 
 namespace nir {
@@ -13,13 +14,8 @@ CalibratedRig CalibrateRenderedRig(const StereoRig& truth, const RigCalibrationO
                                    const std::function<void(const std::string&)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   const CalibrationTarget target = ParseCalibrationTarget(options.board);
-  Checkerboard board;
-  board.inner_cols = target.inner_cols;
-  board.inner_rows = target.inner_rows;
-  board.square_mm = target.square_mm;
-  board.border_mm = target.square_mm;
   BoardSequenceOptions boards;
-  boards.board = board;
+  boards.board = SimulatedBoardFor(target);
   boards.views = options.views;
   boards.seed = options.seed;
   boards.sensor = options.sensor;

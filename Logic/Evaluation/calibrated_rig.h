@@ -1,5 +1,5 @@
 // The "calibrated rig" arm of the evaluation: the rig the user would have after `nirtrack calibrate`,
-// obtained the same way: checkerboard views rendered by the simulator through the true rig
+// obtained the same way: board views (checkerboard or ChArUco) rendered by the simulator through the true rig
 // (Simulation/checkerboard_sequence.h), corners found and Zhang's stereo calibration run by the
 // calibration library (Calibration/stereo_calibration.h). Done once per evaluation run.
 #pragma once
@@ -17,7 +17,7 @@ namespace nir {
 struct RigCalibrationOptions {
   int views = 20;
   std::uint64_t seed = 1;
-  std::string board = "checkerboard:9x6:50";  // inner corners and square size, as for nirtrack calibrate
+  std::string board = "checkerboard:9x6:50";  // a --board spec, as for nirtrack calibrate
   SensorParameters sensor;                     // same sensor as the tracking scenes
 };
 
