@@ -1,5 +1,6 @@
-// nirtrack calibrate: stereo calibration from a checkerboard sequence (docs/interfaces.md,
-// docs/calibration.md). Zhang per camera, then the pair seeded by those results.
+// nirtrack calibrate: stereo calibration from a checkerboard or ChArUco sequence (docs/interfaces.md,
+// docs/calibration.md). Zhang per camera, then the pair seeded by those results; ChArUco corners
+// (ArUco markers: Garrido-Jurado et al. 2014; OpenCV's ChArUco detection) matched between views by id.
 #include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -143,6 +144,9 @@ int RunCalibrate(const CalibrateArguments& args) {
       nlohmann::json v = {{"name", view.name},
                           {"found_left", view.found_left},
                           {"found_right", view.found_right},
+                          {"corners_left", view.corners_left},
+                          {"corners_right", view.corners_right},
+                          {"corners_stereo", view.corners_stereo},
                           {"used", view.used}};
       if (view.rms_left_px >= 0) v["rms_left_px"] = view.rms_left_px;
       if (view.rms_right_px >= 0) v["rms_right_px"] = view.rms_right_px;
@@ -155,12 +159,19 @@ int RunCalibrate(const CalibrateArguments& args) {
     std::cout << out.dump() << "\n";
     return 0;
   }
-  std::cout << fmt::format("{:<12} {:>5} {:>5} {:>9} {:>9} {:>10}  {}\n", "view", "left", "right",
-                           "rms_l_px", "rms_r_px", "stereo_px", "status");
+  // Found: "yes"/"no" for a checkerboard; for ChArUco the number of corners (in both images: "pair").
+  const bool charuco = target.is_charuco();
+  std::cout << fmt::format("{:<12} {:>5} {:>5} {}{:>9} {:>9} {:>10}  {}\n", "view", "left", "right",
+                           charuco ? " pair " : "", "rms_l_px", "rms_r_px", "stereo_px", "status");
   const auto number = [](double v) { return v >= 0 ? fmt::format("{:.3f}", v) : std::string("-"); };
+  const auto found = [&](bool usable, int corners) {
+    return charuco ? std::to_string(corners) : std::string(usable ? "yes" : "no");
+  };
   for (const auto& view : result.views) {
-    std::cout << fmt::format("{:<12} {:>5} {:>5} {:>9} {:>9} {:>10}  {}\n", view.name,
-                             view.found_left ? "yes" : "no", view.found_right ? "yes" : "no",
+    std::cout << fmt::format("{:<12} {:>5} {:>5} {}{:>9} {:>9} {:>10}  {}\n", view.name,
+                             found(view.found_left, view.corners_left),
+                             found(view.found_right, view.corners_right),
+                             charuco ? fmt::format("{:>5} ", view.corners_stereo) : "",
                              number(view.rms_left_px), number(view.rms_right_px),
                              number(view.rms_stereo_px),
                              view.used ? "used" : "dropped: " + view.dropped_reason);
@@ -201,19 +212,25 @@ int RunCalibrate(const CalibrateArguments& args) {
 NIR_REGISTER_COMMAND(calibrate, [](CLI::App& app) -> std::function<int()> {
   auto args = std::make_shared<CalibrateArguments>();
   app.description(
-      "Stereo calibration (Zhang per camera, then the pair) from a checkerboard image sequence; "
-      "writes the rig file");
+      "Stereo calibration (Zhang per camera, then the pair) from a checkerboard or ChArUco image "
+      "sequence; writes the rig file");
   app.add_option("--input", args->input, "Sequence folder with left/ and right/ board images")
       ->required();
   app.add_option("--board", args->board,
-                 "checkerboard:COLSxROWS:SQUARE_MM (inner corners, square side in mm)")
+                 "checkerboard:COLSxROWS:SQUARE_MM (inner corners, square side in mm) or "
+                 "charuco:SQUARESXxSQUARESY:SQUARE_MM:MARKER_MM[:DICT] (squares; DICT an OpenCV "
+                 "dictionary, default DICT_4X4_50)")
       ->required();
   app.add_option("--out", args->out, "Rig file to write (rig.yml, or .json)")->required();
   app.add_option("--detector", args->detector,
-                 "classic (findChessboardCorners + cornerSubPix) | sb (findChessboardCornersSB)")
+                 "Checkerboards: classic (findChessboardCorners + cornerSubPix) | sb "
+                 "(findChessboardCornersSB); ChArUco boards always use the aruco detector")
       ->capture_default_str()
       ->check(CLI::IsMember({"classic", "sb"}));
   app.add_option("--min-views", args->options.min_views, "Fewest usable views accepted")
+      ->capture_default_str();
+  app.add_option("--min-corners", args->options.min_corners,
+                 "ChArUco: fewest corners a view must show in an image (and in both, for the pair)")
       ->capture_default_str();
   app.add_option("--min-tilt-spread", args->options.min_tilt_spread_deg,
                  "Smallest accepted angle between two board normals, degrees")

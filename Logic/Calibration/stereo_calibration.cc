@@ -2,7 +2,9 @@
 // implemented by OpenCV calib3d (calibrateCamera, stereoCalibrate); sub-pixel corners by Duda & Frese,
 // "Accurate detection and localization of checkerboard corners for calibration", BMVC 2018
 // (findChessboardCornersSB) or Harris-style refinement (cornerSubPix). Epipolar distance: Hartley &
-// Zisserman, "Multiple View Geometry" (2nd ed.), sec. 9.6 and 11.4.3. See stereo_calibration.h.
+// Zisserman, "Multiple View Geometry" (2nd ed.), sec. 9.6 and 11.4.3. ChArUco corners (ArUco markers:
+// Garrido-Jurado et al., Pattern Recognition 2014; OpenCV's ChArUco tutorial) are matched between the
+// views by id. See stereo_calibration.h.
 #include "Calibration/stereo_calibration.h"
 
 #include <Eigen/Geometry>
@@ -11,11 +13,13 @@
 #include <cmath>
 #include <ctime>
 #include <limits>
+#include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "Calibration/charuco_detection.h"
 #include "Sequence/sequence_folder.h"
 
 namespace nir {
@@ -44,6 +48,72 @@ std::string TodayIso() {
   return buffer;
 }
 
+// The corners of one view in one camera: points and their corner ids (indices into ObjectPoints()),
+// ascending for ChArUco, 0..n-1 for a checkerboard.
+struct Corners {
+  std::vector<cv::Point2f> points;
+  std::vector<int> ids;
+};
+
+std::vector<cv::Point3f> ObjectPointsOf(const std::vector<cv::Point3f>& object,
+                                        const std::vector<int>& ids) {
+  std::vector<cv::Point3f> points;
+  points.reserve(ids.size());
+  for (int id : ids) points.push_back(object[id]);
+  return points;
+}
+
+// Points of `corners` at `ids` (a subset of corners.ids, both ascending).
+std::vector<cv::Point2f> PointsAt(const Corners& corners, const std::vector<int>& ids) {
+  std::vector<cv::Point2f> points;
+  points.reserve(ids.size());
+  std::size_t k = 0;
+  for (int id : ids) {
+    while (corners.ids[k] != id) ++k;
+    points.push_back(corners.points[k]);
+  }
+  return points;
+}
+
+std::vector<int> CommonIds(const std::vector<int>& a, const std::vector<int>& b) {
+  std::vector<int> common;
+  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(common));
+  return common;
+}
+
+// Why a ChArUco corner set cannot pose the board ("" if it can): too few corners, or all of them near
+// one line (the smaller principal spread of their board positions under 0.4 square).
+std::string CharucoCornersProblem(const std::vector<int>& ids, const std::vector<cv::Point3f>& object,
+                                  const CalibrationTarget& target, int min_corners) {
+  if (static_cast<int>(ids.size()) < min_corners) {
+    return std::to_string(ids.size()) + " ChArUco corners, at least " + std::to_string(min_corners) +
+           " needed";
+  }
+  double mx = 0, my = 0;
+  for (int id : ids) {
+    mx += object[id].x;
+    my += object[id].y;
+  }
+  mx /= ids.size();
+  my /= ids.size();
+  double sxx = 0, syy = 0, sxy = 0;
+  for (int id : ids) {
+    const double dx = object[id].x - mx, dy = object[id].y - my;
+    sxx += dx * dx;
+    syy += dy * dy;
+    sxy += dx * dy;
+  }
+  sxx /= ids.size();
+  syy /= ids.size();
+  sxy /= ids.size();
+  const double smallest =
+      0.5 * (sxx + syy) - std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+  if (std::sqrt(std::max(smallest, 0.0)) < 0.4 * target.square_mm) {
+    return std::to_string(ids.size()) + " ChArUco corners, all near one line";
+  }
+  return "";
+}
+
 // Mono calibration of one camera from the views selected in `indices`; on return `indices` holds the
 // views kept after outlier rejection, and dropped views have their report updated.
 struct MonoResult {
@@ -53,7 +123,7 @@ struct MonoResult {
   std::vector<cv::Mat> rotations;  // per kept view, board -> camera (Rodrigues)
 };
 
-MonoResult CalibrateMono(const std::string& side, const std::vector<std::vector<cv::Point2f>>& corners,
+MonoResult CalibrateMono(const std::string& side, const std::vector<Corners>& corners,
                          std::vector<int>* indices, const CalibrationTarget& target,
                          cv::Size image_size, const StereoCalibrationOptions& options,
                          std::vector<CalibrationViewReport>* reports, bool is_left,
@@ -62,19 +132,55 @@ MonoResult CalibrateMono(const std::string& side, const std::vector<std::vector<
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                   options.max_iterations, 1e-9);
   MonoResult result;
+  // Views that show only part of the board (ChArUco) may lie in the image corners, where a strong
+  // lens (the paper's right one, k3 = -10.3) bends the corners most: there Zhang's closed-form start,
+  // which ignores distortion, can lead the refinement into a local minimum (measured: RMS 0.52 px,
+  // k3 -16.2, on exactly projected corners, one view at 2.9 px). When enough views show the whole
+  // board, the camera is first calibrated from those, and every later round starts from that.
+  cv::Mat seed_camera, seed_distortion;
+  {
+    std::vector<std::vector<cv::Point3f>> object_points;
+    std::vector<std::vector<cv::Point2f>> image_points;
+    for (int i : *indices) {
+      if (corners[i].ids.size() != object.size()) continue;
+      object_points.push_back(object);
+      image_points.push_back(corners[i].points);
+    }
+    if (static_cast<int>(object_points.size()) >= options.min_views &&
+        object_points.size() < indices->size()) {
+      if (progress) {
+        progress(side + " camera: starting from the " + std::to_string(object_points.size()) +
+                 " views that show the whole board");
+      }
+      std::vector<cv::Mat> rvecs, tvecs;
+      try {
+        const double rms = cv::calibrateCamera(object_points, image_points, image_size, seed_camera,
+                                               seed_distortion, rvecs, tvecs, 0, criteria);
+        if (!std::isfinite(rms) || !cv::checkRange(seed_camera) || !cv::checkRange(seed_distortion)) {
+          seed_camera = cv::Mat();
+        }
+      } catch (const cv::Exception&) {
+        seed_camera = cv::Mat();  // the views together may still calibrate
+      }
+    }
+  }
   for (int round = 0;; ++round) {
     if (static_cast<int>(indices->size()) < options.min_views) {
       throw CalibrationError(side + " camera: " + std::to_string(indices->size()) +
                              " usable views, at least " + std::to_string(options.min_views) +
                              " needed");
     }
-    std::vector<std::vector<cv::Point3f>> object_points(indices->size(), object);
+    std::vector<std::vector<cv::Point3f>> object_points;
     std::vector<std::vector<cv::Point2f>> image_points;
-    for (int i : *indices) image_points.push_back(corners[i]);
+    for (int i : *indices) {
+      object_points.push_back(ObjectPointsOf(object, corners[i].ids));
+      image_points.push_back(corners[i].points);
+    }
     std::vector<cv::Mat> rvecs, tvecs;
     cv::Mat std_intrinsics, std_extrinsics, per_view;
-    result.camera_matrix = cv::Mat();
-    result.distortion = cv::Mat();
+    result.camera_matrix = seed_camera.empty() ? cv::Mat() : seed_camera.clone();
+    result.distortion = seed_camera.empty() ? cv::Mat() : seed_distortion.clone();
+    const int flags = seed_camera.empty() ? 0 : cv::CALIB_USE_INTRINSIC_GUESS;
     if (progress) {
       progress(side + " camera: Zhang calibration from " + std::to_string(indices->size()) +
                " views");
@@ -82,7 +188,7 @@ MonoResult CalibrateMono(const std::string& side, const std::vector<std::vector<
     try {
       result.rms_px = cv::calibrateCamera(object_points, image_points, image_size,
                                           result.camera_matrix, result.distortion, rvecs, tvecs,
-                                          std_intrinsics, std_extrinsics, per_view, 0, criteria);
+                                          std_intrinsics, std_extrinsics, per_view, flags, criteria);
     } catch (const cv::Exception& e) {
       throw CalibrationError(side + " camera: Zhang calibration failed (" + e.err +
                              "): the board orientations are probably too alike (parallel planes)");
@@ -210,21 +316,43 @@ std::vector<cv::Point2f> DetectCheckerboardCorners(const cv::Mat& image,
   return corners;
 }
 
+StereoBoardView DetectStereoBoardView(const StereoFrame& frame, const CalibrationTarget& target,
+                                      CornerDetector detector) {
+  StereoBoardView view;
+  view.name = frame.name;
+  if (target.is_charuco()) {
+    const CharucoDetector charuco(target);
+    DetectedCorners left = charuco.Detect(frame.left);
+    DetectedCorners right = charuco.Detect(frame.right);
+    view.left = std::move(left.points);
+    view.left_ids = std::move(left.ids);
+    view.right = std::move(right.points);
+    view.right_ids = std::move(right.ids);
+  } else {
+    view.left = DetectCheckerboardCorners(frame.left, target, detector);
+    view.right = DetectCheckerboardCorners(frame.right, target, detector);
+  }
+  return view;
+}
+
 std::vector<StereoBoardView> DetectStereoBoardViews(const SequenceReader& sequence,
                                                     const CalibrationTarget& target,
                                                     CornerDetector detector,
                                                     const CalibrationProgress& progress) {
   std::vector<StereoBoardView> views;
   for (std::size_t i = 0; i < sequence.size(); ++i) {
-    const StereoFrame frame = sequence.Read(i);
-    StereoBoardView view;
+    StereoBoardView view = DetectStereoBoardView(sequence.Read(i), target, detector);
     view.name = sequence.frame_names()[i];
-    view.left = DetectCheckerboardCorners(frame.left, target, detector);
-    view.right = DetectCheckerboardCorners(frame.right, target, detector);
     if (progress) {
+      const auto side = [&](const std::vector<cv::Point2f>& corners, const char* name) {
+        if (target.is_charuco()) {
+          return std::to_string(corners.size()) + " of " + std::to_string(target.corner_count()) +
+                 " corners " + name;
+        }
+        return std::string("board ") + (corners.empty() ? "not found " : "found ") + name;
+      };
       progress("frame " + std::to_string(i + 1) + "/" + std::to_string(sequence.size()) + " " +
-               view.name + ": board " + (view.left.empty() ? "not found" : "found") + " left, " +
-               (view.right.empty() ? "not found" : "found") + " right");
+               view.name + ": " + side(view.left, "left") + ", " + side(view.right, "right"));
     }
     views.push_back(std::move(view));
   }
@@ -237,49 +365,100 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
                                         const CalibrationProgress& progress) {
   StereoCalibrationResult result;
   result.views_given = static_cast<int>(views.size());
-  const std::size_t corner_count = static_cast<std::size_t>(target.inner_cols) * target.inner_rows;
-  std::vector<std::vector<cv::Point2f>> left(views.size()), right(views.size());
+  const std::vector<cv::Point3f> object = target.ObjectPoints();
+  const std::size_t corner_count = object.size();
+  const bool charuco = target.is_charuco();
+  std::vector<int> all_ids(corner_count);
+  std::iota(all_ids.begin(), all_ids.end(), 0);
+  // Per view: each camera's corners (empty where that camera cannot use the view), and the ids seen
+  // in both images where the pair can use it.
+  std::vector<Corners> left(views.size()), right(views.size());
+  std::vector<std::vector<int>> common(views.size());
   std::vector<int> left_indices, right_indices;
   int both = 0;
+  // Why one side's corners cannot be used ("" if they can).
+  const auto side_problem = [&](const std::vector<cv::Point2f>& points, const std::vector<int>& ids,
+                                const std::string& where) -> std::string {
+    if (!charuco) return points.size() == corner_count ? "" : "board not found in the " + where;
+    if (ids.size() != points.size()) {
+      throw std::invalid_argument(where + ": " + std::to_string(points.size()) + " corners but " +
+                                  std::to_string(ids.size()) + " ids");
+    }
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      if (ids[k] < 0 || ids[k] >= static_cast<int>(corner_count) || (k > 0 && ids[k] <= ids[k - 1])) {
+        throw std::invalid_argument(where + ": ChArUco corner ids must be ascending, 0.." +
+                                    std::to_string(corner_count - 1));
+      }
+    }
+    const std::string problem = CharucoCornersProblem(ids, object, target, options.min_corners);
+    return problem.empty() ? "" : where + ": " + problem;
+  };
   for (std::size_t i = 0; i < views.size(); ++i) {
     CalibrationViewReport report;
     report.name = views[i].name;
-    report.found_left = views[i].left.size() == corner_count;
-    report.found_right = views[i].right.size() == corner_count;
+    report.corners_left = static_cast<int>(views[i].left.size());
+    report.corners_right = static_cast<int>(views[i].right.size());
+    const std::string left_problem = side_problem(views[i].left, views[i].left_ids, "left image");
+    const std::string right_problem = side_problem(views[i].right, views[i].right_ids, "right image");
+    report.found_left = left_problem.empty();
+    report.found_right = right_problem.empty();
     if (report.found_left) {
-      left[i] = views[i].left;
+      left[i] = {views[i].left, charuco ? views[i].left_ids : all_ids};
       left_indices.push_back(static_cast<int>(i));
     }
     if (report.found_right) {
-      right[i] = views[i].right;
+      right[i] = {views[i].right, charuco ? views[i].right_ids : all_ids};
       right_indices.push_back(static_cast<int>(i));
     }
     if (!report.found_left || !report.found_right) {
-      report.dropped_reason = std::string("board not found in the ") +
-                              (!report.found_left && !report.found_right
-                                   ? "left and right images"
-                                   : (!report.found_left ? "left image" : "right image"));
+      if (!charuco) {
+        report.dropped_reason = std::string("board not found in the ") +
+                                (!report.found_left && !report.found_right
+                                     ? "left and right images"
+                                     : (!report.found_left ? "left image" : "right image"));
+      } else {
+        report.dropped_reason = left_problem + (left_problem.empty() || right_problem.empty() ? "" : "; ") +
+                                right_problem;
+      }
     } else {
-      ++both;
+      common[i] = CommonIds(left[i].ids, right[i].ids);
+      report.corners_stereo = static_cast<int>(common[i].size());
+      const std::string problem =
+          charuco ? CharucoCornersProblem(common[i], object, target, options.min_corners) : "";
+      if (problem.empty()) {
+        ++both;
+      } else {
+        report.dropped_reason = "seen in both images: " + problem + " (used for each camera alone)";
+        common[i].clear();
+      }
+    }
+    if (!report.dropped_reason.empty() && progress) {
+      progress("view " + report.name + " not used for the pair: " + report.dropped_reason);
     }
     result.views.push_back(report);
   }
   if (both < options.min_views) {
-    throw CalibrationError("only " + std::to_string(both) + " of " +
-                           std::to_string(views.size()) +
-                           " views show the whole board in both images; at least " +
-                           std::to_string(options.min_views) + " needed");
+    throw CalibrationError(
+        "only " + std::to_string(both) + " of " + std::to_string(views.size()) +
+        (charuco ? " views show at least " + std::to_string(options.min_corners) +
+                       " ChArUco corners in both images; at least "
+                 : std::string(" views show the whole board in both images; at least ")) +
+        std::to_string(options.min_views) + " needed");
   }
 
-  // Identical placements add no constraint: count the distinct ones (mean corner shift > 2 px).
+  // Identical placements add no constraint: count the distinct ones (mean shift of the corners two
+  // views share > 2 px; views sharing fewer than 4 corners are distinct).
   std::vector<int> distinct;
   for (std::size_t i = 0; i < views.size(); ++i) {
-    if (left[i].empty() || right[i].empty()) continue;
+    if (common[i].empty()) continue;
     bool is_new = true;
     for (int j : distinct) {
+      const std::vector<int> shared = CommonIds(left[i].ids, left[j].ids);
+      if (shared.size() < 4) continue;
+      const std::vector<cv::Point2f> a = PointsAt(left[i], shared), b = PointsAt(left[j], shared);
       double shift = 0.0;
-      for (std::size_t c = 0; c < corner_count; ++c) shift += cv::norm(left[i][c] - left[j][c]);
-      if (shift / corner_count < 2.0) {
+      for (std::size_t c = 0; c < shared.size(); ++c) shift += cv::norm(a[c] - b[c]);
+      if (shift / shared.size() < 2.0) {
         is_new = false;
         break;
       }
@@ -304,12 +483,14 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
   result.left_intrinsics_std = mono_left.intrinsics_std;
   result.right_intrinsics_std = mono_right.intrinsics_std;
 
-  // Views usable for the pair: in both kept sets. Board normals from the left mono poses.
+  // Views usable for the pair: in both kept sets, with enough corners in common. Board normals from
+  // the left mono poses.
   std::vector<int> stereo;
   std::vector<Eigen::Vector3d> normals;
   for (std::size_t k = 0; k < left_indices.size(); ++k) {
     const int i = left_indices[k];
     if (std::find(right_indices.begin(), right_indices.end(), i) == right_indices.end()) continue;
+    if (common[i].empty()) continue;
     stereo.push_back(i);
     cv::Mat rotation;
     cv::Rodrigues(mono_left.rotations[k], rotation);
@@ -335,11 +516,25 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
                            " needed (tilt the board differently between views)");
   }
 
-  // Align the right view's corner order with the left's (the board may be read from either end).
+  // A checkerboard may be read from either end: align the right view's corner order with the left's.
+  // (ChArUco corners are matched by id.)
+  if (!charuco) {
+    for (int i : stereo) {
+      const cv::Point2f dl = left[i].points.back() - left[i].points.front();
+      const cv::Point2f dr = right[i].points.back() - right[i].points.front();
+      if (dl.dot(dr) < 0.f) std::reverse(right[i].points.begin(), right[i].points.end());
+    }
+  }
+  // The pair's corners: those seen in both images (a checkerboard's are all of them).
+  std::vector<std::vector<cv::Point3f>> pair_object(views.size());
+  std::vector<std::vector<cv::Point2f>> pair_left(views.size()), pair_right(views.size());
+  bool every_corner_in_pair = true;
   for (int i : stereo) {
-    const cv::Point2f dl = left[i].back() - left[i].front();
-    const cv::Point2f dr = right[i].back() - right[i].front();
-    if (dl.dot(dr) < 0.f) std::reverse(right[i].begin(), right[i].end());
+    pair_object[i] = ObjectPointsOf(object, common[i]);
+    pair_left[i] = PointsAt(left[i], common[i]);
+    pair_right[i] = PointsAt(right[i], common[i]);
+    every_corner_in_pair = every_corner_in_pair && common[i].size() == left[i].ids.size() &&
+                           common[i].size() == right[i].ids.size();
   }
 
   // 2. The pair, seeded by the mono results: extrinsics with intrinsics fixed, then all together.
@@ -348,18 +543,18 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
   cv::Mat r, t, e, f, per_view;
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                   options.max_iterations, 1e-9);
-  const std::vector<cv::Point3f> object = target.ObjectPoints();
   for (int round = 0;; ++round) {
     if (static_cast<int>(stereo.size()) < options.min_views) {
       throw CalibrationError(std::to_string(stereo.size()) +
                              " views left after dropping stereo outliers; at least " +
                              std::to_string(options.min_views) + " needed");
     }
-    std::vector<std::vector<cv::Point3f>> object_points(stereo.size(), object);
+    std::vector<std::vector<cv::Point3f>> object_points;
     std::vector<std::vector<cv::Point2f>> left_points, right_points;
     for (int i : stereo) {
-      left_points.push_back(left[i]);
-      right_points.push_back(right[i]);
+      object_points.push_back(pair_object[i]);
+      left_points.push_back(pair_left[i]);
+      right_points.push_back(pair_right[i]);
     }
     if (progress) progress("stereo: calibrating the pair from " + std::to_string(stereo.size()) +
                            " views");
@@ -370,10 +565,11 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
     result.rms_stereo_px =
         cv::stereoCalibrate(object_points, left_points, right_points, k1, d1, k2, d2, image_size, r,
                             t, e, f, per_view, cv::CALIB_FIX_INTRINSIC, criteria);
-    // Views seen by one camera only constrain its intrinsics where the stereo overlap does not
-    // reach; refining the intrinsics on the stereo views alone would discard that.
-    result.intrinsics_refined_in_stereo =
-        left_indices.size() <= stereo.size() && right_indices.size() <= stereo.size();
+    // Views, or corners, seen by one camera only constrain its intrinsics where the stereo overlap
+    // does not reach; refining the intrinsics on the stereo corners alone would discard that.
+    result.intrinsics_refined_in_stereo = left_indices.size() <= stereo.size() &&
+                                          right_indices.size() <= stereo.size() &&
+                                          every_corner_in_pair;
     if (result.intrinsics_refined_in_stereo) {
       result.rms_stereo_px = cv::stereoCalibrate(
           object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t, e, f,
@@ -421,11 +617,11 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
   int count = 0;
   std::vector<std::vector<cv::Point2f>> used_left, used_right;
   for (int i : stereo) {
-    used_left.push_back(left[i]);
-    used_right.push_back(right[i]);
-    for (std::size_t c = 0; c < corner_count; ++c) {
-      const Eigen::Vector3d xl = Undistorted(left[i][c], k1, d1).homogeneous();
-      const Eigen::Vector3d xr = Undistorted(right[i][c], k2, d2).homogeneous();
+    used_left.push_back(pair_left[i]);
+    used_right.push_back(pair_right[i]);
+    for (std::size_t c = 0; c < pair_left[i].size(); ++c) {
+      const Eigen::Vector3d xl = Undistorted(pair_left[i][c], k1, d1).homogeneous();
+      const Eigen::Vector3d xr = Undistorted(pair_right[i][c], k2, d2).homogeneous();
       const Eigen::Vector3d line_right = essential * xl;
       const Eigen::Vector3d line_left = essential.transpose() * xr;
       const double algebraic = xr.dot(line_right);

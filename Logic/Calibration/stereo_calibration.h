@@ -5,7 +5,9 @@
 // reprojection error is far above the others' are dropped (and named); the stereo reprojection RMS
 // and the epipolar error of the corners are reported. Input that cannot calibrate is refused with the
 // reason: too few views with the board in both images, or boards all in nearly the same orientation
-// (Zhang's degenerate case: parallel planes).
+// (Zhang's degenerate case: parallel planes). A ChArUco board's corners carry ids: a view counts with
+// the corners it shows (at least min_corners), and the pair is calibrated from the corners seen in
+// both images, matched by id.
 #pragma once
 
 #include <functional>
@@ -16,16 +18,21 @@
 
 #include "Calibration/calibration_target.h"
 #include "Geometry/stereo_rig.h"
+#include "Sequence/stereo_frame.h"
 
 namespace nir {
 
 class SequenceReader;
 
-// Corners of one stereo exposure; a side is empty where the board was not found.
+// Corners of one stereo exposure; a side is empty where the board was not found. Checkerboard: all
+// corners in ObjectPoints() order, ids empty. ChArUco: the corners identified and their ids
+// (indices into ObjectPoints()), one id per point.
 struct StereoBoardView {
   std::string name;
   std::vector<cv::Point2f> left;
   std::vector<cv::Point2f> right;
+  std::vector<int> left_ids;
+  std::vector<int> right_ids;
 };
 
 // kClassic: findChessboardCorners on a half-size image, then cornerSubPix at full size (fast);
@@ -41,6 +48,11 @@ std::vector<cv::Point2f> DetectCheckerboardCorners(const cv::Mat& image,
 
 using CalibrationProgress = std::function<void(const std::string& message)>;
 
+// Detects the target in both images of a frame: checkerboard corners (all or none) with `detector`,
+// or ChArUco corners with their ids (charuco_detection.h).
+StereoBoardView DetectStereoBoardView(const StereoFrame& frame, const CalibrationTarget& target,
+                                      CornerDetector detector = CornerDetector::kClassic);
+
 // Detects the board in every frame of a sequence (both images), reporting progress per frame.
 std::vector<StereoBoardView> DetectStereoBoardViews(const SequenceReader& sequence,
                                                     const CalibrationTarget& target,
@@ -49,6 +61,9 @@ std::vector<StereoBoardView> DetectStereoBoardViews(const SequenceReader& sequen
 
 struct StereoCalibrationOptions {
   int min_views = 6;                 // usable views (board in both images, not outliers)
+  // ChArUco: fewest corners a view must show in one image to count for that camera, and in both
+  // images (same ids) to count for the pair; they must not lie along one line.
+  int min_corners = 12;
   double min_tilt_spread_deg = 15.0; // largest angle between two board normals
   // A view is an outlier if its RMS exceeds outlier_factor x the median view RMS and
   // outlier_floor_px (so that a uniformly good set drops nothing).
@@ -64,6 +79,9 @@ struct CalibrationViewReport {
   double rms_left_px = -1.0;    // -1 where not computed
   double rms_right_px = -1.0;
   double rms_stereo_px = -1.0;
+  int corners_left = 0;         // corners detected
+  int corners_right = 0;
+  int corners_stereo = 0;       // corners seen in both images (ids in common)
   bool used = false;            // in the final stereo calibration
   std::string dropped_reason;   // why not, if not
 };
@@ -83,8 +101,8 @@ struct StereoCalibrationResult {
   int views_used_left = 0;       // in the mono steps (views with the board in one camera count)
   int views_used_right = 0;
   // Intrinsics refined with the extrinsics by stereoCalibrate: only when no view was seen by one
-  // camera alone (those constrain the intrinsics outside the stereo overlap; they are then kept
-  // from the mono step and only R, T are estimated).
+  // camera alone and no corner of a stereo view by one camera alone (those constrain the intrinsics
+  // outside the stereo overlap; they are then kept from the mono step and only R, T are estimated).
   bool intrinsics_refined_in_stereo = false;
   // Standard deviations of the mono estimates (cv::calibrateCamera): fx fy cx cy k1 k2 p1 p2 k3.
   std::vector<double> left_intrinsics_std;

@@ -24,10 +24,8 @@ CalibratedRig CalibrateRenderedRig(const StereoRig& truth, const RigCalibrationO
   std::vector<StereoBoardView> views;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const StereoFrame frame = renderer.Render(poses[i], static_cast<int>(i));
-    StereoBoardView view;
+    StereoBoardView view = DetectStereoBoardView(frame, target);
     view.name = "board" + std::to_string(i);
-    view.left = DetectCheckerboardCorners(frame.left, target);
-    view.right = DetectCheckerboardCorners(frame.right, target);
     if (progress)
       progress("calibration view " + std::to_string(i + 1) + "/" + std::to_string(poses.size()));
     views.push_back(std::move(view));
