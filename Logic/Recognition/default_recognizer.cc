@@ -1,6 +1,7 @@
 // Default recognizer (see default_recognizer.h): triple distance signatures -> rigid-fit hypotheses
-// (Arun, Huang & Blostein 1987) -> completion and residual gating -> facing side -> global assignment
-// with the ambiguity rule. Interpretation-tree matching of rigid point sets after Grimson &
+// (Arun, Huang & Blostein 1987; seeds in closed form, Horn 1987) -> completion and residual gating ->
+// facing side -> negative evidence (Grimson 1990) -> exact global interpretation with the ambiguity
+// rule. Interpretation-tree matching of rigid point sets after Grimson &
 // Lozano-Perez, "Localizing overlapping parts by searching the interpretation tree", PAMI 1987.
 #include "Recognition/default_recognizer.h"
 
@@ -36,7 +37,7 @@ struct Hypothesis {
   double rms_mm = 0.0;
   int count = 0;
   // Unassigned markers that the hypothesis predicts in plain sight of both cameras, where neither view
-  // shows anything (see MissingMarkerRefuted).
+  // shows anything (see RefutedMarkers).
   int refuted = 0;
   // Evidence for the hypothesis in the global interpretation: two per matched marker, minus one per
   // refuted one, so a contradicted hypothesis loses a tie but never outweighs an extra matched marker.

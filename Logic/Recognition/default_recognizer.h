@@ -1,9 +1,11 @@
 // The default recognizer: any rigid tools (3-20 markers, planar or not, up to 25 at once) among loose
 // spheres and ghosts. Pairs detections by the epipolar constraint, triangulates every candidate, and
 // finds tools by geometry: distance signatures of marker triples, a rigid fit per hypothesis (Arun et al.
-// 1987), completion with the other markers, gating on residuals, the facing side, and a global
-// assignment in which a detection explains at most one marker of one tool and a tool is reported only
-// when no other explanation of its detections is as good (the "when unsure, not visible" rule).
+// 1987), completion with the other markers, gating on residuals, the facing side, negative evidence (a
+// marker predicted in plain sight of both cameras but absent counts against its hypothesis), and the
+// best global interpretation, in which every tool is in one place and a detection explains at most one
+// marker; a tool is reported only when every best interpretation holds it (the "when unsure, not
+// visible" rule).
 // The approach is the classic geometric hashing / interpretation-tree idea of Grimson & Lozano-Perez
 // (1987) restricted to rigid point sets, as used by optical trackers (e.g. the NDI Polaris tool files).
 #pragma once
