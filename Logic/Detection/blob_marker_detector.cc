@@ -263,7 +263,8 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
     while (bits_full < brightest && bits_full < 65535.0) bits_full = 2.0 * bits_full + 1.0;
     full_scale = bits_full;
   }
-  const BackgroundEstimate background = EstimateBackground(image);
+  // Background samples on scanned rows (every 4th of them): the scan then finds those rows cached.
+  const BackgroundEstimate background = EstimateBackground(image, step / 2, 4 * step);
   const double contrast =
       std::max(options.threshold_sigmas * background.noise, options.min_contrast_fraction * full_scale);
   const double threshold = background.level + contrast;
@@ -294,6 +295,14 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
 
   for (int y = step / 2; y < h; y += step) {
     const T* row = image.ptr<T>(y);
+    // Scanned rows are `step` rows apart, too far for the hardware prefetcher to follow: a fresh
+    // camera frame would be read at memory latency at the start of every row. Ask for the row
+    // kPrefetchRows scans ahead now.
+    constexpr int kPrefetchRows = 3;
+    if (y + kPrefetchRows * step < h) {
+      const char* ahead = reinterpret_cast<const char*>(image.ptr<T>(y + kPrefetchRows * step));
+      for (std::size_t offset = 0; offset < w * sizeof(T); offset += 64) __builtin_prefetch(ahead + offset);
+    }
     for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
          x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
       if (visited[y * w + x]) continue;
@@ -580,15 +589,16 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
 
 }  // namespace
 
-BackgroundEstimate EstimateBackground(const cv::Mat& image) {
-  // Median and median absolute deviation from a histogram of every 8th pixel of every 16th row
-  // (10 000 samples for 1280 x 1024). 16-bit levels are binned by 16 (1/16 of an 8-bit level).
+BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row, int row_step) {
+  // Median and median absolute deviation from a histogram of every 8th pixel of every row_step-th
+  // row (10 000 samples for 1280 x 1024 and the default 16). 16-bit levels are binned by 16 (1/16 of
+  // an 8-bit level).
   const bool sixteen = image.depth() == CV_16U;
   const int shift = sixteen ? 4 : 0;
   const int bins = sixteen ? 4096 : 256;
   std::vector<int> histogram(bins, 0);
   int count = 0;
-  for (int y = 8; y < image.rows; y += 16) {
+  for (int y = std::max(first_row, 0); y < image.rows; y += std::max(row_step, 1)) {
     for (int x = 4; x < image.cols; x += 8) {
       const int v = sixteen ? image.ptr<std::uint16_t>(y)[x] : image.ptr<std::uint8_t>(y)[x];
       ++histogram[v >> shift];

@@ -20,8 +20,9 @@ struct BlobDetectorOptions {
   double far_mm = 2000.0;
   double size_tolerance = 0.35;  // relative widening of the diameter range (distortion, blur)
   // Seeding: every seed_row_step-th row is scanned; blobs shorter than that may be missed, which is
-  // far below the smallest marker (about 10 px at 2 m for the paper's cameras).
-  int seed_row_step = 3;
+  // far below the smallest marker (about 10 px at 2 m for the paper's cameras; the smallest accepted,
+  // 0.65 of that, is still 6.5 px).
+  int seed_row_step = 4;
   // Detection threshold above the background: max(threshold_sigmas * noise, min_contrast * full scale).
   double threshold_sigmas = 10.0;
   double min_contrast_fraction = 0.08;
@@ -68,6 +69,6 @@ struct BackgroundEstimate {
   double level = 0.0;
   double noise = 0.0;
 };
-BackgroundEstimate EstimateBackground(const cv::Mat& image);
+BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row = 8, int row_step = 16);
 
 }  // namespace nir
