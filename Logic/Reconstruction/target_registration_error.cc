@@ -18,19 +18,21 @@ Eigen::Matrix<double, 3, 6> PointJacobian(const Eigen::Vector3d& p) {
 
 std::optional<Eigen::Matrix3d> PredictTargetCovariance(const std::vector<Eigen::Vector3d>& fitted_markers,
                                                        const std::vector<Eigen::Matrix3d>& marker_covariances,
-                                                       const Eigen::Vector3d& target) {
+                                                       const Eigen::Vector3d& target,
+                                                       const std::vector<double>& weights) {
   const std::size_t n = fitted_markers.size();
-  if (n < 3 || marker_covariances.size() != n) return std::nullopt;
+  if (n < 3 || marker_covariances.size() != n || (!weights.empty() && weights.size() != n)) return std::nullopt;
   // Rotations about the markers' centroid keep the normal equations well scaled.
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : fitted_markers) centroid += p;
   centroid /= static_cast<double>(n);
+  auto weight = [&](std::size_t i) { return weights.empty() ? 1.0 : weights[i]; };
   Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 6> noise = Eigen::Matrix<double, 6, 6>::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Matrix<double, 3, 6> j = PointJacobian(fitted_markers[i] - centroid);
-    normal += j.transpose() * j;
-    noise += j.transpose() * marker_covariances[i] * j;
+    normal += weight(i) * j.transpose() * j;
+    noise += weight(i) * weight(i) * j.transpose() * marker_covariances[i] * j;
   }
   Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(normal);
   lu.setThreshold(1e-9);

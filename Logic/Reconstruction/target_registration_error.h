@@ -17,8 +17,11 @@ namespace nir {
 // fitted_markers: the markers where the fit puts them (tracker frame, mm); marker_covariances: their
 // measured positions' covariances (mm^2), same order; target: where the fit puts the target. Returns
 // the target's 3x3 covariance, or nullopt with fewer than 3 markers or a degenerate (collinear) set.
+// weights: those of a weighted fit (empty: unweighted); the parameter covariance is then
+// N^-1 (sum w_i^2 J_i^T C_i J_i) N^-1 with N = sum w_i J_i^T J_i.
 std::optional<Eigen::Matrix3d> PredictTargetCovariance(const std::vector<Eigen::Vector3d>& fitted_markers,
                                                        const std::vector<Eigen::Matrix3d>& marker_covariances,
-                                                       const Eigen::Vector3d& target);
+                                                       const Eigen::Vector3d& target,
+                                                       const std::vector<double>& weights = {});
 
 }  // namespace nir

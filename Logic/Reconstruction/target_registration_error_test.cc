@@ -64,6 +64,44 @@ TEST(TargetRegistrationError, MatchesMonteCarloOfTheRigidFit) {
 // Isotropic, equal marker errors: <TRE^2> = <FLE^2>/N (1 + 1/3 sum_k d_k^2 / f_k^2) (Fitzpatrick, West &
 // Maurer 1998, eq. 46), d_k the target's distance from principal axis k of the markers, f_k the markers'
 // RMS distance from it.
+// One marker thirty times less precise than the others (a marker split out of a merged blob has
+// sigma ~0.2 px, a whole one ~0.007 px): the
+// prediction for the inverse-variance-weighted fit matches its Monte Carlo, and is a fraction of the
+// unweighted fit's.
+TEST(TargetRegistrationError, MatchesMonteCarloOfTheWeightedFit) {
+  const ToolDefinition tool = PaperTool('B');
+  const Eigen::Isometry3d pose = SomePose();
+  const Eigen::Vector3d tip = pose * *tool.tip;
+  std::vector<Eigen::Vector3d> fitted;
+  std::vector<Eigen::Matrix3d> covariances;
+  std::vector<double> weights;
+  for (std::size_t m = 0; m < tool.markers.size(); ++m) {
+    fitted.push_back(pose * tool.markers[m]);
+    const double scale = m == 2 ? 30.0 : 1.0;
+    covariances.push_back(scale * scale * StereoLikeCovariance(0.01, 0.06, pose * tool.markers[m]));
+    weights.push_back(1.0 / covariances.back().trace());
+  }
+  const auto weighted = PredictTargetCovariance(fitted, covariances, tip, weights);
+  const auto unweighted = PredictTargetCovariance(fitted, covariances, tip);
+  ASSERT_TRUE(weighted && unweighted);
+  EXPECT_LT(weighted->trace(), 0.25 * unweighted->trace());
+  std::mt19937 rng(9);
+  std::normal_distribution<double> normal;
+  const int trials = 20000;
+  Eigen::Matrix3d empirical = Eigen::Matrix3d::Zero();
+  for (int k = 0; k < trials; ++k) {
+    std::vector<Eigen::Vector3d> measured;
+    for (std::size_t i = 0; i < fitted.size(); ++i) {
+      const Eigen::Matrix3d l = covariances[i].llt().matrixL();
+      measured.push_back(fitted[i] + l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    }
+    const Eigen::Vector3d e = FitRigid(tool.markers, measured, weights).target_from_source * *tool.tip - tip;
+    empirical += e * e.transpose();
+  }
+  empirical /= trials;
+  EXPECT_NEAR(std::sqrt(weighted->trace()), std::sqrt(empirical.trace()), 0.03 * std::sqrt(empirical.trace()));
+}
+
 TEST(TargetRegistrationError, ReducesToFitzpatricksFormulaForIsotropicErrors) {
   const ToolDefinition tool = PaperTool('C');
   const double sigma = 0.1;  // per axis, so <FLE^2> = 3 sigma^2

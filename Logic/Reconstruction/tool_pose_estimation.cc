@@ -46,21 +46,37 @@ double Rms(const ToolDefinition& tool, const std::vector<std::optional<Eigen::Ve
   return count ? std::sqrt(sum / count) : 0.0;
 }
 
-bool RigidPose(const ToolDefinition& tool, std::vector<std::optional<Eigen::Vector3d>>& points,
-               const PoseOptions& options, ToolPose* pose) {
+// Inverse-variance weight of a matched marker (1 / trace of its covariance), or 0 when unknown.
+double MarkerWeight(const ToolMatch& match, std::size_t m) {
+  if (m >= match.markers.size()) return 0.0;
+  const double variance = match.markers[m].covariance.trace();
+  return variance > 0.0 && std::isfinite(variance) ? 1.0 / variance : 0.0;
+}
+
+// Weighted by the markers' inverse variances when the recognizer gives every one (a marker split out
+// of a merged blob is centred less precisely than a whole one and must not pull the pose as much);
+// unweighted otherwise. The FRE stays the plain RMS of the residuals.
+bool RigidPose(const ToolDefinition& tool, const ToolMatch& match,
+               std::vector<std::optional<Eigen::Vector3d>>& points, const PoseOptions& options,
+               ToolPose* pose, std::vector<double>* used_weights) {
   while (true) {
     std::vector<Eigen::Vector3d> source, target;
+    std::vector<double> weights;
     std::vector<int> index;
+    bool all_weighted = true;
     for (std::size_t m = 0; m < points.size(); ++m)
       if (points[m]) {
         source.push_back(tool.markers[m]);
         target.push_back(*points[m]);
         index.push_back(static_cast<int>(m));
+        weights.push_back(MarkerWeight(match, m));
+        all_weighted = all_weighted && weights.back() > 0.0;
       }
     if (static_cast<int>(source.size()) < MinVisible(tool)) return false;
+    if (!all_weighted) weights.clear();
     RigidFitResult fit;
     try {
-      fit = FitRigid(source, target);
+      fit = FitRigid(source, target, weights);
     } catch (const std::invalid_argument&) {
       return false;
     }
@@ -70,7 +86,13 @@ bool RigidPose(const ToolDefinition& tool, std::vector<std::optional<Eigen::Vect
       continue;
     }
     pose->tracker_from_tool = fit.target_from_source;
-    pose->fre_mm = fit.rms_mm;
+    double sum_sq = 0.0;
+    for (double r : fit.residuals) sum_sq += r * r;
+    pose->fre_mm = std::sqrt(sum_sq / fit.residuals.size());
+    if (used_weights) {
+      used_weights->assign(points.size(), 0.0);
+      for (std::size_t k = 0; k < index.size(); ++k) (*used_weights)[index[k]] = weights.empty() ? 1.0 : weights[k];
+    }
     return true;
   }
 }
@@ -117,8 +139,9 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
     if (match.markers[m].point && match.markers[m].point->allFinite())
       pose.markers[m] = match.markers[m].point;
   std::vector<std::optional<Eigen::Vector3d>> points = pose.markers;
+  std::vector<double> weights(points.size(), 1.0);  // what the rigid fit used, per marker
   const bool ok = options.method == PoseMethod::kPaperFrame ? PaperPose(tool, points, options, &pose)
-                                                            : RigidPose(tool, points, options, &pose);
+                                                            : RigidPose(tool, match, points, options, &pose, &weights);
   if (!ok || pose.fre_mm > options.max_fre_mm || !pose.tracker_from_tool.matrix().allFinite()) {
     ToolPose hidden;
     hidden.name = tool.name;
@@ -131,12 +154,18 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   if (tool.tip && options.method == PoseMethod::kRigidFit) {
     std::vector<Eigen::Vector3d> fitted;
     std::vector<Eigen::Matrix3d> covariances;
+    std::vector<double> fit_weights;
+    bool known = true;
     for (std::size_t m = 0; m < points.size(); ++m)
-      if (points[m] && !match.markers[m].covariance.isZero()) {
+      if (points[m]) {
+        known = known && m < match.markers.size() && !match.markers[m].covariance.isZero();
+        if (!known) break;
         fitted.push_back(pose.tracker_from_tool * tool.markers[m]);
         covariances.push_back(match.markers[m].covariance);
+        fit_weights.push_back(weights[m]);
       }
-    const auto tip_covariance = PredictTargetCovariance(fitted, covariances, *pose.tip);
+    const auto tip_covariance =
+        known ? PredictTargetCovariance(fitted, covariances, *pose.tip, fit_weights) : std::nullopt;
     if (tip_covariance) pose.tip_error_mm = std::sqrt(std::max(tip_covariance->trace(), 0.0));
     if (tip_covariance && options.max_tip_error_mm > 0.0 && pose.tip_error_mm > options.max_tip_error_mm) {
       ToolPose hidden;
