@@ -418,6 +418,66 @@ struct DefaultRecognizer::Impl {
     return refuted;
   }
 
+  // A hypothesis of `model` with only the markers of `assignment`, refitted and gated as Verify does.
+  bool Refit(const ToolModel& model, std::vector<int> assignment, Hypothesis* out) const {
+    const int count = static_cast<int>(
+        std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
+    if (count < model.min_visible) return false;
+    Eigen::Isometry3d pose;
+    RigidFitResult fit;
+    if (!Fit(model, assignment, &pose, &fit)) return false;
+    int k = 0;
+    for (int m = 0; m < model.marker_count; ++m)
+      if (assignment[m] >= 0 && fit.residuals[k++] > Tolerance(assignment[m])) return false;
+    if (fit.rms_mm > options.max_rms_mm) return false;
+    out->tool = model.index;
+    out->assignment = std::move(assignment);
+    out->tracker_from_tool = pose;
+    out->rms_mm = fit.rms_mm;
+    out->count = count;
+    return FacesCameras(model, *out);
+  }
+
+  // Each hypothesis also without the markers whose detections another tool's hypothesis uses: when a
+  // marker of each of two tools falls on one blob in one view (one sphere hides the other there), each
+  // tool is still seen without it, and the interpretation needs that choice.
+  void AddReducedHypotheses(std::vector<Hypothesis>* hypotheses) const {
+    std::set<std::pair<int, std::vector<int>>> known;
+    for (const Hypothesis& h : *hypotheses) known.insert({h.tool, h.assignment});
+    std::vector<Hypothesis> added;
+    for (const Hypothesis& h : *hypotheses)
+      for (const Hypothesis& g : *hypotheses) {
+        if (h.tool == g.tool) continue;
+        std::vector<int> assignment = h.assignment;
+        bool changed = false;
+        for (int& c : assignment) {
+          if (c < 0) continue;
+          for (int d : g.assignment)
+            if (d >= 0 && SharesDetection(candidates[c], candidates[d])) {
+              c = -1;
+              changed = true;
+              break;
+            }
+        }
+        if (!changed) continue;
+        Hypothesis reduced;
+        if (!Refit(models[h.tool], std::move(assignment), &reduced)) continue;
+        if (!known.insert({reduced.tool, reduced.assignment}).second) continue;
+        reduced.refuted = RefutedMarkers(models[reduced.tool], reduced);
+        added.push_back(std::move(reduced));
+      }
+    for (Hypothesis& h : added) hypotheses->push_back(std::move(h));
+  }
+
+  // The same tool in the same pose (every marker within the largest marker tolerance).
+  bool SamePose(const Hypothesis& a, const Hypothesis& b) const {
+    if (a.tool != b.tool) return false;
+    for (const Eigen::Vector3d& marker : models[a.tool].definition->markers)
+      if ((a.tracker_from_tool * marker - b.tracker_from_tool * marker).norm() > options.max_marker_tolerance_mm)
+        return false;
+    return true;
+  }
+
   // ---- Global interpretation ----
   // An interpretation is a set of hypotheses in which every tool appears at most once and every
   // detection explains at most one marker; its score is the sum of the hypotheses' scores. The best
@@ -436,9 +496,10 @@ struct DefaultRecognizer::Impl {
   }
 
   // Best total score over conflict-free subsets of `members` (indices into scores / conflicts, best
-  // score first), leaving out `excluded` (-1: none). Returns -1 when the search exceeds its budget.
+  // score first), leaving out those in `excluded` (a bit mask). Returns -1 when the search exceeds its
+  // budget.
   static int BestInterpretation(const std::vector<int>& scores, const std::vector<std::uint64_t>& conflicts,
-                                int excluded, std::uint64_t* best_set) {
+                                std::uint64_t excluded, std::uint64_t* best_set) {
     const int n = static_cast<int>(scores.size());
     std::vector<int> suffix(n + 1, 0);  // sum of scores from i on: the bound
     for (int i = n - 1; i >= 0; --i) suffix[i] = suffix[i + 1] + scores[i];
@@ -457,7 +518,7 @@ struct DefaultRecognizer::Impl {
       }
       if (i == n || score + suffix[i] <= best) return;
       const std::uint64_t bit = std::uint64_t{1} << i;
-      if (i != excluded && !(blocked & bit)) self(self, i + 1, score + scores[i], chosen | bit, blocked | conflicts[i]);
+      if (!(excluded & bit) && !(blocked & bit)) self(self, i + 1, score + scores[i], chosen | bit, blocked | conflicts[i]);
       self(self, i + 1, score, chosen, blocked);
     };
     search(search, 0, 0, 0, 0);
@@ -502,12 +563,37 @@ struct DefaultRecognizer::Impl {
             conflicts[a] |= std::uint64_t{1} << b;
       }
       std::uint64_t best_set = 0;
-      const int best = BestInterpretation(scores, conflicts, -1, &best_set);
+      const int best = BestInterpretation(scores, conflicts, 0, &best_set);
       if (best < 0) continue;
+      // Certainty is judged per tool pose: leaving out every hypothesis of this tool in this pose
+      // (the same markers with or without a contested one) must cost score.
+      std::vector<std::uint64_t> same_pose(m, 0);
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          if (SamePose(hypotheses[component[a]], hypotheses[component[b]])) same_pose[a] |= std::uint64_t{1} << b;
+      std::vector<int> certain;
       for (int a = 0; a < m; ++a) {
         if (!(best_set & (std::uint64_t{1} << a))) continue;
-        const int without = BestInterpretation(scores, conflicts, a, nullptr);
-        if (without >= 0 && without < best) reported.push_back(component[a]);
+        const int without = BestInterpretation(scores, conflicts, same_pose[a], nullptr);
+        if (without >= 0 && without < best) certain.push_back(a);
+      }
+      // A detection that another reported tool's pose could also explain belongs to neither: report
+      // the best hypothesis of the same pose without it, when there is one.
+      for (int a : certain) {
+        std::uint64_t contested = 0;
+        for (int b : certain)
+          if (b != a) contested |= conflicts[a] & same_pose[b];
+        int pick = a;
+        if (contested) {
+          for (int c = 0; c < m; ++c) {
+            if (!((same_pose[a] >> c) & 1)) continue;
+            bool clear = true;
+            for (int b : certain)
+              if (b != a && (conflicts[c] & same_pose[b])) clear = false;
+            if (clear && (pick == a || scores[c] > scores[pick])) pick = c;
+          }
+        }
+        reported.push_back(component[pick]);
       }
     }
     return reported;
@@ -521,6 +607,7 @@ struct DefaultRecognizer::Impl {
     for (const ToolModel& model : models) Hypothesize(model, &hypotheses);
 
     for (Hypothesis& h : hypotheses) h.refuted = RefutedMarkers(models[h.tool], h);
+    AddReducedHypotheses(&hypotheses);
 
     std::vector<int> reported = CertainHypotheses(hypotheses);
     FrameMatches result;

@@ -308,6 +308,60 @@ TEST_F(DefaultRecognizerTest, OneToolInOnePlaceResolvesLocalAmbiguity) {
   EXPECT_TRUE(recognizer.Recognize(c_only.left, c_only.right).tools.empty());
 }
 
+// A detection two tools share: a marker of B sits on the right camera's ray through a marker of A,
+// 30 % farther, so in the right view it is hidden behind A's and the one detection there is explained
+// by either (each six-marker hypothesis fits exactly). A tool is in one place and a detection explains
+// one marker, so the answer is A and B, neither claiming the contested detection for both.
+TEST_F(DefaultRecognizerTest, TwoToolsSharingOneDetectionAreBothFound) {
+  // B farther, with its topmost marker on the right camera's ray through A's bottommost one (so the two
+  // coincide in the right image), its body below, A's above.
+  const Eigen::Isometry3d a = FacingPose(Centre(0, -60, 1450), 10.0, 5.0, 0.0);
+  Eigen::Isometry3d b = FacingPose(Centre(0, 60, 1900), -15.0, 0.0, 5.0);
+  auto extreme = [](const ToolDefinition& tool, const Eigen::Isometry3d& pose, bool lowest) {
+    int best = 0;
+    for (int m = 1; m < static_cast<int>(tool.markers.size()); ++m) {
+      const double y = (pose * tool.markers[m]).y(), y_best = (pose * tool.markers[best]).y();
+      if (lowest ? y > y_best : y < y_best) best = m;  // image y points down
+    }
+    return best;
+  };
+  const int a_marker = extreme(tools_[0], a, true), b_marker = extreme(tools_[1], b, false);
+  const Eigen::Vector3d right_centre = rig_.left_from_right().translation();
+  const Eigen::Vector3d a_point = a * tools_[0].markers[a_marker];
+  const Eigen::Vector3d b_point = right_centre + 1.3 * (a_point - right_centre);
+  b.translation() += b_point - b * tools_[1].markers[b_marker];
+  // B's marker hidden in both views by the generator, then given back its left image.
+  SyntheticScene scene = Scene({a, b});
+  scene.hidden = {{1, b_marker}};
+  SyntheticFrame frame = Frame(scene, 0.02);
+  ASSERT_EQ(frame.markers_seen_in_both[0], 6);
+  ASSERT_EQ(frame.markers_seen_in_both[1], 5);
+  MarkerObservation hidden_left;
+  hidden_left.pixel = *rig_.left.Project(b_point);
+  hidden_left.normalized = *rig_.left.PixelToNormalized(hidden_left.pixel);
+  hidden_left.sigma_px = 0.02;
+  frame.left.markers.push_back(hidden_left);
+  frame.left_owner.push_back({1, b_marker});
+  ASSERT_LT((*rig_.right.Project(rig_.right_from_left * b_point) -
+             *rig_.right.Project(rig_.right_from_left * a_point)).norm(), 1e-6);
+  DefaultRecognizer recognizer(rig_, tools_);
+  const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+  ASSERT_EQ(matches.tools.size(), 2u);
+  EXPECT_EQ(matches.tools[0].tool, 0);
+  EXPECT_EQ(matches.tools[1].tool, 1);
+  EXPECT_LT(PoseError(matches.tools[0], 0, a), 1.0);
+  EXPECT_LT(PoseError(matches.tools[1], 1, b), 1.0);
+  EXPECT_GE(CheckAgainstTruth(matches.tools[0], frame, 0), 5);
+  // The shared right detection is used by at most one of them.
+  int uses = 0;
+  for (const auto& tool : matches.tools)
+    for (const auto& marker : tool.markers)
+      if (marker.right >= 0 && frame.right_owner[marker.right].tool == 0 &&
+          frame.right_owner[marker.right].marker == a_marker)
+        ++uses;
+  EXPECT_LE(uses, 1);
+}
+
 // Conflicting detections: a loose sphere exactly where C's A5 would be when A is fully visible makes
 // the same detections a complete A and a complete C: neither may be reported. Moved 15 mm away, the
 // sphere explains nothing and A is found (C then has only five markers and loses).
