@@ -438,16 +438,18 @@ struct DefaultRecognizer::Impl {
     return FacesCameras(model, *out);
   }
 
-  // Each hypothesis also without the markers whose detections another tool's hypothesis uses: when a
-  // marker of each of two tools falls on one blob in one view (one sphere hides the other there), each
-  // tool is still seen without it, and the interpretation needs that choice.
+  // Each hypothesis also without the markers whose detections a complete hypothesis of another tool
+  // uses: when a marker of each of two tools falls on one blob in one view (one sphere hides the other
+  // there), each tool is still seen without it, and the interpretation needs that choice. Only a
+  // complete, unrefuted hypothesis may take markers away: a partial one (a ghost, loose spheres) must
+  // not buy its way into the interpretation with another tool's marker.
   void AddReducedHypotheses(std::vector<Hypothesis>* hypotheses) const {
     std::set<std::pair<int, std::vector<int>>> known;
     for (const Hypothesis& h : *hypotheses) known.insert({h.tool, h.assignment});
     std::vector<Hypothesis> added;
     for (const Hypothesis& h : *hypotheses)
       for (const Hypothesis& g : *hypotheses) {
-        if (h.tool == g.tool) continue;
+        if (h.tool == g.tool || g.count < models[g.tool].marker_count || g.refuted > 0) continue;
         std::vector<int> assignment = h.assignment;
         bool changed = false;
         for (int& c : assignment) {
