@@ -8,6 +8,7 @@
 #include <random>
 
 #include "Calibration/calibration_target.h"
+#include "Calibration/calibration_test_support.h"
 #include "Calibration/simulated_target.h"
 #include "Calibration/stereo_calibration.h"
 #include "Geometry/stereo_rig.h"
@@ -17,35 +18,6 @@ namespace nir {
 namespace {
 
 constexpr const char* kSpec = "charuco:10x7:50:30";  // the size of checkerboard:9x6:50, 54 corners
-
-// Exact projections of the target's corners through the true rig, plus Gaussian noise (all corners,
-// ids 0..n-1): the calibration's input without rendering.
-std::vector<StereoBoardView> ProjectedCharucoViews(const StereoRig& rig,
-                                                   const BoardSequenceOptions& options,
-                                                   double sigma_px, unsigned seed) {
-  std::mt19937 random(seed);
-  std::normal_distribution<float> noise(0.f, static_cast<float>(sigma_px));
-  std::vector<StereoBoardView> views;
-  const auto poses = SampleBoardPoses(rig, options);
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    StereoBoardView view;
-    view.name = std::to_string(i);
-    const auto left = ProjectBoardCorners(rig.left, options.board, poses[i]);
-    const auto right = ProjectBoardCorners(rig.right, options.board, rig.right_from_left * poses[i]);
-    for (std::size_t c = 0; c < left.size(); ++c) {
-      if (left[c]) {
-        view.left.emplace_back(left[c]->x() + noise(random), left[c]->y() + noise(random));
-        view.left_ids.push_back(static_cast<int>(c));
-      }
-      if (right[c]) {
-        view.right.emplace_back(right[c]->x() + noise(random), right[c]->y() + noise(random));
-        view.right_ids.push_back(static_cast<int>(c));
-      }
-    }
-    views.push_back(view);
-  }
-  return views;
-}
 
 // Keeps the corners of one side whose ids satisfy `keep`.
 void KeepCorners(std::vector<cv::Point2f>* points, std::vector<int>* ids,
@@ -101,44 +73,10 @@ TEST(StereoCalibration, RenderedCharucoBoardsReproduceTrueRig) {
   // Corners seen by one camera only: the intrinsics stay those of the mono step.
   EXPECT_FALSE(result.intrinsics_refined_in_stereo);
 
-  const auto intrinsic_errors = [](const CameraModel& e, const CameraModel& t) {
-    std::vector<double> errors = {e.fx() - t.fx(), e.fy() - t.fy(),
-                                  e.camera_matrix()(0, 2) - t.camera_matrix()(0, 2),
-                                  e.camera_matrix()(1, 2) - t.camera_matrix()(1, 2)};
-    for (int i = 0; i < 5; ++i) errors.push_back(e.distortion()[i] - t.distortion()[i]);
-    return errors;
-  };
-  // As in the checkerboard test: within 6 standard deviations of OpenCV's own estimate (cx also
-  // within the truth's skew, 0.37 px, which OpenCV's model lacks), and the bound itself tight.
-  for (int side = 0; side < 2; ++side) {
-    const auto errors = intrinsic_errors(side == 0 ? result.rig.left : result.rig.right,
-                                         side == 0 ? truth.left : truth.right);
-    const auto& sigma = side == 0 ? result.left_intrinsics_std : result.right_intrinsics_std;
-    ASSERT_GE(sigma.size(), 9u);
-    for (int i = 0; i < 9; ++i) {
-      EXPECT_LT(std::abs(errors[i]), 6.0 * sigma[i] + (i == 2 ? 0.4 : 0.0))
-          << (side == 0 ? "left" : "right") << " parameter " << i;
-      RecordProperty(std::string(side == 0 ? "left_" : "right_") + std::to_string(i) +
-                         "_error_over_sigma",
-                     std::to_string(errors[i] / sigma[i]));
-    }
-    EXPECT_LT(6.0 * sigma[0] / truth.left.fx(), 0.005);
-  }
-
-  const Eigen::Isometry3d& estimate = result.rig.right_from_left;
-  const double translation_error =
-      (estimate.translation() - truth.right_from_left.translation()).norm();
-  const double rotation_error_deg =
-      Eigen::AngleAxisd(estimate.linear() * truth.right_from_left.linear().transpose()).angle() *
-      180.0 / M_PI;
-  EXPECT_LT(translation_error, 0.5);
-  EXPECT_LT(rotation_error_deg, 0.05);
-  RecordProperty("translation_error_mm", std::to_string(translation_error));
-  RecordProperty("rotation_error_deg", std::to_string(rotation_error_deg));
-  EXPECT_LT(result.rms_left_px, 0.1);
-  EXPECT_LT(result.rms_right_px, 0.1);
-  EXPECT_LT(result.rms_stereo_px, 0.1);
-  EXPECT_LT(result.epipolar_rms_px, 0.1);
+  // As in the checkerboard test.
+  testing::ExpectIntrinsicsNearTruth(result.rig.left, truth.left, result.left_intrinsics_std, "left");
+  testing::ExpectIntrinsicsNearTruth(result.rig.right, truth.right, result.right_intrinsics_std, "right");
+  testing::ExpectStereoNearTruth(result, truth);
 }
 
 TEST(StereoCalibration, CharucoViewsWithTooFewCornersAreSkippedWithTheReason) {
@@ -148,7 +86,7 @@ TEST(StereoCalibration, CharucoViewsWithTooFewCornersAreSkippedWithTheReason) {
   options.board = SimulatedBoardFor(target);
   options.views = 12;
   options.seed = 11;
-  std::vector<StereoBoardView> views = ProjectedCharucoViews(rig, options, 0.05, 3);
+  std::vector<StereoBoardView> views = testing::ProjectedBoardViews(rig, options, 0.05, 3, true);
   const auto column = [](int id) { return id % 9; };
   const auto row = [](int id) { return id / 9; };
   StereoCalibrationOptions calibration;

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "Calibration/calibration_target.h"
+#include "Calibration/calibration_test_support.h"
 #include "Sequence/sequence_folder.h"
 #include "Simulation/checkerboard_sequence.h"
 
@@ -33,48 +34,7 @@ BoardSequenceOptions TestBoardOptions() {
 // rendering, for the tests of its logic (outliers, refusals).
 std::vector<StereoBoardView> ProjectedViews(const StereoRig& rig, const BoardSequenceOptions& options,
                                             double sigma_px, unsigned seed) {
-  std::mt19937 random(seed);
-  std::normal_distribution<float> noise(0.f, static_cast<float>(sigma_px));
-  std::vector<StereoBoardView> views;
-  const auto poses = SampleBoardPoses(rig, options);
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    StereoBoardView view;
-    view.name = std::to_string(i);
-    for (const auto& p : ProjectBoardCorners(rig.left, options.board, poses[i]))
-      view.left.emplace_back(p->x() + noise(random), p->y() + noise(random));
-    for (const auto& p :
-         ProjectBoardCorners(rig.right, options.board, rig.right_from_left * poses[i]))
-      view.right.emplace_back(p->x() + noise(random), p->y() + noise(random));
-    views.push_back(view);
-  }
-  return views;
-}
-
-void ExpectIntrinsicsNearTruth(const CameraModel& estimate, const CameraModel& truth,
-                               const std::vector<double>& sigma, const std::string& side) {
-  ASSERT_GE(sigma.size(), 9u);
-  // 6 standard deviations of the mono estimate (which the stereo refinement only tightens), plus the
-  // skew of the truth (0.37 px) that OpenCV's model does not have, as an absolute floor on cx.
-  const double k = 6.0;
-  EXPECT_NEAR(estimate.fx(), truth.fx(), k * sigma[0]) << side;
-  EXPECT_NEAR(estimate.fy(), truth.fy(), k * sigma[1]) << side;
-  EXPECT_NEAR(estimate.camera_matrix()(0, 2), truth.camera_matrix()(0, 2), k * sigma[2] + 0.4)
-      << side;
-  EXPECT_NEAR(estimate.camera_matrix()(1, 2), truth.camera_matrix()(1, 2), k * sigma[3]) << side;
-  const auto& d = estimate.distortion();
-  const auto& t = truth.distortion();
-  const int order[] = {0, 1, 2, 3, 4};  // k1 k2 p1 p2 k3
-  for (int i : order) EXPECT_NEAR(d[i], t[i], k * sigma[4 + i]) << side << " coefficient " << i;
-  // Sanity of the bound itself: 6 sigma of the focal length below 0.5 %.
-  EXPECT_LT(k * sigma[0] / truth.fx(), 0.005) << side;
-  for (int i = 0; i < 9; ++i) {
-    const double e = i < 4 ? (i == 0 ? estimate.fx() - truth.fx()
-                               : i == 1 ? estimate.fy() - truth.fy()
-                               : estimate.camera_matrix()(i - 2, 2) - truth.camera_matrix()(i - 2, 2))
-                         : d[i - 4] - t[i - 4];
-    ::testing::Test::RecordProperty(side + "_" + std::to_string(i) + "_error_over_sigma",
-                                    std::to_string(e / sigma[i]));
-  }
+  return testing::ProjectedBoardViews(rig, options, sigma_px, seed, false);
 }
 
 // The whole chain on rendered images: render, write and read the sequence, detect, calibrate. One
@@ -101,26 +61,10 @@ TEST(StereoCalibration, RenderedBoardsReproduceTrueRig) {
   EXPECT_EQ(result.views_used, kViews);
   EXPECT_TRUE(result.intrinsics_refined_in_stereo);
 
-  ExpectIntrinsicsNearTruth(result.rig.left, truth.left, result.left_intrinsics_std, "left");
-  ExpectIntrinsicsNearTruth(result.rig.right, truth.right, result.right_intrinsics_std, "right");
+  testing::ExpectIntrinsicsNearTruth(result.rig.left, truth.left, result.left_intrinsics_std, "left");
+  testing::ExpectIntrinsicsNearTruth(result.rig.right, truth.right, result.right_intrinsics_std, "right");
 
-  const Eigen::Isometry3d& estimate = result.rig.right_from_left;
-  const double translation_error =
-      (estimate.translation() - truth.right_from_left.translation()).norm();
-  const double rotation_error_deg =
-      Eigen::AngleAxisd(estimate.linear() * truth.right_from_left.linear().transpose()).angle() *
-      180.0 / M_PI;
-  EXPECT_LT(translation_error, 0.5);
-  EXPECT_LT(rotation_error_deg, 0.05);
-  RecordProperty("translation_error_mm", std::to_string(translation_error));
-  RecordProperty("rotation_error_deg", std::to_string(rotation_error_deg));
-
-  // Corner localisation in these renders is a few hundredths of a pixel; a model error (wrong
-  // distortion, wrong corner order) shows up as tenths.
-  EXPECT_LT(result.rms_left_px, 0.1);
-  EXPECT_LT(result.rms_right_px, 0.1);
-  EXPECT_LT(result.rms_stereo_px, 0.1);
-  EXPECT_LT(result.epipolar_rms_px, 0.1);
+  testing::ExpectStereoNearTruth(result, truth);
   EXPECT_GT(result.tilt_spread_deg, 15.0);
   ASSERT_TRUE(result.rig.rms_reprojection_px.has_value());
   EXPECT_DOUBLE_EQ(*result.rig.rms_reprojection_px, result.rms_stereo_px);
