@@ -28,6 +28,27 @@ Eigen::Matrix3d StereoLikeCovariance(double lateral, double depth, const Eigen::
   return lateral * lateral * (Eigen::Matrix3d::Identity() - d * d.transpose()) + depth * depth * d * d.transpose();
 }
 
+// Covariance of the tip over `trials` fits of the markers perturbed with their covariances, by the
+// same (optionally weighted) rigid fit the tracker uses.
+Eigen::Matrix3d EmpiricalTipCovariance(const ToolDefinition& tool, const std::vector<Eigen::Vector3d>& fitted,
+                                       const std::vector<Eigen::Matrix3d>& covariances,
+                                       const std::vector<double>& weights, const Eigen::Vector3d& tip,
+                                       unsigned seed, int trials = 20000) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  Eigen::Matrix3d empirical = Eigen::Matrix3d::Zero();
+  for (int k = 0; k < trials; ++k) {
+    std::vector<Eigen::Vector3d> measured;
+    for (std::size_t i = 0; i < fitted.size(); ++i) {
+      const Eigen::Matrix3d l = covariances[i].llt().matrixL();
+      measured.push_back(fitted[i] + l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    }
+    const Eigen::Vector3d e = FitRigid(tool.markers, measured, weights).target_from_source * *tool.tip - tip;
+    empirical += e * e.transpose();
+  }
+  return empirical / trials;
+}
+
 TEST(TargetRegistrationError, MatchesMonteCarloOfTheRigidFit) {
   const ToolDefinition tool = PaperTool('A');
   const Eigen::Isometry3d pose = SomePose();
@@ -41,33 +62,16 @@ TEST(TargetRegistrationError, MatchesMonteCarloOfTheRigidFit) {
   const auto predicted = PredictTargetCovariance(fitted, covariances, tip);
   ASSERT_TRUE(predicted.has_value());
 
-  std::mt19937 rng(7);
-  std::normal_distribution<double> normal;
-  const int trials = 20000;
-  Eigen::Matrix3d empirical = Eigen::Matrix3d::Zero();
-  for (int k = 0; k < trials; ++k) {
-    std::vector<Eigen::Vector3d> measured;
-    for (std::size_t i = 0; i < fitted.size(); ++i) {
-      const Eigen::Matrix3d l = covariances[i].llt().matrixL();
-      measured.push_back(fitted[i] + l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
-    }
-    const Eigen::Vector3d e = FitRigid(tool.markers, measured).target_from_source * *tool.tip - tip;
-    empirical += e * e.transpose();
-  }
-  empirical /= trials;
+  const Eigen::Matrix3d empirical = EmpiricalTipCovariance(tool, fitted, covariances, {}, tip, 7);
   // Trace (the mean squared tip error) to 3 %: its Monte Carlo standard error is below 1 % here.
   EXPECT_NEAR(std::sqrt(predicted->trace()), std::sqrt(empirical.trace()), 0.03 * std::sqrt(empirical.trace()));
   // Every entry, relative to the largest.
   EXPECT_LT((*predicted - empirical).cwiseAbs().maxCoeff(), 0.06 * empirical.cwiseAbs().maxCoeff());
 }
 
-// Isotropic, equal marker errors: <TRE^2> = <FLE^2>/N (1 + 1/3 sum_k d_k^2 / f_k^2) (Fitzpatrick, West &
-// Maurer 1998, eq. 46), d_k the target's distance from principal axis k of the markers, f_k the markers'
-// RMS distance from it.
 // One marker thirty times less precise than the others (a marker split out of a merged blob has
-// sigma ~0.2 px, a whole one ~0.007 px): the
-// prediction for the inverse-variance-weighted fit matches its Monte Carlo, and is a fraction of the
-// unweighted fit's.
+// sigma ~0.2 px, a whole one ~0.007 px): the prediction for the inverse-variance-weighted fit matches
+// its Monte Carlo, and is a fraction of the unweighted fit's.
 TEST(TargetRegistrationError, MatchesMonteCarloOfTheWeightedFit) {
   const ToolDefinition tool = PaperTool('B');
   const Eigen::Isometry3d pose = SomePose();
@@ -85,23 +89,13 @@ TEST(TargetRegistrationError, MatchesMonteCarloOfTheWeightedFit) {
   const auto unweighted = PredictTargetCovariance(fitted, covariances, tip);
   ASSERT_TRUE(weighted && unweighted);
   EXPECT_LT(weighted->trace(), 0.25 * unweighted->trace());
-  std::mt19937 rng(9);
-  std::normal_distribution<double> normal;
-  const int trials = 20000;
-  Eigen::Matrix3d empirical = Eigen::Matrix3d::Zero();
-  for (int k = 0; k < trials; ++k) {
-    std::vector<Eigen::Vector3d> measured;
-    for (std::size_t i = 0; i < fitted.size(); ++i) {
-      const Eigen::Matrix3d l = covariances[i].llt().matrixL();
-      measured.push_back(fitted[i] + l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
-    }
-    const Eigen::Vector3d e = FitRigid(tool.markers, measured, weights).target_from_source * *tool.tip - tip;
-    empirical += e * e.transpose();
-  }
-  empirical /= trials;
+  const Eigen::Matrix3d empirical = EmpiricalTipCovariance(tool, fitted, covariances, weights, tip, 9);
   EXPECT_NEAR(std::sqrt(weighted->trace()), std::sqrt(empirical.trace()), 0.03 * std::sqrt(empirical.trace()));
 }
 
+// Isotropic, equal marker errors: <TRE^2> = <FLE^2>/N (1 + 1/3 sum_k d_k^2 / f_k^2) (Fitzpatrick, West &
+// Maurer 1998, eq. 46), d_k the target's distance from principal axis k of the markers, f_k the markers'
+// RMS distance from it.
 TEST(TargetRegistrationError, ReducesToFitzpatricksFormulaForIsotropicErrors) {
   const ToolDefinition tool = PaperTool('C');
   const double sigma = 0.1;  // per axis, so <FLE^2> = 3 sigma^2
