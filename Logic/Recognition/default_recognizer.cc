@@ -444,9 +444,13 @@ struct DefaultRecognizer::Impl {
   // complete, unrefuted hypothesis may take markers away: a partial one (a ghost, loose spheres) must
   // not buy its way into the interpretation with another tool's marker.
   void AddReducedHypotheses(std::vector<Hypothesis>* hypotheses) const {
-    std::set<std::pair<int, std::vector<int>>> known;
-    for (const Hypothesis& h : *hypotheses) known.insert({h.tool, h.assignment});
     std::vector<Hypothesis> added;
+    auto known = [&](const Hypothesis& r) {
+      for (const auto* list : {hypotheses, &added})
+        for (const Hypothesis& h : *list)
+          if (h.tool == r.tool && h.assignment == r.assignment) return true;
+      return false;
+    };
     for (const Hypothesis& h : *hypotheses)
       for (const Hypothesis& g : *hypotheses) {
         if (h.tool == g.tool || g.count < models[g.tool].marker_count || g.refuted > 0) continue;
@@ -463,8 +467,7 @@ struct DefaultRecognizer::Impl {
         }
         if (!changed) continue;
         Hypothesis reduced;
-        if (!Refit(models[h.tool], std::move(assignment), &reduced)) continue;
-        if (!known.insert({reduced.tool, reduced.assignment}).second) continue;
+        if (!Refit(models[h.tool], std::move(assignment), &reduced) || known(reduced)) continue;
         reduced.refuted = RefutedMarkers(models[reduced.tool], reduced);
         added.push_back(std::move(reduced));
       }
@@ -541,6 +544,7 @@ struct DefaultRecognizer::Impl {
         }
     std::vector<int> reported;
     std::vector<bool> visited(n, false);
+    std::vector<int> position(n, -1);  // index of a hypothesis in its (sorted) component
     for (int start = 0; start < n; ++start) {
       if (visited[start]) continue;
       std::vector<int> component = {start};
@@ -558,11 +562,10 @@ struct DefaultRecognizer::Impl {
       const int m = static_cast<int>(component.size());
       std::vector<int> scores(m);
       std::vector<std::uint64_t> conflicts(m, 0);
+      for (int a = 0; a < m; ++a) position[component[a]] = a;
       for (int a = 0; a < m; ++a) {
         scores[a] = hypotheses[component[a]].score();
-        for (int b = 0; b < m; ++b)
-          if (a != b && Conflict(hypotheses[component[a]], hypotheses[component[b]]))
-            conflicts[a] |= std::uint64_t{1} << b;
+        for (int j : adjacent[component[a]]) conflicts[a] |= std::uint64_t{1} << position[j];
       }
       std::uint64_t best_set = 0;
       const int best = BestInterpretation(scores, conflicts, 0, &best_set);
