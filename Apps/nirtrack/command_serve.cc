@@ -87,6 +87,7 @@ int RunServe(ServeArguments& args) {
   processor_options.recognizer = config.recognizer;
   processor_options.pose.method = nir::PoseMethodFromString(config.pose_method);
   processor_options.pose.max_tip_error_mm = config.max_tip_error;
+  processor_options.pose.marker_model_sigma_mm = config.marker_allowance;
   std::optional<std::string> reference;
   if (!config.reference.empty()) {
     reference = config.reference;
@@ -218,6 +219,10 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
   Bind(*args, app.add_option("--max-tip-error", c.max_tip_error,
                              "Not visible when the tip's predicted RMS error exceeds this, mm (default 0.5; 0: off)"),
        &nir::ServeConfig::max_tip_error);
+  Bind(*args, app.add_option("--marker-allowance", c.marker_allowance,
+                             "Per-marker error the outlier test allows beyond the measured uncertainty (tool "
+                             "manufacture, calibration), mm (default 0.05)"),
+       &nir::ServeConfig::marker_allowance);
   Bind(*args, app.add_option("--host", c.host, "Address to bind (default 127.0.0.1; 0.0.0.0 for every interface)"),
        &nir::ServeConfig::host);
   Bind(*args, app.add_option("--port", c.port, "TCP port (default 18944; 0 picks a free one)"), &nir::ServeConfig::port);

@@ -27,6 +27,7 @@ struct TrackArguments {
   std::string recognizer = "default";
   std::string pose_method = "rigid";
   double max_tip_error = 0.5;
+  double marker_allowance = 0.05;
   std::string reference;
   bool json = false;
 };
@@ -56,6 +57,7 @@ int RunTrack(const TrackArguments& args) {
   options.recognizer = args.recognizer;
   options.pose.method = nir::PoseMethodFromString(args.pose_method);
   options.pose.max_tip_error_mm = args.max_tip_error;
+  options.pose.marker_model_sigma_mm = args.marker_allowance;
   if (!args.reference.empty()) options.pose.reference_tool = args.reference;
   nir::FrameProcessor processor(rig, tools, options);
 
@@ -130,6 +132,11 @@ NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
                  "Not visible when the tip's predicted RMS error exceeds this, mm (0: no gate)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e6));
+  app.add_option("--marker-allowance", args->marker_allowance,
+                 "Per-marker error the outlier test allows beyond the measured uncertainty (tool manufacture, "
+                 "calibration), mm")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e3));
   app.add_option("--reference", args->reference, "Report poses relative to this configured tool");
   app.add_flag("--json", args->json, "Print the summary as one JSON object (stderr without --out)");
   return [args] { return RunTrack(*args); };

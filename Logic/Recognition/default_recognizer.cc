@@ -20,6 +20,9 @@ namespace nir {
 namespace {
 
 constexpr int kMaxBaseTriples = 240;
+// Above the most markers seen in one view only that an interpretation can hold (64 hypotheses of at
+// most 20 markers each would need more, but a component that size is never searched).
+constexpr int kMonocularScale = 1024;
 
 struct ToolModel {
   int index = -1;
@@ -28,6 +31,27 @@ struct ToolModel {
   int min_visible = 3;
   Eigen::MatrixXd distance;
   std::vector<std::array<int, 3>> base_triples;
+  // Every well-conditioned triple (the kMaxBaseTriples best for large tools): seeds for a tool seen
+  // with only three markers in both views (see SeedPass); empty when the tool's minimum is three (the
+  // base triples are all of them then).
+  std::vector<std::array<int, 3>> all_triples;
+};
+
+// One pass of hypothesis seeding. The main pass seeds from the base triples over every candidate and
+// needs min_visible markers matched in both views. The second pass, for tools the first did not
+// report, seeds from every triple over the candidates no reported tool uses and accepts three markers
+// matched in both views when markers seen by one camera only (MonocularMarkers) make up min_visible
+// and no marker is refuted: one camera's view of a marker merged with a glint or another sphere.
+struct SeedPass {
+  const std::vector<std::array<int, 3>>* triples = nullptr;
+  bool monocular_completion = false;
+  const std::vector<bool>* allowed = nullptr;  // candidates it may use; null: all
+};
+
+struct MonocularMarker {
+  int marker = -1;
+  int view = 0;        // 0 left, 1 right
+  int detection = -1;  // index into that view's markers
 };
 
 struct Hypothesis {
@@ -39,9 +63,13 @@ struct Hypothesis {
   // Unassigned markers that the hypothesis predicts in plain sight of both cameras, where neither view
   // shows anything (see RefutedMarkers).
   int refuted = 0;
+  // Unassigned markers that one view shows where the hypothesis predicts them while the other view has
+  // a reason not to (see MonocularMarkers).
+  std::vector<MonocularMarker> monocular;
   // Evidence for the hypothesis in the global interpretation: two per matched marker, minus one per
-  // refuted one, so a contradicted hypothesis loses a tie but never outweighs an extra matched marker.
-  int score() const { return 2 * count - refuted; }
+  // refuted one, so a contradicted hypothesis loses a tie but never outweighs an extra matched marker;
+  // markers seen in one view only break what is still a tie (weighted below any total of them).
+  int score() const { return kMonocularScale * (2 * count - refuted) + static_cast<int>(monocular.size()); }
 };
 
 // Well-conditioned (non-collinear) triples, best conditioned first.
@@ -144,7 +172,9 @@ struct DefaultRecognizer::Impl {
   DefaultRecognizerOptions options;
   std::vector<ToolModel> models;
   double neighbour_radius_mm = 0.0;
+  double monocular_tolerance_px = 1.0;  // the epipolar tolerance, set per frame
   Eigen::Vector3d right_centre = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d left_from_right_rotation = Eigen::Matrix3d::Identity();
   double min_facing_cos = 0.0;
 
   // Per-frame state.
@@ -153,6 +183,8 @@ struct DefaultRecognizer::Impl {
   std::vector<std::vector<std::pair<double, int>>> neighbours;  // sorted by distance
   const ViewDetections* frame_left = nullptr;
   const ViewDetections* frame_right = nullptr;
+  // Detections some hypothesis uses as a marker seen by both cameras.
+  std::vector<bool> left_in_hypothesis, right_in_hypothesis;
 
   double Tolerance(int candidate) const { return tolerance[candidate]; }
 
@@ -165,6 +197,7 @@ struct DefaultRecognizer::Impl {
     candidate_options.max_depth_mm = options.max_depth_mm;
     candidate_options.default_sigma_px = options.default_sigma_px;
     candidates = FindStereoCandidates(rig, left, right, candidate_options);
+    monocular_tolerance_px = candidate_options.epipolar_tolerance_px;
     const int n = static_cast<int>(candidates.size());
     tolerance.resize(n);
     for (int i = 0; i < n; ++i)
@@ -249,7 +282,8 @@ struct DefaultRecognizer::Impl {
 
   // Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
   bool Verify(const ToolModel& model, const std::array<int, 3>& roles,
-              const std::array<int, 3>& seed, Hypothesis* out) const {
+              const std::array<int, 3>& seed, const SeedPass& pass, Hypothesis* out) const {
+    const int min_matched = pass.monocular_completion ? 3 : model.min_visible;
     std::array<Eigen::Vector3d, 3> source, target;
     for (int k = 0; k < 3; ++k) {
       source[k] = model.definition->markers[roles[k]];
@@ -266,7 +300,8 @@ struct DefaultRecognizer::Impl {
     std::vector<int> pool;
     pool.reserve(neighbours[seed[0]].size() + 1);
     pool.push_back(seed[0]);
-    for (const auto& [d, c] : neighbours[seed[0]]) pool.push_back(c);
+    for (const auto& [d, c] : neighbours[seed[0]])
+      if (!pass.allowed || (*pass.allowed)[c]) pool.push_back(c);
 
     Eigen::Isometry3d pose = fit.target_from_source;
     std::vector<int> assignment;
@@ -276,7 +311,7 @@ struct DefaultRecognizer::Impl {
       assignment = std::move(next);
       const int assigned = static_cast<int>(
           std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
-      if (assigned < model.min_visible) return false;
+      if (assigned < min_matched) return false;
       if (!Fit(model, assignment, &pose, &fit)) return false;
     }
     // Per-marker gate: drop the worst offender and refit until every residual is within tolerance.
@@ -297,27 +332,36 @@ struct DefaultRecognizer::Impl {
     }
     const int count = static_cast<int>(
         std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
-    if (count < model.min_visible) return false;
+    if (count < min_matched) return false;
+    // The second pass only adds what the first could not find.
+    if (pass.monocular_completion && count >= model.min_visible) return false;
     if (fit.rms_mm > options.max_rms_mm) return false;
     out->tool = model.index;
     out->assignment = std::move(assignment);
     out->tracker_from_tool = pose;
     out->rms_mm = fit.rms_mm;
     out->count = count;
-    return FacesCameras(model, *out);
+    if (!FacesCameras(model, *out)) return false;
+    if (pass.monocular_completion) {
+      out->monocular = MonocularMarkers(model, *out);
+      if (count + static_cast<int>(out->monocular.size()) < model.min_visible) return false;
+    }
+    return true;
   }
 
-  void Hypothesize(const ToolModel& model, std::vector<Hypothesis>* hypotheses) const {
+  void Hypothesize(const ToolModel& model, const SeedPass& pass, std::vector<Hypothesis>* hypotheses) const {
+    const auto allowed = [&](int c) { return !pass.allowed || (*pass.allowed)[c]; };
     const int n = static_cast<int>(candidates.size());
     const double max_tol = options.max_marker_tolerance_mm;
     std::set<std::vector<int>> seen;
     const std::size_t first = hypotheses->size();
     std::vector<std::vector<int>> by_candidate(n);  // this tool's hypotheses using a candidate
-    for (const auto& roles : model.base_triples) {
+    for (const auto& roles : *pass.triples) {
       const auto [a, b, c] = roles;
       const double d_ab = model.distance(a, b), d_ac = model.distance(a, c),
                    d_bc = model.distance(b, c);
       for (int p = 0; p < n; ++p) {
+        if (!allowed(p)) continue;
         const auto& list = neighbours[p];
         const double tol_p = Tolerance(p);
         auto range = [&](double d) {
@@ -327,11 +371,11 @@ struct DefaultRecognizer::Impl {
         };
         for (auto iq = range(d_ab); iq != list.end() && iq->first <= d_ab + tol_p + max_tol; ++iq) {
           const int q = iq->second;
-          if (std::abs(iq->first - d_ab) > tol_p + Tolerance(q)) continue;
+          if (!allowed(q) || std::abs(iq->first - d_ab) > tol_p + Tolerance(q)) continue;
           for (auto ir = range(d_ac); ir != list.end() && ir->first <= d_ac + tol_p + max_tol;
                ++ir) {
             const int r = ir->second;
-            if (r == q || std::abs(ir->first - d_ac) > tol_p + Tolerance(r)) continue;
+            if (r == q || !allowed(r) || std::abs(ir->first - d_ac) > tol_p + Tolerance(r)) continue;
             if (SharesDetection(candidates[q], candidates[r])) continue;
             const double qr = (candidates[q].point - candidates[r].point).norm();
             if (std::abs(qr - d_bc) > Tolerance(q) + Tolerance(r)) continue;
@@ -346,7 +390,7 @@ struct DefaultRecognizer::Impl {
             }
             if (known) continue;
             Hypothesis hypothesis;
-            if (!Verify(model, roles, {p, q, r}, &hypothesis)) continue;
+            if (!Verify(model, roles, {p, q, r}, pass, &hypothesis)) continue;
             if (!seen.insert(hypothesis.assignment).second) continue;
             const int index = static_cast<int>(hypotheses->size());
             for (int cand : hypothesis.assignment)
@@ -403,6 +447,69 @@ struct DefaultRecognizer::Impl {
         return true;
     }
     return false;
+  }
+
+  // The detection of `view` nearest to where point_left (tracker frame) projects, within the epipolar
+  // tolerance; -1 when none (or the point does not project into the view).
+  int DetectionAt(int view, const Eigen::Vector3d& point_left) const {
+    const CameraModel& camera = view == 0 ? rig.left : rig.right;
+    const Eigen::Vector3d p = view == 0 ? point_left : rig.right_from_left * point_left;
+    if (p.z() <= 0.0) return -1;
+    const auto pixel = camera.Project(p, 0.0);
+    if (!pixel) return -1;
+    const auto& markers = (view == 0 ? frame_left : frame_right)->markers;
+    int nearest = -1;
+    double nearest_sq = monocular_tolerance_px * monocular_tolerance_px;
+    for (int d = 0; d < static_cast<int>(markers.size()); ++d) {
+      const double d_sq = (markers[d].pixel - *pixel).squaredNorm();
+      if (d_sq < nearest_sq) {
+        nearest_sq = d_sq;
+        nearest = d;
+      }
+    }
+    return nearest;
+  }
+
+  // Unassigned markers of the hypothesis that one view shows where it predicts them (a detection within
+  // the epipolar tolerance that no hypothesis uses as a marker seen by both cameras) while the other
+  // view has nothing there and explains why (AbsenceExplained): one sphere hidden behind another, or
+  // merged with a glint, in that view. (Detections at the prediction in both views that did not pair
+  // are not this: one of them is off.) Breaks ties in the interpretation, where tools that differ in a
+  // marker seen by one camera alone (the paper's B without A3 and C without A3) would otherwise tie.
+  std::vector<MonocularMarker> MonocularMarkers(const ToolModel& model, const Hypothesis& h) const {
+    std::vector<MonocularMarker> found;
+    const double radius_mm = 0.5 * model.definition->marker_diameter_mm;
+    for (int m = 0; m < model.marker_count; ++m) {
+      if (h.assignment[m] >= 0) continue;
+      const Eigen::Vector3d p_left = h.tracker_from_tool * model.definition->markers[m];
+      const std::array<int, 2> at = {DetectionAt(0, p_left), DetectionAt(1, p_left)};
+      for (int view = 0; view < 2; ++view) {
+        const std::vector<bool>& claimed = view == 0 ? left_in_hypothesis : right_in_hypothesis;
+        if (at[view] >= 0 && !claimed[at[view]] && at[1 - view] < 0 &&
+            AbsenceExplained(1 - view, p_left, radius_mm)) {
+          found.push_back({m, view, at[view]});
+          break;
+        }
+      }
+    }
+    return found;
+  }
+
+  // The line of sight of a detection, tracker frame.
+  ViewRay ViewRayOf(int view, int detection) const {
+    const MarkerObservation& m = (view == 0 ? frame_left : frame_right)->markers[detection];
+    const CameraModel& camera = view == 0 ? rig.left : rig.right;
+    ViewRay ray;
+    const Eigen::Vector3d direction_camera = m.normalized.homogeneous().normalized();
+    if (view == 0) {
+      ray.direction = direction_camera;
+    } else {
+      ray.origin = right_centre;
+      ray.direction = left_from_right_rotation * direction_camera;
+    }
+    const double sigma_px = m.sigma_px > 0.0 ? m.sigma_px : options.default_sigma_px;
+    ray.sigma_rad = sigma_px / camera.focal_px();
+    return ray;
   }
 
   // Markers of the hypothesis left unmatched although both cameras should show them in plain sight.
@@ -469,6 +576,7 @@ struct DefaultRecognizer::Impl {
         Hypothesis reduced;
         if (!Refit(models[h.tool], std::move(assignment), &reduced) || known(reduced)) continue;
         reduced.refuted = RefutedMarkers(models[reduced.tool], reduced);
+        reduced.monocular = MonocularMarkers(models[reduced.tool], reduced);
         added.push_back(std::move(reduced));
       }
     for (Hypothesis& h : added) hypotheses->push_back(std::move(h));
@@ -604,17 +712,51 @@ struct DefaultRecognizer::Impl {
     return reported;
   }
 
+  // The second seeding pass (SeedPass) for the tools not reported; true when it added hypotheses.
+  bool CompleteWithMonocular(const std::vector<int>& reported, std::vector<Hypothesis>* hypotheses) const {
+    std::vector<bool> tool_reported(models.size(), false);
+    std::vector<bool> left_claimed(frame_left->markers.size(), false), right_claimed(frame_right->markers.size(), false);
+    for (int i : reported) {
+      const Hypothesis& h = (*hypotheses)[i];
+      tool_reported[h.tool] = true;
+      for (int c : h.assignment)
+        if (c >= 0) left_claimed[candidates[c].left] = right_claimed[candidates[c].right] = true;
+      for (const MonocularMarker& mono : h.monocular) (mono.view == 0 ? left_claimed : right_claimed)[mono.detection] = true;
+    }
+    std::vector<bool> allowed(candidates.size());
+    for (std::size_t c = 0; c < candidates.size(); ++c)
+      allowed[c] = !left_claimed[candidates[c].left] && !right_claimed[candidates[c].right];
+    const std::size_t before = hypotheses->size();
+    for (const ToolModel& model : models)
+      if (!tool_reported[model.index] && !model.all_triples.empty())
+        Hypothesize(model, {&model.all_triples, true, &allowed}, hypotheses);
+    // Three markers fix little: any contradiction and the hypothesis goes.
+    hypotheses->erase(std::remove_if(hypotheses->begin() + before, hypotheses->end(),
+                                     [&](const Hypothesis& h) { return RefutedMarkers(models[h.tool], h) > 0; }),
+                      hypotheses->end());
+    return hypotheses->size() > before;
+  }
+
   FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) {
     BuildFrameState(left, right);
     frame_left = &left;
     frame_right = &right;
     std::vector<Hypothesis> hypotheses;
-    for (const ToolModel& model : models) Hypothesize(model, &hypotheses);
+    for (const ToolModel& model : models) Hypothesize(model, {&model.base_triples}, &hypotheses);
 
-    for (Hypothesis& h : hypotheses) h.refuted = RefutedMarkers(models[h.tool], h);
+    left_in_hypothesis.assign(left.markers.size(), false);
+    right_in_hypothesis.assign(right.markers.size(), false);
+    for (const Hypothesis& h : hypotheses)
+      for (int c : h.assignment)
+        if (c >= 0) left_in_hypothesis[candidates[c].left] = right_in_hypothesis[candidates[c].right] = true;
+    for (Hypothesis& h : hypotheses) {
+      h.refuted = RefutedMarkers(models[h.tool], h);
+      h.monocular = MonocularMarkers(models[h.tool], h);
+    }
     AddReducedHypotheses(&hypotheses);
 
     std::vector<int> reported = CertainHypotheses(hypotheses);
+    if (CompleteWithMonocular(reported, &hypotheses)) reported = CertainHypotheses(hypotheses);
     FrameMatches result;
     std::vector<bool> left_used(left.markers.size(), false), right_used(right.markers.size(), false);
     for (int i : reported) {
@@ -631,6 +773,12 @@ struct DefaultRecognizer::Impl {
         match.markers[m].covariance = candidates[c].covariance;
         left_used[candidates[c].left] = true;
         right_used[candidates[c].right] = true;
+      }
+      for (const MonocularMarker& mono : h.monocular) {
+        MarkerMatch& marker = match.markers[mono.marker];
+        (mono.view == 0 ? marker.left : marker.right) = mono.detection;
+        (mono.view == 0 ? left_used : right_used)[mono.detection] = true;
+        marker.ray = ViewRayOf(mono.view, mono.detection);
       }
       result.tools.push_back(std::move(match));
     }
@@ -649,6 +797,7 @@ DefaultRecognizer::DefaultRecognizer(const StereoRig& rig, const std::vector<Too
   impl_->tools = tools;
   impl_->options = options;
   impl_->right_centre = rig.left_from_right().translation();
+  impl_->left_from_right_rotation = rig.left_from_right().linear();
   impl_->min_facing_cos = std::cos(options.max_facing_angle_deg * M_PI / 180.0);
   double extent = 0.0;
   impl_->models.resize(impl_->tools.size());
@@ -668,6 +817,9 @@ DefaultRecognizer::DefaultRecognizer(const StereoRig& rig, const std::vector<Too
         extent = std::max(extent, model.distance(a, b));
       }
     model.base_triples = BaseTriples(tool.markers, model.min_visible);
+    if (model.min_visible > 3)
+      for (const auto& scored : ScoredTriples(tool.markers))
+        if (model.all_triples.size() < static_cast<std::size_t>(kMaxBaseTriples)) model.all_triples.push_back(scored.second);
     if (model.base_triples.empty())
       throw std::invalid_argument("DefaultRecognizer: tool " + tool.name +
                                   " has no well-conditioned (non-collinear) marker triple");

@@ -46,6 +46,25 @@ class DefaultRecognizerTest : public ::testing::Test {
     return worst;
   }
 
+  // Takes `marker` of `tool` out of one view (0 left, 1 right) and leaves a rejected region where it
+  // was, as the detector reports a sphere merged with a glint there.
+  static void MergedWithAGlintIn(int view, int tool, int marker, SyntheticFrame* frame) {
+    ViewDetections& detections = view == 0 ? frame->left : frame->right;
+    std::vector<DetectionOwner>& owners = view == 0 ? frame->left_owner : frame->right_owner;
+    for (std::size_t d = 0; d < owners.size(); ++d)
+      if (owners[d].tool == tool && owners[d].marker == marker) {
+        RejectedRegion region;
+        region.pixel = detections.markers[d].pixel;
+        region.bounding_box = cv::Rect(static_cast<int>(region.pixel.x()) - 10, static_cast<int>(region.pixel.y()) - 4, 20, 8);
+        region.reason = RejectReason::kNotRound;
+        detections.rejected.push_back(region);
+        detections.markers.erase(detections.markers.begin() + d);
+        owners.erase(owners.begin() + d);
+        return;
+      }
+    FAIL() << "marker " << marker << " of tool " << tool << " not detected in view " << view;
+  }
+
   // A point given relative to the middle of the baseline, where both cameras see most.
   Eigen::Vector3d Centre(double x, double y, double z) const {
     return Eigen::Vector3d(0.5 * rig_.left_from_right().translation().x() + x, y, z);
@@ -150,6 +169,56 @@ TEST_F(DefaultRecognizerTest, HiddenMarker) {
   const FrameMatches matches = only_a.Recognize(frame.left, frame.right);
   ASSERT_EQ(matches.tools.size(), 1u);
   EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 0), 5);
+}
+
+// A marker seen by one camera only settles a look-alike: B without A3 is C without A3, so with A3
+// hidden from both cameras neither may be reported (both predict their A3 in plain sight); with A3
+// merged with a glint in the right view and seen in the left, B's A3 is where the left view shows a
+// sphere and C's is not, so B is reported, A3 with its left detection and ray only.
+TEST_F(DefaultRecognizerTest, MarkerSeenByOneCameraSettlesALookAlike) {
+  const Eigen::Isometry3d pose = FacingPose(Centre(-20, 10, 1550), 20.0, -10.0, 30.0);
+  DefaultRecognizer recognizer(rig_, tools_);
+  SyntheticScene scene = Scene({std::nullopt, pose});
+  scene.hidden = {{1, 2}};
+  SyntheticFrame frame = Frame(scene, 0.02);
+  EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
+
+  frame = Frame(Scene({std::nullopt, pose}), 0.02);
+  MergedWithAGlintIn(1, 1, 2, &frame);
+  const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+  ASSERT_EQ(matches.tools.size(), 1u);
+  EXPECT_EQ(matches.tools[0].tool, 1);
+  EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 1), 5);
+  const MarkerMatch& a3 = matches.tools[0].markers[2];
+  EXPECT_GE(a3.left, 0);
+  EXPECT_EQ(a3.right, -1);
+  ASSERT_TRUE(a3.ray.has_value());
+  EXPECT_FALSE(a3.point.has_value());
+  // The ray passes within a tenth of a millimetre of the true marker.
+  const Eigen::Vector3d to_marker = pose * tools_[1].markers[2] - a3.ray->origin;
+  EXPECT_LT((to_marker - to_marker.dot(a3.ray->direction) * a3.ray->direction).norm(), 0.1);
+}
+
+// Three markers in both views and three each in one view only (merged with glints in the other): the
+// tool is found from the three with the others confirming it. The same three without the one-view
+// detections stay below the minimum of four, and so does a loose triangle of spheres.
+TEST_F(DefaultRecognizerTest, ThreeMarkersInBothViewsAndThreeInOne) {
+  const Eigen::Isometry3d pose = FacingPose(Centre(30, -20, 1500), -15.0, 20.0, -40.0);
+  DefaultRecognizer recognizer(rig_, tools_);
+  SyntheticFrame frame = Frame(Scene({std::nullopt, pose}), 0.02);
+  MergedWithAGlintIn(1, 1, 0, &frame);
+  MergedWithAGlintIn(0, 1, 2, &frame);
+  MergedWithAGlintIn(1, 1, 5, &frame);
+  const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+  ASSERT_EQ(matches.tools.size(), 1u);
+  EXPECT_EQ(matches.tools[0].tool, 1);
+  EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 1), 3);
+  int rays = 0;
+  for (const auto& m : matches.tools[0].markers) rays += m.ray.has_value();
+  EXPECT_EQ(rays, 3);
+
+  for (int marker : {0, 2, 5}) MergedWithAGlintIn(marker == 2 ? 1 : 0, 1, marker, &frame);
+  EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
 }
 
 // Below the minimum (two hidden of six, default minimum 4 is still met; three hidden is not).

@@ -38,20 +38,26 @@ inline const ToolMatch* FindMatch(const FrameMatches& matches, int tool) {
   return nullptr;
 }
 
-// Every matched marker's detections come from that marker of `truth_tool` (through `permutation`:
-// reported marker i is truth marker permutation[i]); returns the number of matched markers.
+// Every matched marker's detections (in both views, or in the one view of a marker seen by one camera
+// only) come from that marker of `truth_tool` (through `permutation`: reported marker i is truth marker
+// permutation[i]); returns the number of markers matched in both views.
 inline int CheckAgainstTruth(const ToolMatch& match, const SyntheticFrame& frame, int truth_tool,
                              const std::vector<int>& permutation = {}) {
   int count = 0;
   for (std::size_t i = 0; i < match.markers.size(); ++i) {
     const MarkerMatch& m = match.markers[i];
-    if (m.left < 0) continue;
     const int expected = permutation.empty() ? static_cast<int>(i) : permutation[i];
-    EXPECT_EQ(frame.left_owner[m.left].tool, truth_tool) << "marker " << i;
-    EXPECT_EQ(frame.left_owner[m.left].marker, expected) << "marker " << i;
-    EXPECT_EQ(frame.right_owner[m.right].tool, truth_tool) << "marker " << i;
-    EXPECT_EQ(frame.right_owner[m.right].marker, expected) << "marker " << i;
-    ++count;
+    if (m.left >= 0) {
+      EXPECT_EQ(frame.left_owner[m.left].tool, truth_tool) << "marker " << i;
+      EXPECT_EQ(frame.left_owner[m.left].marker, expected) << "marker " << i;
+    }
+    if (m.right >= 0) {
+      EXPECT_EQ(frame.right_owner[m.right].tool, truth_tool) << "marker " << i;
+      EXPECT_EQ(frame.right_owner[m.right].marker, expected) << "marker " << i;
+    }
+    EXPECT_EQ(m.point.has_value(), m.left >= 0 && m.right >= 0) << "marker " << i;
+    EXPECT_EQ(m.ray.has_value(), (m.left >= 0) != (m.right >= 0)) << "marker " << i;
+    count += m.point.has_value();
   }
   return count;
 }

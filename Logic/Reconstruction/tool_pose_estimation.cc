@@ -3,6 +3,7 @@
 // Zhu 2022, sec. 2.6); tip, FRE and the reference-tool re-expression.
 #include "Reconstruction/tool_pose_estimation.h"
 
+#include "Reconstruction/ray_constrained_pose.h"
 #include "Reconstruction/target_registration_error.h"
 
 #include <algorithm>
@@ -28,6 +29,19 @@ namespace {
 
 int MinVisible(const ToolDefinition& tool) {
   return std::clamp(tool.min_visible_markers, 3, static_cast<int>(tool.markers.size()));
+}
+
+// Markers seen by one camera only (a ray, no point).
+int RayCount(const ToolMatch& match) {
+  int rays = 0;
+  for (const MarkerMatch& m : match.markers) rays += m.ray && !m.point;
+  return rays;
+}
+
+// Fewest triangulated markers the fit may keep: the tool's minimum, of which markers seen by one
+// camera may stand in for all but three (they are checked against the fit in RefineWithRays).
+int MinPoints(const ToolDefinition& tool, const ToolMatch& match) {
+  return std::max(3, MinVisible(tool) - RayCount(match));
 }
 
 // Residuals of every used marker under `pose`; fills FRE.
@@ -72,7 +86,7 @@ bool RigidPose(const ToolDefinition& tool, const ToolMatch& match,
         weights.push_back(MarkerWeight(match, m));
         all_weighted = all_weighted && weights.back() > 0.0;
       }
-    if (static_cast<int>(source.size()) < MinVisible(tool)) return false;
+    if (static_cast<int>(source.size()) < MinPoints(tool, match)) return false;
     if (!all_weighted) weights.clear();
     RigidFitResult fit;
     try {
@@ -121,6 +135,121 @@ bool PaperPose(const ToolDefinition& tool, const std::vector<std::optional<Eigen
   return max_residual <= options.max_marker_error_mm;
 }
 
+// Upper 99.9 % points of the chi-square distribution with 2 and 3 degrees of freedom.
+constexpr double kChiSquare2Dof999 = 13.82;
+constexpr double kChiSquare3Dof999 = 16.27;
+
+// Outlier test of the matched markers (Baarda's data snooping): in the generalized least-squares fit
+// of all of them, each marker's residual r_i is tested against its own covariance in that fit,
+// C_i - J_i H^-1 J_i^T (the studentized residual, chi-square with 3 degrees of freedom when the marker
+// is good; for known covariances the same as testing it against where the other markers put it). The
+// worst beyond the 99.9 % bound is dropped and the test repeated. Each covariance carries the
+// allowance marker_model_sigma_mm, in the fit and the test alike.
+// False when a marker must go but too few would remain: unsure, not visible. True and unchanged when a
+// covariance is missing or the test is disabled.
+bool DropInconsistentMarkers(const ToolDefinition& tool, const ToolMatch& match,
+                             std::vector<std::optional<Eigen::Vector3d>>& points, const PoseOptions& options,
+                             const Eigen::Isometry3d& initial, bool* dropped) {
+  *dropped = false;
+  if (!options.reject_marker_outliers) return true;
+  const Eigen::Matrix3d allowance =
+      options.marker_model_sigma_mm * options.marker_model_sigma_mm * Eigen::Matrix3d::Identity();
+  Eigen::Isometry3d start = initial;
+  while (true) {
+    std::vector<PointObservation> observed;
+    std::vector<int> index;
+    for (std::size_t m = 0; m < points.size(); ++m)
+      if (points[m]) {
+        if (m >= match.markers.size() || match.markers[m].covariance.isZero()) return true;
+        observed.push_back({tool.markers[m], *points[m], match.markers[m].covariance + allowance});
+        index.push_back(static_cast<int>(m));
+      }
+    const int n = static_cast<int>(observed.size());
+    if (n <= 3) return true;  // no redundancy to test with
+    const auto fit = FitPoseWithRays(observed, {}, start);
+    if (!fit) return true;
+    int worst = -1;
+    double worst_test = kChiSquare3Dof999;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d r = observed[i].point - fit->tracker_from_tool * observed[i].model;
+      const Eigen::Matrix3d residual_cov = observed[i].covariance - CarriedPointCovariance(*fit, observed[i].model);
+      const double test = r.dot(residual_cov.ldlt().solve(r));
+      if (test > worst_test) {
+        worst_test = test;
+        worst = i;
+      }
+    }
+    if (worst < 0) return true;
+    if (n - 1 < MinPoints(tool, match)) return false;
+    points[index[worst]].reset();
+    *dropped = true;
+    start = fit->tracker_from_tool;
+  }
+}
+
+// Markers seen by one camera only pin the pose across their lines of sight: refit with them
+// (ray_constrained_pose.h), dropping any ray the pose puts beyond the marker gate. Returns the tip's
+// covariance from that fit; nullopt (pose unchanged) when there is no ray or a covariance is missing.
+std::optional<Eigen::Matrix3d> RefineWithRays(const ToolDefinition& tool, const ToolMatch& match,
+                                              const std::vector<std::optional<Eigen::Vector3d>>& points,
+                                              const PoseOptions& options, ToolPose* pose, int* rays_used) {
+  *rays_used = 0;
+  std::vector<PointObservation> observed;
+  std::vector<RayObservation> rays;
+  for (std::size_t m = 0; m < points.size() && m < match.markers.size(); ++m) {
+    if (points[m]) {
+      if (match.markers[m].covariance.isZero()) return std::nullopt;
+      observed.push_back({tool.markers[m], *points[m], match.markers[m].covariance});
+    } else if (match.markers[m].ray && !match.markers[m].point) {
+      const ViewRay& ray = *match.markers[m].ray;
+      rays.push_back({tool.markers[m], ray.origin, ray.direction, ray.sigma_rad});
+    }
+  }
+  if (rays.empty()) return std::nullopt;
+  // A ray must agree with the pose of the triangulated markers: its distance from where they put the
+  // marker within the 99.9 % bound (2 degrees of freedom) of the ray's and that
+  // prediction's errors across the line of sight. A detection pulled off centre (a glint touching the
+  // sphere) fails this and is left out.
+  const auto from_points = FitPoseWithRays(observed, {}, pose->tracker_from_tool);
+  if (!from_points) return std::nullopt;
+  std::vector<RayObservation> consistent;
+  for (const RayObservation& ray : rays) {
+    const Eigen::Vector3d x = from_points->tracker_from_tool * ray.model - ray.origin;
+    const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - ray.direction * ray.direction.transpose();
+    const double depth = x.dot(ray.direction);
+    const double predicted_var = 0.5 * (across * CarriedPointCovariance(*from_points, ray.model) * across).trace();
+    const double ray_sigma_mm = ray.sigma_rad * depth;
+    if (depth > 0.0 && (across * x).squaredNorm() <= kChiSquare2Dof999 * (ray_sigma_mm * ray_sigma_mm + predicted_var))
+      consistent.push_back(ray);
+  }
+  rays = std::move(consistent);
+  while (!rays.empty()) {
+    const auto fit = FitPoseWithRays(observed, rays, pose->tracker_from_tool);
+    if (!fit) return std::nullopt;
+    const auto worst = std::max_element(fit->ray_residuals_mm.begin(), fit->ray_residuals_mm.end());
+    if (*worst > options.max_marker_error_mm) {
+      rays.erase(rays.begin() + (worst - fit->ray_residuals_mm.begin()));
+      continue;
+    }
+    pose->tracker_from_tool = fit->tracker_from_tool;
+    *rays_used = static_cast<int>(rays.size());
+    double sum_sq = 0.0;
+    for (double r : fit->point_residuals_mm) sum_sq += r * r;
+    pose->fre_mm = std::sqrt(sum_sq / fit->point_residuals_mm.size());
+    if (!tool.tip) return Eigen::Matrix3d::Zero();
+    return CarriedPointCovariance(*fit, *tool.tip);
+  }
+  return std::nullopt;
+}
+
+// The tool not visible, with the markers that were matched still listed.
+ToolPose NotVisible(const ToolDefinition& tool, const std::vector<std::optional<Eigen::Vector3d>>& markers) {
+  ToolPose hidden;
+  hidden.name = tool.name;
+  hidden.markers = markers;
+  return hidden;
+}
+
 void Transform(const Eigen::Isometry3d& new_from_old, ToolPose* pose) {
   pose->tracker_from_tool = new_from_old * pose->tracker_from_tool;
   if (pose->tip) pose->tip = new_from_old * *pose->tip;
@@ -140,23 +269,32 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
       pose.markers[m] = match.markers[m].point;
   std::vector<std::optional<Eigen::Vector3d>> points = pose.markers;
   std::vector<double> weights(points.size(), 1.0);  // what the rigid fit used, per marker
-  const bool ok = options.method == PoseMethod::kPaperFrame ? PaperPose(tool, points, options, &pose)
-                                                            : RigidPose(tool, match, points, options, &pose, &weights);
-  if (!ok || pose.fre_mm > options.max_fre_mm || !pose.tracker_from_tool.matrix().allFinite()) {
-    ToolPose hidden;
-    hidden.name = tool.name;
-    hidden.markers = pose.markers;
-    return hidden;
+  bool ok = options.method == PoseMethod::kPaperFrame ? PaperPose(tool, points, options, &pose)
+                                                      : RigidPose(tool, match, points, options, &pose, &weights);
+  if (ok && options.method == PoseMethod::kRigidFit) {
+    bool dropped = false;
+    ok = DropInconsistentMarkers(tool, match, points, options, pose.tracker_from_tool, &dropped);
+    if (ok && dropped) ok = RigidPose(tool, match, points, options, &pose, &weights);
   }
+  if (!ok || pose.fre_mm > options.max_fre_mm || !pose.tracker_from_tool.matrix().allFinite())
+    return NotVisible(tool, pose.markers);
   pose.visible = true;
   pose.markers = points;  // without the markers the gate dropped
+  int rays_used = 0;
+  const std::optional<Eigen::Matrix3d> ray_tip_covariance =
+      options.method == PoseMethod::kRigidFit ? RefineWithRays(tool, match, points, options, &pose, &rays_used)
+                                              : std::nullopt;
+  int point_count = 0;
+  for (const auto& p : points) point_count += p.has_value();
+  // Markers seen by one camera were needed to reach the minimum and did not agree with the others.
+  if (point_count + rays_used < MinVisible(tool)) return NotVisible(tool, pose.markers);
   if (tool.tip && !pose.tip) pose.tip = pose.tracker_from_tool * *tool.tip;
   if (tool.tip && options.method == PoseMethod::kRigidFit) {
     std::vector<Eigen::Vector3d> fitted;
     std::vector<Eigen::Matrix3d> covariances;
     std::vector<double> fit_weights;
-    bool known = true;
-    for (std::size_t m = 0; m < points.size(); ++m)
+    bool known = !ray_tip_covariance;
+    for (std::size_t m = 0; m < points.size() && known; ++m)
       if (points[m]) {
         known = known && m < match.markers.size() && !match.markers[m].covariance.isZero();
         if (!known) break;
@@ -165,14 +303,11 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
         fit_weights.push_back(weights[m]);
       }
     const auto tip_covariance =
-        known ? PredictTargetCovariance(fitted, covariances, *pose.tip, fit_weights) : std::nullopt;
+        ray_tip_covariance ? ray_tip_covariance
+                           : (known ? PredictTargetCovariance(fitted, covariances, *pose.tip, fit_weights) : std::nullopt);
     if (tip_covariance) pose.tip_error_mm = std::sqrt(std::max(tip_covariance->trace(), 0.0));
-    if (tip_covariance && options.max_tip_error_mm > 0.0 && pose.tip_error_mm > options.max_tip_error_mm) {
-      ToolPose hidden;
-      hidden.name = tool.name;
-      hidden.markers = pose.markers;
-      return hidden;
-    }
+    if (tip_covariance && options.max_tip_error_mm > 0.0 && pose.tip_error_mm > options.max_tip_error_mm)
+      return NotVisible(tool, pose.markers);
   }
   return pose;
 }

@@ -6,8 +6,13 @@
 //    n_z = n_x x n_y, T = A1, tip = R P_ins + T. Needs markers 0, 1 and 3 (A1, A2, A4). The tip is
 //    computed from the raw (not exactly orthonormal) R as printed; the reported matrix is its nearest
 //    rotation.
-// Then: tip from the tool definition, its predicted error (target_registration_error.h) and gate, FRE, and optionally everything re-expressed relative to a
-// reference tool (reference_from_tool = tracker_from_reference^-1 * tracker_from_tool).
+//  - Markers seen by one camera only (a ToolMatch marker with a ray) then refine the rigid fit
+//    (ray_constrained_pose.h), and each matched marker is tested against the others (Baarda's data
+//    snooping with studentized residuals: Baarda, "A testing procedure for use in geodetic networks",
+//    1968; Foerstner & Wrobel, "Photogrammetric Computer Vision", 2016, 4.6).
+// Then: tip from the tool definition, its predicted error (target_registration_error.h) and gate, FRE,
+// and optionally everything re-expressed relative to a reference tool
+// (reference_from_tool = tracker_from_reference^-1 * tracker_from_tool).
 #pragma once
 
 #include <optional>
@@ -36,6 +41,13 @@ struct PoseOptions {
   // at 0.5 mm a tip more than 2 mm off is a 4-sigma event even along the worst axis. kRigidFit only,
   // and only where the recognizer gives marker covariances. <= 0 disables the gate.
   double max_tip_error_mm = 0.5;
+  // Outlier test of the matched markers (kRigidFit, markers with covariances; see
+  // DropInconsistentMarkers in the .cc): a marker that does not agree with where the others put it,
+  // within the 99.9 % bound of their covariances plus marker_model_sigma_mm for what the covariances
+  // leave out (tool manufacture, calibration), is dropped; when that would leave fewer than the tool's
+  // min_visible_markers the tool is not visible.
+  bool reject_marker_outliers = true;
+  double marker_model_sigma_mm = 0.05;
   // Name of a configured tool: when set, every pose, tip, marker and stray marker is reported in that
   // tool's frame, and nothing is visible in a frame where the reference tool is not.
   std::optional<std::string> reference_tool;

@@ -183,5 +183,108 @@ TEST(ToolPoseEstimation, PredictedTipErrorGatesTheTool) {
   EXPECT_TRUE(EstimateToolPose(tool, with_covariance(10.0), paper).visible);
 }
 
+// Lateral sigma 0.01 mm, depth sigma 0.04 mm along the line of sight from the left camera.
+Eigen::Matrix3d StereoCovariance(const Eigen::Vector3d& point) {
+  const Eigen::Vector3d d = point.normalized();
+  return 0.01 * 0.01 * (Eigen::Matrix3d::Identity() - d * d.transpose()) + 0.04 * 0.04 * d * d.transpose();
+}
+
+ToolMatch MatchWithCovariances(const ToolDefinition& tool, const Eigen::Isometry3d& pose) {
+  ToolMatch match = MatchOf(tool, pose);
+  for (auto& m : match.markers) m.covariance = StereoCovariance(*m.point);
+  return match;
+}
+
+// Marker m seen by one camera only: its point removed, its ray (through the true marker) given.
+void SeenByOneCamera(ToolMatch* match, const ToolDefinition& tool, const Eigen::Isometry3d& pose, int m,
+                     const Eigen::Vector3d& camera, const Eigen::Vector3d& miss = Eigen::Vector3d::Zero()) {
+  MarkerMatch& marker = match->markers[m];
+  marker.point.reset();
+  marker.covariance.setZero();
+  marker.right = -1;
+  marker.ray = ViewRay{camera, (pose * tool.markers[m] + miss - camera).normalized(), 0.02 / 1400.0};
+}
+
+// Three markers triangulated, three seen by one camera each (A merged with a glint in the other view):
+// the tool's minimum of four is met, and the rays pin the pose: the tip comes out where it is.
+TEST(ToolPoseEstimation, MarkersSeenByOneCameraCompleteThreeTriangulatedOnes) {
+  const ToolDefinition tool = PaperTool('B');
+  const Eigen::Isometry3d truth = TruthPose();
+  const Eigen::Vector3d left(0, 0, 0), right(430, 0, 0);
+  ToolMatch match = MatchWithCovariances(tool, truth);
+  SeenByOneCamera(&match, tool, truth, 0, right);
+  SeenByOneCamera(&match, tool, truth, 2, left);
+  SeenByOneCamera(&match, tool, truth, 5, right);
+  const ToolPose pose = EstimateToolPose(tool, match);
+  ASSERT_TRUE(pose.visible);
+  EXPECT_LT((*pose.tip - truth * *tool.tip).norm(), 1e-6);
+  EXPECT_GT(pose.tip_error_mm, 0.0);
+  int points = 0;
+  for (const auto& m : pose.markers) points += m.has_value();
+  EXPECT_EQ(points, 3);  // only triangulated markers are reported as points
+  // Without the rays three markers are below the minimum.
+  ToolMatch three = match;
+  for (auto& m : three.markers) m.ray.reset();
+  EXPECT_FALSE(EstimateToolPose(tool, three).visible);
+}
+
+// A ray that misses its marker by 1 mm (its detection pulled off centre) disagrees with the
+// triangulated markers and is left out: with five points the pose is theirs; with three points and the
+// bad ray the minimum is not met and the tool is not visible.
+TEST(ToolPoseEstimation, ARayThatDisagreesIsLeftOut) {
+  const ToolDefinition tool = PaperTool('A');
+  const Eigen::Isometry3d truth = TruthPose();
+  const Eigen::Vector3d right(430, 0, 0);
+  const Eigen::Vector3d miss(1.0, 0.0, 0.0);
+  ToolMatch five = MatchWithCovariances(tool, truth);
+  SeenByOneCamera(&five, tool, truth, 4, right, miss);
+  const ToolPose pose = EstimateToolPose(tool, five);
+  ASSERT_TRUE(pose.visible);
+  EXPECT_LT((*pose.tip - truth * *tool.tip).norm(), 1e-6);
+
+  ToolMatch three = MatchWithCovariances(tool, truth);
+  SeenByOneCamera(&three, tool, truth, 1, right);
+  SeenByOneCamera(&three, tool, truth, 3, right);
+  SeenByOneCamera(&three, tool, truth, 4, right, miss);
+  // Two good rays and three points make five: still visible, the bad ray dropped.
+  EXPECT_TRUE(EstimateToolPose(tool, three).visible);
+  SeenByOneCamera(&three, tool, truth, 3, right, miss);
+  // One good ray: four markers needed, three points and one ray left.
+  EXPECT_TRUE(EstimateToolPose(tool, three).visible);
+  SeenByOneCamera(&three, tool, truth, 1, right, miss);
+  EXPECT_FALSE(EstimateToolPose(tool, three).visible);
+}
+
+// A precise marker 0.5 mm off in depth (a detection biased by a touching glint, claiming the whole-
+// sphere precision) passes the 2 mm marker gate but not the outlier test: it is dropped and the tip
+// stays true. Markers within their covariances are all kept.
+TEST(ToolPoseEstimation, APreciseOutlierIsDroppedByTheOutlierTest) {
+  const ToolDefinition tool = PaperTool('C');
+  const Eigen::Isometry3d truth = TruthPose();
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  ToolMatch match = MatchWithCovariances(tool, truth);
+  for (auto& m : match.markers) {
+    const Eigen::Matrix3d l = m.covariance.llt().matrixL();
+    *m.point += l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  }
+  const ToolPose good = EstimateToolPose(tool, match);
+  ASSERT_TRUE(good.visible);
+  for (const auto& m : good.markers) EXPECT_TRUE(m.has_value());
+
+  ToolMatch biased = match;
+  *biased.markers[3].point += 0.5 * biased.markers[3].point->normalized();
+  const ToolPose pose = EstimateToolPose(tool, biased);
+  ASSERT_TRUE(pose.visible);
+  EXPECT_FALSE(pose.markers[3].has_value());
+  EXPECT_LT((*pose.tip - truth * *tool.tip).norm(), 4.0 * pose.tip_error_mm);
+  PoseOptions untested;
+  untested.reject_marker_outliers = false;
+  const ToolPose kept = EstimateToolPose(tool, biased, untested);
+  ASSERT_TRUE(kept.visible);
+  EXPECT_TRUE(kept.markers[3].has_value());
+  EXPECT_GT((*kept.tip - truth * *tool.tip).norm(), (*pose.tip - truth * *tool.tip).norm());
+}
+
 }  // namespace
 }  // namespace nir

@@ -1,6 +1,8 @@
 // Recognition measurements (issue 5), printed by Google Benchmark:
 //  - BM_Recognize/<recognizer>/<tools>: recognition alone on synthetic detections with 4 loose spheres
 //    (the paper's Table 4 protocol, 1/2/3 tools; and 10, 25 tools), same frames for both recognizers.
+//  - BM_RecognizeWithAbsentTools/<present>: the default with A, B and C configured and only the first
+//    <present> in the scene (4 loose spheres).
 //  - BM_StereoFrame/<arm>/<tools>: the whole stereo frame on rendered images (Simulation's
 //    StereoSimulator): both detections, recognition, pose. arm 0 = default pipeline, 1 = the paper's
 //    (paper detector, paper recognizer, eq. 18-21).
@@ -8,7 +10,8 @@
 //    frames (NIR_PROTOCOL_FRAMES overrides), interference 0 = none, 1 = 4 loose spheres + 3 glints per
 //    view; counters: rate, wrong, marker and tip RMS / max.
 //  - BM_RenderedProtocol/<recognizer>/<interference>: the same on rendered images through the default
-//    detector (NIR_RENDERED_FRAMES frames, default 60).
+//    detector (NIR_RENDERED_FRAMES frames, default 60; scene seeds from NIR_RENDERED_SEED, default 100;
+//    NIR_RENDERED_DUMP=1 prints each miss, wrong pose and pose with a marker or tip over 0.5 mm off).
 // Run: build/<dir>/Logic/Tracking/nir_tracking_benchmarks --benchmark_filter=... (docs/recognition.md).
 #include <benchmark/benchmark.h>
 
@@ -63,6 +66,25 @@ void BM_Recognize(benchmark::State& state) {
 BENCHMARK(BM_Recognize)
     ->ArgsProduct({{0, 1}, {1, 2, 3, 10, 25}})
     ->Unit(benchmark::kMillisecond);
+
+// As a tracker is usually configured: all three paper tools, of which only the first `present` are in
+// the scene (with 4 loose spheres). The absent tools cost their search every frame (and the second,
+// monocular seeding pass runs for them).
+void BM_RecognizeWithAbsentTools(benchmark::State& state) {
+  const int present = static_cast<int>(state.range(0));
+  const auto& frames = TimingFramesFor(present);
+  auto recognizer = MakeRecognizer("default", PaperRig(), TimingTools(3));
+  std::size_t i = 0;
+  double found = 0;
+  for (auto _ : state) {
+    const SyntheticFrame& frame = frames[i++ % frames.size()];
+    FrameMatches matches = recognizer->Recognize(frame.left, frame.right);
+    found += matches.tools.size();
+    benchmark::DoNotOptimize(matches);
+  }
+  state.counters["tools_found"] = found / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_RecognizeWithAbsentTools)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 // A scene of `tools` paper tools placed at random facing the rig and 4 loose spheres.
 Scene ProtocolScene(const std::vector<std::string>& tools, int loose, bool glints, std::uint64_t seed,
@@ -162,6 +184,47 @@ bool Detected(const SphereViewTruth& truth, const ViewDetections& detections) {
   return false;
 }
 
+// NIR_RENDERED_DUMP=1: one line per missed tool-frame and per pose with a tip over 0.5 mm off, with
+// each marker's truth and what the detector made of it (for finding what limits the rate).
+void DumpToolFrame(const char* what, std::size_t pair, int frame_index, const ToolDefinition& tool, int k,
+                   const SimulatedFrame& frame, const ProcessedFrame& processed, const ToolPose& out,
+                   double tip_error) {
+  std::fprintf(stderr, "%s pair %zu frame %d %s z %.0f tip_err %.3f predicted %.3f", what, pair,
+               frame_index, tool.name.c_str(), frame.state.tracker_from_tool[k].translation().z(), tip_error,
+               out.tip_error_mm);
+  const ToolMatch* match = nullptr;
+  for (const auto& m : processed.matches.tools)
+    if (processed.tracked.tools[m.tool].name == tool.name) match = &m;
+  if (!match) {
+    std::fprintf(stderr, "  (not recognized)\n");
+  } else {
+    int both = 0, one = 0;
+    for (const auto& m : match->markers) {
+      both += m.point.has_value();
+      one += m.ray.has_value();
+    }
+    std::fprintf(stderr, "  (recognized: %d markers in both views, %d in one)\n", both, one);
+  }
+  for (int m = 0; m < static_cast<int>(tool.markers.size()); ++m) {
+    const int sphere = k * static_cast<int>(tool.markers.size()) + m;
+    std::fprintf(stderr, "  A%d", m + 1);
+    for (int side = 0; side < 2; ++side) {
+      const SphereViewTruth& truth = side ? frame.right[sphere] : frame.left[sphere];
+      const ViewDetections& detections = side ? processed.right : processed.left;
+      std::fprintf(stderr, "  %s vis %d unocc %.2f", side ? "R" : "L", truth.visible, truth.unoccluded_fraction);
+      if (!truth.centre_px) continue;
+      double nearest = 1e9;
+      for (const auto& d : detections.markers) nearest = std::min(nearest, (d.pixel - *truth.centre_px).norm());
+      std::fprintf(stderr, " det %.2fpx", nearest);
+      for (const auto& r : detections.rejected)
+        if ((r.pixel - *truth.centre_px).norm() < 12) std::fprintf(stderr, " rej %s", ToString(r.reason));
+    }
+    if (m < static_cast<int>(out.markers.size()) && out.markers[m])
+      std::fprintf(stderr, "  err %.3f", (*out.markers[m] - frame.state.tracker_from_tool[k] * tool.markers[m]).norm());
+    std::fprintf(stderr, "\n");
+  }
+}
+
 // Rendered images, default detector; two of the paper's tools per frame (the pairs AB, AC, BC in turn).
 void BM_RenderedProtocol(benchmark::State& state) {
   // arm: 0 default; 1 paper recognizer (t_s in mm^2), 2 (t_s in px^2), both on the default detector;
@@ -170,6 +233,8 @@ void BM_RenderedProtocol(benchmark::State& state) {
   const bool paper = arm != 0;
   const bool interference = state.range(1) != 0;
   const int frames = EnvInt("NIR_RENDERED_FRAMES", 60);
+  const int seed = EnvInt("NIR_RENDERED_SEED", 100);
+  const bool dump = EnvInt("NIR_RENDERED_DUMP", 0) != 0;
   RenderedCounts r;
   int found_detected5 = 0;
   for (auto _ : state) {
@@ -186,9 +251,10 @@ void BM_RenderedProtocol(benchmark::State& state) {
     FrameProcessor processor(PaperRig(), tools, options);
     for (std::size_t p = 0; p < pairs.size(); ++p) {
       const int count = frames / 3;
-      StereoSimulator simulator(ProtocolScene(pairs[p], interference ? 4 : 0, interference, 100 + p, count));
+      StereoSimulator simulator(ProtocolScene(pairs[p], interference ? 4 : 0, interference, seed + p, count));
       for (int i = 0; i < count; ++i) {
         const SimulatedFrame frame = simulator.Render(i);
+        if (dump) std::fprintf(stderr, "FRAME pair %zu frame %d\n", p, i);
         const ProcessedFrame processed = processor.Process(frame.frame);
         ++r.frames;
         for (std::size_t t = 0; t < tools.size(); ++t) {
@@ -197,6 +263,9 @@ void BM_RenderedProtocol(benchmark::State& state) {
           for (std::size_t j = 0; j < pairs[p].size(); ++j)
             if (pairs[p][j] == tools[t].name) k = static_cast<int>(j);
           if (k < 0) {
+            if (dump && out.visible)
+              std::fprintf(stderr, "WRONG pair %zu frame %d %s reported, not in the scene; tip error %.3f\n", p, i,
+                           tools[t].name.c_str(), out.tip_error_mm);
             r.wrong_identity += out.visible;
             continue;
           }
@@ -216,8 +285,17 @@ void BM_RenderedProtocol(benchmark::State& state) {
           r.tool_frames_detected5 += detected >= 5;
           r.tool_frames_visible += truth.visible;
           r.tool_frames_all_markers += truth.visible && all;
-          if (!out.visible) continue;
+          if (!out.visible) {
+            if (dump && truth.visible) DumpToolFrame("MISS", p, i, tools[t], k, frame, processed, out, -1);
+            continue;
+          }
           const double tip = (*out.tip - true_pose * *tools[t].tip).norm();
+          double worst_marker = 0.0;
+          for (std::size_t m = 0; m < out.markers.size(); ++m)
+            if (out.markers[m])
+              worst_marker = std::max(worst_marker, (*out.markers[m] - true_pose * tools[t].markers[m]).norm());
+          if (dump && (tip > 0.5 || worst_marker > 0.5))
+            DumpToolFrame("LARGE", p, i, tools[t], k, frame, processed, out, tip);
           tip_sq += tip * tip;
           ++tip_n;
           r.tip_max_mm = std::max(r.tip_max_mm, tip);

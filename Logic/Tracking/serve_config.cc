@@ -34,7 +34,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   if (!j.is_object()) throw ServeConfigError((source.empty() ? "" : source + ": ") + "a serve config is a JSON object");
   static const std::set<std::string> known = {
       "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer",
-      "pose_method", "max_tip_error", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
+      "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
       "metrics_interval", "client_queue", "keepalive", "stale_after", "seed", "json"};
   for (const auto& item : j.items())
     if (!known.count(item.key())) throw ServeConfigError(Where(source, item.key()) + " is not a serve option");
@@ -58,6 +58,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "recognizer", c.recognizer, source);
   Read(j, "pose_method", c.pose_method, source);
   Read(j, "max_tip_error", c.max_tip_error, source);
+  Read(j, "marker_allowance", c.marker_allowance, source);
   Read(j, "host", c.host, source);
   Read(j, "port", c.port, source);
   Read(j, "rate", c.rate, source);
@@ -90,7 +91,8 @@ ServeConfig LoadServeConfig(const std::string& path) {
 nlohmann::json ServeConfigToJson(const ServeConfig& c) {
   return {{"simulate", c.simulate}, {"input", c.input}, {"cameras", c.cameras}, {"scene", c.scene}, {"rig", c.rig},
           {"tools", c.tools}, {"reference", c.reference}, {"detector", c.detector},
-          {"recognizer", c.recognizer}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error}, {"host", c.host},
+          {"recognizer", c.recognizer}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error},
+          {"marker_allowance", c.marker_allowance}, {"host", c.host},
           {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"exit_at_end", c.exit_at_end},
           {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},
           {"metrics_interval", c.metrics_interval}, {"client_queue", c.client_queue},
@@ -108,6 +110,8 @@ void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
     throw ServeConfigError(Where(source, "cameras") + " needs two camera ids, LEFT_ID,RIGHT_ID");
   if (!(c.max_tip_error >= 0.0 && c.max_tip_error < 1e6))
     throw ServeConfigError(Where(source, "max_tip_error") + " must be a number of mm >= 0 (0: no gate)");
+  if (!(c.marker_allowance >= 0.0 && c.marker_allowance < 1e3))
+    throw ServeConfigError(Where(source, "marker_allowance") + " must be a number of mm >= 0");
   if (!(c.rate > 0.0 && c.rate <= 210.0))
     throw ServeConfigError(Where(source, "rate") + " must be in (0, 210] frames per second, not " + std::to_string(c.rate));
   if (c.port < 0 || c.port > 65535) throw ServeConfigError(Where(source, "port") + " must be 0..65535");

@@ -32,6 +32,7 @@ struct ServeConfig {
   std::string recognizer = "default";
   std::string pose_method = "rigid";
   double max_tip_error = 0.5;        // mm, predicted tip RMS error beyond which a tool is not visible (0: off)
+  double marker_allowance = 0.05;    // mm, per-marker error the covariances leave out (PoseOptions::marker_model_sigma_mm)
 
   std::string host = "127.0.0.1";
   int port = 18944;                  // 0: any free port (the bound port is printed)

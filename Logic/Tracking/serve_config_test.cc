@@ -28,6 +28,7 @@ TEST(ServeConfig, RoundTripsEveryKey) {
   c.wait_clients = 3;
   c.client_queue = 4;
   c.max_tip_error = 0.8;
+  c.marker_allowance = 0.1;
   const nlohmann::json j = ServeConfigToJson(c);
   const ServeConfig back = ServeConfigFromJson(j);
   EXPECT_EQ(ServeConfigToJson(back), j);
@@ -48,6 +49,7 @@ TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
   EXPECT_NE(message({{"rate", 500}}).find("\"rate\""), std::string::npos);
   EXPECT_NE(message({{"port", 70000}}).find("\"port\""), std::string::npos);
   EXPECT_NE(message({{"max_tip_error", -1}}).find("\"max_tip_error\""), std::string::npos);
+  EXPECT_NE(message({{"marker_allowance", -0.1}}).find("\"marker_allowance\""), std::string::npos);
   EXPECT_NE(message({{"input", "s"}, {"simulate", true}}).find("at most one source"), std::string::npos);
   EXPECT_NE(message({{"cameras", "onlyone"}}).find("LEFT_ID,RIGHT_ID"), std::string::npos);
   const ServeConfig cams = ServeConfigFromJson({{"cameras", "L1,R2"}});
