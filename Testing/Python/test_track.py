@@ -93,3 +93,27 @@ def test_errors_name_the_problem(nirtrack, sequence, scratch):
     result = run(nirtrack, "track", "--input", seq, "--tools", bad)
     assert result.returncode != 0 and "bad.json" in result.stderr
     assert run(nirtrack, "track", "--help").returncode == 0
+
+
+def test_marker_allowance(nirtrack, sequence, scratch):
+    """The outlier test against the measured covariances alone (allowance 0) still keeps the tools
+    (the covariances are honest on rendered frames) and keeps no more markers than the default;
+    a negative allowance is refused by name."""
+    seq, truth = sequence
+    counts = {}
+    for allowance in ("0", "0.05"):
+        out = scratch / f"allowance_{allowance}.jsonl"
+        run(nirtrack, "track", "--input", seq, "--marker-allowance", allowance, "--out", out, check=True, timeout=600)
+        found = expected = markers = 0
+        for got, want in zip(lines(out), truth):
+            for g, w in zip(got["tools"], want["tools"]):
+                expected += w["visible"] and seen(w) >= 5
+                if g["visible"]:
+                    found += 1
+                    markers += seen(g)
+                    assert np.linalg.norm(np.subtract(g["tip"], w["tip"])) < 1.0
+        counts[allowance] = (found, markers)
+        assert found >= 0.9 * expected
+    assert counts["0"][1] <= counts["0.05"][1]
+    result = run(nirtrack, "track", "--input", seq, "--marker-allowance", "-1")
+    assert result.returncode != 0 and "marker-allowance" in result.stderr
