@@ -64,12 +64,14 @@ std::optional<RayConstrainedPose> FitPoseWithRays(const std::vector<PointObserva
   if (points.size() + rays.size() < 3) return std::nullopt;
   std::vector<Eigen::Matrix3d> point_weights;
   for (const PointObservation& p : points) {
+    if (!p.point.allFinite() || !p.model.allFinite()) return std::nullopt;
     Eigen::LDLT<Eigen::Matrix3d> ldlt(p.covariance);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return std::nullopt;
     point_weights.push_back(ldlt.solve(Eigen::Matrix3d::Identity()));
   }
   for (const RayObservation& ray : rays)
-    if (!(ray.sigma_rad > 0.0) || std::abs(ray.direction.norm() - 1.0) > 1e-6) return std::nullopt;
+    if (!(ray.sigma_rad > 0.0) || !(std::abs(ray.direction.norm() - 1.0) <= 1e-6) || !ray.origin.allFinite())
+      return std::nullopt;  // also NaN
 
   RayConstrainedPose result;
   result.tracker_from_tool = initial;

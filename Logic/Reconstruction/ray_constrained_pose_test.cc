@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <limits>
 #include <random>
 
 #include "Geometry/tool_definition.h"
@@ -130,7 +131,7 @@ TEST(RayConstrainedPose, ARayReducesThePredictedTipError) {
   EXPECT_LT(rms_with, 0.95 * rms_without) << rms_with << " vs " << rms_without;
 }
 
-TEST(RayConstrainedPose, RefusesWhatDoesNotFixSixDegreesOfFreedom) {
+TEST(RayConstrainedPose, RefusesUnderdeterminedOrInvalidObservations) {
   const ToolDefinition tool = PaperTool('A');
   const Eigen::Isometry3d truth = TruePose();
   const Observations o = ExactObservations(tool, truth);
@@ -147,6 +148,13 @@ TEST(RayConstrainedPose, RefusesWhatDoesNotFixSixDegreesOfFreedom) {
   Observations behind = o;
   behind.rays[0].direction = -behind.rays[0].direction;
   EXPECT_FALSE(FitPoseWithRays(behind.points, behind.rays, truth).has_value());
+  // NaN in a ray or a point.
+  Observations nan = o;
+  nan.rays[0].direction.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(FitPoseWithRays(nan.points, nan.rays, truth).has_value());
+  nan = o;
+  nan.points[1].point.y() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(FitPoseWithRays(nan.points, nan.rays, truth).has_value());
   // A singular point covariance.
   Observations singular = o;
   singular.points[0].covariance.setZero();
