@@ -19,6 +19,7 @@
 #include "Streaming/latency_measurement.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/pipeline.h"
+#include "Tracking/recognition_protocol.h"
 #include "command_registry.h"
 
 namespace {
@@ -31,6 +32,7 @@ struct BenchArguments {
   double rate_hz = 210.0;
   int clients = 10;
   int timing_frames = 40;
+  int protocol_frames = 1000;
   bool skip_latency = false;
   bool json = false;
 };
@@ -148,6 +150,32 @@ int RunBench(const BenchArguments& args) {
     by_tools[std::to_string(count)] = entry;
   }
 
+  // The paper's recognition protocol (sec. 3.2) on synthetic centres (0.02 px noise): two of A, B, C
+  // at random facing the rig, 1.2-1.8 m, clean and with 4 loose spheres and 3 glints per view; found
+  // rate, wrong poses (wrong tool or tip > 2 mm off), marker and tip errors. The rendered version is
+  // `nirtrack eval --experiment recognition`.
+  nlohmann::json protocol = nlohmann::json::object();
+  if (args.protocol_frames > 0) {
+    const std::vector<nir::ToolDefinition> paper_tools = {nir::PaperTool('A'), nir::PaperTool('B'), nir::PaperTool('C')};
+    for (const std::string recognizer : {"default", "paper"})
+      for (const bool interference : {false, true}) {
+        nir::RecognitionProtocolOptions options;
+        options.frames = args.protocol_frames;
+        options.recognizer = recognizer;
+        if (recognizer == "paper") options.pose.method = nir::PoseMethod::kPaperFrame;
+        if (interference) {
+          options.loose_spheres = 4;
+          options.glints_per_view = 3;
+        }
+        const nir::RecognitionProtocolResult r = nir::RunRecognitionProtocol(nir::PaperRig(), paper_tools, options);
+        protocol[recognizer][interference ? "interference" : "clean"] = {
+            {"tool_frames_visible", r.tool_frames_visible}, {"found", r.found}, {"rate_pct", 100.0 * r.rate()},
+            {"wrong_identity", r.wrong_identity},          {"wrong_tip", r.wrong_tip},
+            {"marker_rms_mm", r.marker_rms_mm},            {"tip_rms_mm", r.tip_rms_mm},
+            {"tip_max_mm", r.tip_max_mm}};
+      }
+  }
+
   nlohmann::json out;
   out["scene"] = scene.source;
   out["frames"] = args.frames;
@@ -163,6 +191,7 @@ int RunBench(const BenchArguments& args) {
   out["tools_visible_per_frame"] = {{"default", visible_default}, {"paper", visible_paper}};
   out["tools_recognized_per_frame"] = {{"default", found_default}, {"paper", found_paper}};
   out["recognize_by_tool_count"] = by_tools;
+  if (!protocol.empty()) out["recognition_protocol"] = protocol;
   out["ratios"] = {{"paper_over_default_detect", Median(detect_paper) / Median(detect_default)},
                    {"default_detect_over_pixel_pass", Median(detect_default) / Median(pixel_pass)}};
 
@@ -206,6 +235,18 @@ int RunBench(const BenchArguments& args) {
     if (entry.contains("paper")) std::cout << fmt::format("  paper {:8.3f}", entry["paper"].get<double>());
     std::cout << "\n";
   }
+  if (!protocol.empty()) {
+    std::cout << fmt::format("recognition protocol ({} frames, 2 tools at random, synthetic centres 0.02 px):\n",
+                             args.protocol_frames);
+    for (const std::string recognizer : {"default", "paper"})
+      for (const char* condition : {"clean", "interference"}) {
+        const auto& r = protocol[recognizer][condition];
+        std::cout << fmt::format("  {:<8} {:<22} found {:6.2f} %  wrong {} / {}  marker RMS {:.3f} mm  tip RMS {:.3f} mm\n",
+                                 recognizer, std::string(condition) == "clean" ? "clean" : "+4 spheres +glints",
+                                 r["rate_pct"].get<double>(), r["wrong_identity"].get<int>(), r["wrong_tip"].get<int>(),
+                                 r["marker_rms_mm"].get<double>(), r["tip_rms_mm"].get<double>());
+      }
+  }
   if (out.contains("latency")) {
     std::cout << fmt::format("end-to-end latency at {:.0f} Hz, {} clients: p50 {:.3f} ms, p99 {:.3f} ms\n", args.rate_hz,
                              args.clients, out["latency"]["p50_ms"].get<double>(), out["latency"]["p99_ms"].get<double>());
@@ -226,6 +267,10 @@ NIR_REGISTER_COMMAND(bench, [](CLI::App& app) -> std::function<int()> {
       ->check(CLI::PositiveNumber);
   app.add_option("--rate", args->rate_hz, "Frame rate of the latency run (Hz)")->check(CLI::Range(1.0, 1000.0));
   app.add_option("--clients", args->clients, "OpenIGTLink clients in the latency run")->check(CLI::Range(1, 100));
+  app.add_option("--protocol-frames", args->protocol_frames,
+                 "Frames of the recognition protocol on synthetic centres (0: skip)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-latency", args->skip_latency, "Skip the end-to-end latency run");
   app.add_flag("--json", args->json, "Print one JSON object");
   return [args] { return RunBench(*args); };
