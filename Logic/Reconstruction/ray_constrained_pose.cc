@@ -85,9 +85,12 @@ std::optional<RayConstrainedPose> FitPoseWithRays(const std::vector<PointObserva
   bool converged = false;
   for (int iteration = 0; iteration < 20; ++iteration) {
     if (!Linearise(points, point_weights, rays, result.tracker_from_tool, centre, &lin)) return std::nullopt;
-    // Six degrees of freedom must be observed: the smallest eigenvalue well above round-off.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(lin.h, Eigen::EigenvaluesOnly);
-    if (!(eigen.eigenvalues()(0) > 1e-9 * eigen.eigenvalues()(5))) return std::nullopt;
+    // Six degrees of freedom must be observed: the smallest eigenvalue well above round-off. (The
+    // geometry, hence the rank, does not change over the few iterations: checked once.)
+    if (iteration == 0) {
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(lin.h, Eigen::EigenvaluesOnly);
+      if (!(eigen.eigenvalues()(0) > 1e-9 * eigen.eigenvalues()(5))) return std::nullopt;
+    }
     const Eigen::Matrix<double, 6, 1> step = -lin.h.ldlt().solve(lin.g);
     if (!step.allFinite()) return std::nullopt;
     const Eigen::Vector3d w = step.head<3>(), v = step.tail<3>();
