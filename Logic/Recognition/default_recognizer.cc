@@ -20,9 +20,9 @@ namespace nir {
 namespace {
 
 constexpr int kMaxBaseTriples = 240;
-// Above the most markers seen in one view only that an interpretation can hold (64 hypotheses of at
-// most 20 markers each would need more, but a component that size is never searched).
-constexpr int kMonocularScale = 1024;
+// More than the most markers seen in one view only that a searched interpretation can hold (a component
+// of at most 64 hypotheses, each with at most 17 markers unmatched), so that they only break ties.
+constexpr int kMonocularScale = 2048;
 
 struct ToolModel {
   int index = -1;

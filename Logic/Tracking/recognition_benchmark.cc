@@ -15,6 +15,7 @@
 // Run: build/<dir>/Logic/Tracking/nir_tracking_benchmarks --benchmark_filter=... (docs/recognition.md).
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -184,8 +185,9 @@ bool Detected(const SphereViewTruth& truth, const ViewDetections& detections) {
   return false;
 }
 
-// NIR_RENDERED_DUMP=1: one line per missed tool-frame and per pose with a tip over 0.5 mm off, with
-// each marker's truth and what the detector made of it (for finding what limits the rate).
+// NIR_RENDERED_DUMP=1: a missed tool-frame, or a pose with its tip or a marker over 0.5 mm off: what
+// the recognizer matched, and each marker's truth and what the detector made of it in each view (for
+// finding what limits the rate and the accuracy).
 void DumpToolFrame(const char* what, std::size_t pair, int frame_index, const ToolDefinition& tool, int k,
                    const SimulatedFrame& frame, const ProcessedFrame& processed, const ToolPose& out,
                    double tip_error) {
@@ -254,7 +256,6 @@ void BM_RenderedProtocol(benchmark::State& state) {
       StereoSimulator simulator(ProtocolScene(pairs[p], interference ? 4 : 0, interference, seed + p, count));
       for (int i = 0; i < count; ++i) {
         const SimulatedFrame frame = simulator.Render(i);
-        if (dump) std::fprintf(stderr, "FRAME pair %zu frame %d\n", p, i);
         const ProcessedFrame processed = processor.Process(frame.frame);
         ++r.frames;
         for (std::size_t t = 0; t < tools.size(); ++t) {
@@ -264,7 +265,7 @@ void BM_RenderedProtocol(benchmark::State& state) {
             if (pairs[p][j] == tools[t].name) k = static_cast<int>(j);
           if (k < 0) {
             if (dump && out.visible)
-              std::fprintf(stderr, "WRONG pair %zu frame %d %s reported, not in the scene; tip error %.3f\n", p, i,
+              std::fprintf(stderr, "WRONG pair %zu frame %d %s reported, not in the scene (predicted tip error %.3f)\n", p, i,
                            tools[t].name.c_str(), out.tip_error_mm);
             r.wrong_identity += out.visible;
             continue;
@@ -290,22 +291,20 @@ void BM_RenderedProtocol(benchmark::State& state) {
             continue;
           }
           const double tip = (*out.tip - true_pose * *tools[t].tip).norm();
-          double worst_marker = 0.0;
-          for (std::size_t m = 0; m < out.markers.size(); ++m)
-            if (out.markers[m])
-              worst_marker = std::max(worst_marker, (*out.markers[m] - true_pose * tools[t].markers[m]).norm());
-          if (dump && (tip > 0.5 || worst_marker > 0.5))
-            DumpToolFrame("LARGE", p, i, tools[t], k, frame, processed, out, tip);
           tip_sq += tip * tip;
           ++tip_n;
           r.tip_max_mm = std::max(r.tip_max_mm, tip);
+          double worst_marker = 0.0;
           for (std::size_t m = 0; m < out.markers.size(); ++m)
             if (out.markers[m]) {
               const double e = (*out.markers[m] - true_pose * tools[t].markers[m]).norm();
               marker_sq += e * e;
               ++marker_n;
-              r.marker_max_mm = std::max(r.marker_max_mm, e);
+              worst_marker = std::max(worst_marker, e);
             }
+          r.marker_max_mm = std::max(r.marker_max_mm, worst_marker);
+          if (dump && (tip > 0.5 || worst_marker > 0.5))
+            DumpToolFrame("LARGE", p, i, tools[t], k, frame, processed, out, tip);
           if (tip > 2.0) {
             ++r.wrong_tip;
             continue;
