@@ -50,9 +50,16 @@ struct SeedPass {
 
 struct MonocularMarker {
   int marker = -1;
-  int view = 0;        // 0 left, 1 right
+  // 0 left, 1 right; -1: detections at the prediction in both views that did not pair into an
+  // assigned candidate (one of them is off): evidence for the tie-break, no ray.
+  int view = 0;
   int detection = -1;  // index into that view's markers
+  bool has_ray() const { return view >= 0; }
 };
+
+int RayCount(const std::vector<MonocularMarker>& markers) {
+  return static_cast<int>(std::count_if(markers.begin(), markers.end(), [](const MonocularMarker& m) { return m.has_ray(); }));
+}
 
 struct Hypothesis {
   int tool = -1;
@@ -183,8 +190,16 @@ struct DefaultRecognizer::Impl {
   std::vector<std::vector<std::pair<double, int>>> neighbours;  // sorted by distance
   const ViewDetections* frame_left = nullptr;
   const ViewDetections* frame_right = nullptr;
-  // Detections some hypothesis uses as a marker seen by both cameras.
-  std::vector<bool> left_in_hypothesis, right_in_hypothesis;
+  // Per detection, the tools whose first-pass hypotheses use it as a marker seen by both cameras.
+  std::vector<std::vector<int>> left_claims, right_claims;
+
+  // True when a hypothesis of another tool uses the detection as a marker seen by both cameras. (One of
+  // the same tool may: the interpretation takes at most one pose of a tool.)
+  bool ClaimedByAnother(int view, int detection, const Hypothesis& h) const {
+    for (int tool : (view == 0 ? left_claims : right_claims)[detection])
+      if (tool != h.tool) return true;
+    return false;
+  }
 
   double Tolerance(int candidate) const { return tolerance[candidate]; }
 
@@ -344,7 +359,7 @@ struct DefaultRecognizer::Impl {
     if (!FacesCameras(model, *out)) return false;
     if (pass.monocular_completion) {
       out->monocular = MonocularMarkers(model, *out);
-      if (count + static_cast<int>(out->monocular.size()) < model.min_visible) return false;
+      if (count + RayCount(out->monocular) < model.min_visible) return false;
     }
     return true;
   }
@@ -471,11 +486,13 @@ struct DefaultRecognizer::Impl {
   }
 
   // Unassigned markers of the hypothesis that one view shows where it predicts them (a detection within
-  // the epipolar tolerance that no hypothesis uses as a marker seen by both cameras) while the other
+  // the epipolar tolerance that no hypothesis of another tool uses as a marker seen by both cameras)
+  // while the other
   // view has nothing there and explains why (AbsenceExplained): one sphere hidden behind another, or
-  // merged with a glint, in that view. (Detections at the prediction in both views that did not pair
-  // are not this: one of them is off.) Breaks ties in the interpretation, where tools that differ in a
-  // marker seen by one camera alone (the paper's B without A3 and C without A3) would otherwise tie.
+  // merged with a glint, in that view. Also, without a ray, those both views show at the prediction
+  // but that did not pair into an assigned candidate (one centre pulled off by a touching glint).
+  // Breaks ties in the interpretation, where tools that differ in a marker seen by one camera alone,
+  // or seen off centre (the paper's B without A3 and C without A3), would otherwise tie.
   std::vector<MonocularMarker> MonocularMarkers(const ToolModel& model, const Hypothesis& h) const {
     std::vector<MonocularMarker> found;
     const double radius_mm = 0.5 * model.definition->marker_diameter_mm;
@@ -483,9 +500,12 @@ struct DefaultRecognizer::Impl {
       if (h.assignment[m] >= 0) continue;
       const Eigen::Vector3d p_left = h.tracker_from_tool * model.definition->markers[m];
       const std::array<int, 2> at = {DetectionAt(0, p_left), DetectionAt(1, p_left)};
+      if (at[0] >= 0 && at[1] >= 0) {
+        if (!ClaimedByAnother(0, at[0], h) && !ClaimedByAnother(1, at[1], h)) found.push_back({m, -1, -1});
+        continue;
+      }
       for (int view = 0; view < 2; ++view) {
-        const std::vector<bool>& claimed = view == 0 ? left_in_hypothesis : right_in_hypothesis;
-        if (at[view] >= 0 && !claimed[at[view]] && at[1 - view] < 0 &&
+        if (at[view] >= 0 && !ClaimedByAnother(view, at[view], h) && at[1 - view] < 0 &&
             AbsenceExplained(1 - view, p_left, radius_mm)) {
           found.push_back({m, view, at[view]});
           break;
@@ -721,7 +741,8 @@ struct DefaultRecognizer::Impl {
       tool_reported[h.tool] = true;
       for (int c : h.assignment)
         if (c >= 0) left_claimed[candidates[c].left] = right_claimed[candidates[c].right] = true;
-      for (const MonocularMarker& mono : h.monocular) (mono.view == 0 ? left_claimed : right_claimed)[mono.detection] = true;
+      for (const MonocularMarker& mono : h.monocular)
+        if (mono.has_ray()) (mono.view == 0 ? left_claimed : right_claimed)[mono.detection] = true;
     }
     std::vector<bool> allowed(candidates.size());
     for (std::size_t c = 0; c < candidates.size(); ++c)
@@ -744,11 +765,14 @@ struct DefaultRecognizer::Impl {
     std::vector<Hypothesis> hypotheses;
     for (const ToolModel& model : models) Hypothesize(model, {&model.base_triples}, &hypotheses);
 
-    left_in_hypothesis.assign(left.markers.size(), false);
-    right_in_hypothesis.assign(right.markers.size(), false);
+    left_claims.assign(left.markers.size(), {});
+    right_claims.assign(right.markers.size(), {});
     for (const Hypothesis& h : hypotheses)
       for (int c : h.assignment)
-        if (c >= 0) left_in_hypothesis[candidates[c].left] = right_in_hypothesis[candidates[c].right] = true;
+        if (c >= 0) {
+          left_claims[candidates[c].left].push_back(h.tool);
+          right_claims[candidates[c].right].push_back(h.tool);
+        }
     for (Hypothesis& h : hypotheses) {
       h.refuted = RefutedMarkers(models[h.tool], h);
       h.monocular = MonocularMarkers(models[h.tool], h);
@@ -775,6 +799,7 @@ struct DefaultRecognizer::Impl {
         right_used[candidates[c].right] = true;
       }
       for (const MonocularMarker& mono : h.monocular) {
+        if (!mono.has_ray()) continue;
         MarkerMatch& marker = match.markers[mono.marker];
         (mono.view == 0 ? marker.left : marker.right) = mono.detection;
         (mono.view == 0 ? left_used : right_used)[mono.detection] = true;

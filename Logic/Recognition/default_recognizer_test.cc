@@ -199,6 +199,41 @@ TEST_F(DefaultRecognizerTest, MarkerSeenByOneCameraSettlesALookAlike) {
   EXPECT_LT((to_marker - to_marker.dot(a3.ray->direction) * a3.ray->direction).norm(), 0.1);
 }
 
+// A marker both cameras show but off centre in one view (a touching glint pulled the right centre
+// 0.4 px sideways): its pair is beyond the marker gate, so C has five markers, as B without A3 has.
+// With glints where B's A3 would be (so that neither look-alike is refuted), both views showing a
+// sphere where C's A3 belongs settles it for C; the off-centre marker gives no ray.
+TEST_F(DefaultRecognizerTest, MarkerSeenOffCentreByBothCamerasSettlesALookAlike) {
+  const Eigen::Isometry3d pose = FacingPose(Centre(10, 20, 1500), -20.0, 10.0, 15.0);
+  DefaultRecognizer recognizer(rig_, tools_);
+  SyntheticFrame frame = Frame(Scene({std::nullopt, std::nullopt, pose}), 0.02);
+  bool moved = false;
+  for (std::size_t d = 0; d < frame.right_owner.size(); ++d)
+    if (frame.right_owner[d].tool == 2 && frame.right_owner[d].marker == 2) {
+      frame.right.markers[d].pixel.x() += 0.4;
+      frame.right.markers[d].normalized = *rig_.right.PixelToNormalized(frame.right.markers[d].pixel);
+      moved = true;
+    }
+  ASSERT_TRUE(moved);
+  // Glints where B's A3 would be, in both views, so that its absence is explained too.
+  const Eigen::Vector3d b_a3 = pose * tools_[1].markers[2];
+  for (int view = 0; view < 2; ++view) {
+    const auto pixel = view == 0 ? rig_.left.Project(b_a3) : rig_.right.Project(rig_.right_from_left * b_a3);
+    ASSERT_TRUE(pixel.has_value());
+    RejectedRegion glint;
+    glint.pixel = *pixel;
+    glint.bounding_box = cv::Rect(static_cast<int>(pixel->x()) - 10, static_cast<int>(pixel->y()) - 4, 20, 8);
+    glint.reason = RejectReason::kNotRound;
+    (view == 0 ? frame.left : frame.right).rejected.push_back(glint);
+  }
+  const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
+  ASSERT_EQ(matches.tools.size(), 1u);
+  EXPECT_EQ(matches.tools[0].tool, 2);
+  EXPECT_EQ(CheckAgainstTruth(matches.tools[0], frame, 2), 5);
+  EXPECT_FALSE(matches.tools[0].markers[2].point.has_value());
+  EXPECT_FALSE(matches.tools[0].markers[2].ray.has_value());
+}
+
 // Three markers in both views and three each in one view only (merged with glints in the other): the
 // tool is found from the three with the others confirming it. The same three without the one-view
 // detections stay below the minimum of four, and so does a loose triangle of spheres.

@@ -45,8 +45,8 @@ bool Linearise(const std::vector<PointObservation>& points, const std::vector<Ei
     const double depth = (x - ray.origin).dot(ray.direction);
     if (!(depth > 0.0)) return false;
     const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - ray.direction * ray.direction.transpose();
-    const double sigma_mm = ray.sigma_rad * depth;
-    const Eigen::Matrix3d w = across / (sigma_mm * sigma_mm);
+    const double variance_mm2 = ray.sigma_rad * depth * ray.sigma_rad * depth + ray.allowance_mm * ray.allowance_mm;
+    const Eigen::Matrix3d w = across / variance_mm2;
     const Eigen::Vector3d r = x - ray.origin;  // W removes the component along the ray
     const Eigen::Matrix<double, 3, 6> j = Jacobian(x, centre);
     out->h += j.transpose() * w * j;
@@ -70,7 +70,8 @@ std::optional<RayConstrainedPose> FitPoseWithRays(const std::vector<PointObserva
     point_weights.push_back(ldlt.solve(Eigen::Matrix3d::Identity()));
   }
   for (const RayObservation& ray : rays)
-    if (!(ray.sigma_rad > 0.0) || !(std::abs(ray.direction.norm() - 1.0) <= 1e-6) || !ray.origin.allFinite())
+    if (!(ray.sigma_rad > 0.0) || !(ray.allowance_mm >= 0.0) || !(std::abs(ray.direction.norm() - 1.0) <= 1e-6) ||
+        !ray.origin.allFinite())
       return std::nullopt;  // also NaN
 
   RayConstrainedPose result;

@@ -3,7 +3,8 @@
 //   sum_i r_i^T W_i r_i,  r_i = T q_i - p_i,
 // with W_i = C_i^-1 for a triangulated marker p_i of covariance C_i, and for a marker seen along one
 // camera ray (origin o, unit direction d) the point-to-line form r_i = (I - d d^T)(T q_i - o),
-// W_i = (I - d d^T) / (sigma_rad * depth)^2: the ray fixes the marker across the line of sight only.
+// W_i = (I - d d^T) / ((sigma_rad * depth)^2 + allowance^2): the ray fixes the marker across the line
+// of sight only.
 // The update is linearised about the markers' centroid c as in target_registration_error.h,
 // x_i' = x_i + w x (x_i - c) + v, J_i = [-[x_i - c]x, I]; the parameter covariance is H^-1,
 // H = sum J_i^T W_i J_i (Hartley & Zisserman, "Multiple View Geometry", 2nd ed., 5.2.6 and A6.2;
@@ -29,6 +30,7 @@ struct RayObservation {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();     // camera centre, tracker frame
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ(); // unit, towards the marker
   double sigma_rad = 1e-4;                              // angular 1-sigma of the ray
+  double allowance_mm = 0.0;  // added in quadrature to its error across the line of sight (sigma_rad * depth)
 };
 
 struct RayConstrainedPose {

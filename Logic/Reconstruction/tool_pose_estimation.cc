@@ -139,90 +139,146 @@ bool PaperPose(const ToolDefinition& tool, const std::vector<std::optional<Eigen
 constexpr double kChiSquare2Dof999 = 13.82;
 constexpr double kChiSquare3Dof999 = 16.27;
 
-// Outlier test of the matched markers (Baarda's data snooping): in the generalized least-squares fit
-// of all of them, each marker's residual r_i is tested against its own covariance in that fit,
-// C_i - J_i H^-1 J_i^T (the studentized residual, chi-square with 3 degrees of freedom when the marker
-// is good; for known covariances the same as testing it against where the other markers put it). The
-// worst beyond the 99.9 % bound is dropped and the test repeated. Each covariance carries the
-// allowance marker_model_sigma_mm, in the fit and the test alike.
-// False when a marker must go but too few would remain: unsure, not visible. True and unchanged when a
-// covariance is missing or the test is disabled.
-bool DropInconsistentMarkers(const ToolDefinition& tool, const ToolMatch& match,
-                             std::vector<std::optional<Eigen::Vector3d>>& points, const PoseOptions& options,
-                             const Eigen::Isometry3d& initial, bool* dropped) {
+// The triangulated markers as observations for ray_constrained_pose.h, their covariances grown by an
+// isotropic allowance_mm; index: the marker of each. False when one has no covariance.
+bool PointObservations(const ToolDefinition& tool, const ToolMatch& match,
+                       const std::vector<std::optional<Eigen::Vector3d>>& points, double allowance_mm,
+                       std::vector<PointObservation>* observed, std::vector<int>* index) {
+  observed->clear();
+  index->clear();
+  for (std::size_t m = 0; m < points.size(); ++m) {
+    if (!points[m]) continue;
+    if (m >= match.markers.size() || match.markers[m].covariance.isZero()) return false;
+    observed->push_back({tool.markers[m], *points[m],
+                         match.markers[m].covariance + allowance_mm * allowance_mm * Eigen::Matrix3d::Identity()});
+    index->push_back(static_cast<int>(m));
+  }
+  return true;
+}
+
+// The markers seen by one camera only, as rays.
+std::vector<RayObservation> RayObservations(const ToolDefinition& tool, const ToolMatch& match) {
+  std::vector<RayObservation> rays;
+  for (std::size_t m = 0; m < match.markers.size() && m < tool.markers.size(); ++m) {
+    const MarkerMatch& marker = match.markers[m];
+    if (marker.ray && !marker.point)
+      rays.push_back({tool.markers[m], marker.ray->origin, marker.ray->direction, marker.ray->sigma_rad});
+  }
+  return rays;
+}
+
+// The rays that agree with where `fit` (of the triangulated markers) puts their markers: within the
+// 99.9 % bound (2 degrees of freedom) of the ray's and that prediction's errors across the line of
+// sight. A detection pulled off centre (a glint touching the sphere) fails this.
+std::vector<RayObservation> AgreeingRays(const RayConstrainedPose& fit, const std::vector<RayObservation>& rays) {
+  std::vector<RayObservation> agreeing;
+  for (const RayObservation& ray : rays) {
+    const Eigen::Vector3d x = fit.tracker_from_tool * ray.model - ray.origin;
+    const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - ray.direction * ray.direction.transpose();
+    const double depth = x.dot(ray.direction);
+    const double predicted_var = 0.5 * (across * CarriedPointCovariance(fit, ray.model) * across).trace();
+    const double ray_sigma_mm = ray.sigma_rad * depth;
+    if (depth > 0.0 && (across * x).squaredNorm() <= kChiSquare2Dof999 * (ray_sigma_mm * ray_sigma_mm + predicted_var))
+      agreeing.push_back(ray);
+  }
+  return agreeing;
+}
+
+// The markers checked before the final fit (Baarda's data snooping). In the generalized least-squares
+// fit of the triangulated markers and the markers seen by one camera (rays), every observation's
+// residual is tested against its own covariance in that fit, C_i - J_i H^-1 J_i^T (the studentized
+// residual: chi-square with 3 degrees of freedom for a triangulated marker, 2 across a ray, when it is
+// good; for known covariances the same as testing it against where the other observations put it).
+// The worst beyond its 99.9 % bound, point or ray, is dropped and the test repeated. Covariances and
+// rays carry the allowance marker_model_sigma_mm. Neither kind is trusted over the other: four
+// triangulated markers with one 0.9 mm off along its line of sight fit each other well enough, and
+// only the two rays of the same tool show which one is off. `rays` receives the rays kept and `checked`
+// the pose of the last fit of everything kept. False when an observation must go but too few markers
+// would remain: unsure, not visible. True with nothing dropped and no rays when a covariance is missing.
+bool CheckMarkers(const ToolDefinition& tool, const ToolMatch& match, const PoseOptions& options,
+                  const Eigen::Isometry3d& initial, std::vector<std::optional<Eigen::Vector3d>>& points,
+                  std::vector<RayObservation>* rays, bool* dropped, Eigen::Isometry3d* checked) {
   *dropped = false;
-  if (!options.reject_marker_outliers) return true;
-  const Eigen::Matrix3d allowance =
-      options.marker_model_sigma_mm * options.marker_model_sigma_mm * Eigen::Matrix3d::Identity();
+  *checked = initial;
+  *rays = RayObservations(tool, match);
+  std::vector<PointObservation> observed;
+  std::vector<int> index;
+  if (!PointObservations(tool, match, points, 0.0, &observed, &index)) {
+    rays->clear();
+    return true;
+  }
+  if (!options.reject_marker_outliers) {
+    // Without the test, the rays are still checked against the triangulated markers.
+    const auto from_points = FitPoseWithRays(observed, {}, initial);
+    *rays = from_points ? AgreeingRays(*from_points, *rays) : std::vector<RayObservation>{};
+    return true;
+  }
+  const double allowance = options.marker_model_sigma_mm;
   Eigen::Isometry3d start = initial;
   while (true) {
-    std::vector<PointObservation> observed;
-    std::vector<int> index;
-    for (std::size_t m = 0; m < points.size(); ++m)
-      if (points[m]) {
-        if (m >= match.markers.size() || match.markers[m].covariance.isZero()) return true;
-        observed.push_back({tool.markers[m], *points[m], match.markers[m].covariance + allowance});
-        index.push_back(static_cast<int>(m));
-      }
+    PointObservations(tool, match, points, allowance, &observed, &index);
     const int n = static_cast<int>(observed.size());
-    if (n <= 3) return true;  // no redundancy to test with
-    const auto fit = FitPoseWithRays(observed, {}, start);
-    if (!fit) return true;
-    int worst = -1;
-    double worst_test = kChiSquare3Dof999;
+    if (n <= 3 && rays->empty()) return true;  // nothing to test with
+    std::vector<RayObservation> loose_rays = *rays;
+    for (RayObservation& ray : loose_rays) ray.allowance_mm = allowance;
+    const auto fit = FitPoseWithRays(observed, loose_rays, start);
+    if (!fit) {
+      rays->clear();
+      return true;
+    }
+    *checked = fit->tracker_from_tool;
+    int worst = -1;  // < n: a point; >= n: ray worst - n
+    double worst_ratio = 1.0;
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector3d r = observed[i].point - fit->tracker_from_tool * observed[i].model;
       const Eigen::Matrix3d residual_cov = observed[i].covariance - CarriedPointCovariance(*fit, observed[i].model);
-      const double test = r.dot(residual_cov.ldlt().solve(r));
-      if (test > worst_test) {
-        worst_test = test;
+      const double ratio = r.dot(residual_cov.ldlt().solve(r)) / kChiSquare3Dof999;
+      if (ratio > worst_ratio) {
+        worst_ratio = ratio;
         worst = i;
       }
     }
+    for (std::size_t k = 0; k < loose_rays.size(); ++k) {
+      const RayObservation& ray = loose_rays[k];
+      const Eigen::Vector3d x = fit->tracker_from_tool * ray.model - ray.origin;
+      Eigen::Matrix<double, 3, 2> across;  // a basis across the line of sight
+      across.col(0) = ray.direction.unitOrthogonal();
+      across.col(1) = ray.direction.cross(across.col(0));
+      const Eigen::Vector2d r = across.transpose() * x;
+      const double depth = x.dot(ray.direction);
+      const double variance = ray.sigma_rad * depth * ray.sigma_rad * depth + allowance * allowance;
+      const Eigen::Matrix2d residual_cov = variance * Eigen::Matrix2d::Identity() -
+                                           across.transpose() * CarriedPointCovariance(*fit, ray.model) * across;
+      const double ratio = r.dot(residual_cov.ldlt().solve(r)) / kChiSquare2Dof999;
+      if (ratio > worst_ratio) {
+        worst_ratio = ratio;
+        worst = n + static_cast<int>(k);
+      }
+    }
     if (worst < 0) return true;
-    if (n - 1 < MinPoints(tool, match)) return false;
-    points[index[worst]].reset();
-    *dropped = true;
+    const int rays_left = static_cast<int>(rays->size()) - (worst >= n ? 1 : 0);
+    const int points_left = n - (worst < n ? 1 : 0);
+    if (points_left < 3 || points_left + rays_left < MinVisible(tool)) return false;
+    if (worst < n) {
+      points[index[worst]].reset();
+      *dropped = true;
+    } else {
+      rays->erase(rays->begin() + (worst - n));
+    }
     start = fit->tracker_from_tool;
   }
 }
 
-// Markers seen by one camera only pin the pose across their lines of sight: refit with them
-// (ray_constrained_pose.h), dropping any ray the pose puts beyond the marker gate. Returns the tip's
-// covariance from that fit; nullopt (pose unchanged) when there is no ray or a covariance is missing.
+// Refit with the agreeing rays (ray_constrained_pose.h), dropping any ray the pose puts beyond the
+// marker gate. Returns the tip's covariance from that fit; nullopt (pose unchanged) without rays.
 std::optional<Eigen::Matrix3d> RefineWithRays(const ToolDefinition& tool, const ToolMatch& match,
                                               const std::vector<std::optional<Eigen::Vector3d>>& points,
-                                              const PoseOptions& options, ToolPose* pose, int* rays_used) {
+                                              std::vector<RayObservation> rays, const PoseOptions& options,
+                                              ToolPose* pose, int* rays_used) {
   *rays_used = 0;
   std::vector<PointObservation> observed;
-  std::vector<RayObservation> rays;
-  for (std::size_t m = 0; m < points.size() && m < match.markers.size(); ++m) {
-    if (points[m]) {
-      if (match.markers[m].covariance.isZero()) return std::nullopt;
-      observed.push_back({tool.markers[m], *points[m], match.markers[m].covariance});
-    } else if (match.markers[m].ray && !match.markers[m].point) {
-      const ViewRay& ray = *match.markers[m].ray;
-      rays.push_back({tool.markers[m], ray.origin, ray.direction, ray.sigma_rad});
-    }
-  }
-  if (rays.empty()) return std::nullopt;
-  // A ray must agree with the pose of the triangulated markers: its distance from where they put the
-  // marker within the 99.9 % bound (2 degrees of freedom) of the ray's and that
-  // prediction's errors across the line of sight. A detection pulled off centre (a glint touching the
-  // sphere) fails this and is left out.
-  const auto from_points = FitPoseWithRays(observed, {}, pose->tracker_from_tool);
-  if (!from_points) return std::nullopt;
-  std::vector<RayObservation> consistent;
-  for (const RayObservation& ray : rays) {
-    const Eigen::Vector3d x = from_points->tracker_from_tool * ray.model - ray.origin;
-    const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - ray.direction * ray.direction.transpose();
-    const double depth = x.dot(ray.direction);
-    const double predicted_var = 0.5 * (across * CarriedPointCovariance(*from_points, ray.model) * across).trace();
-    const double ray_sigma_mm = ray.sigma_rad * depth;
-    if (depth > 0.0 && (across * x).squaredNorm() <= kChiSquare2Dof999 * (ray_sigma_mm * ray_sigma_mm + predicted_var))
-      consistent.push_back(ray);
-  }
-  rays = std::move(consistent);
+  std::vector<int> index;
+  if (rays.empty() || !PointObservations(tool, match, points, 0.0, &observed, &index)) return std::nullopt;
   while (!rays.empty()) {
     const auto fit = FitPoseWithRays(observed, rays, pose->tracker_from_tool);
     if (!fit) return std::nullopt;
@@ -271,10 +327,18 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   std::vector<double> weights(points.size(), 1.0);  // what the rigid fit used, per marker
   bool ok = options.method == PoseMethod::kPaperFrame ? PaperPose(tool, points, options, &pose)
                                                       : RigidPose(tool, match, points, options, &pose, &weights);
+  std::vector<RayObservation> rays;
   if (ok && options.method == PoseMethod::kRigidFit) {
     bool dropped = false;
-    ok = DropInconsistentMarkers(tool, match, points, options, pose.tracker_from_tool, &dropped);
-    if (ok && dropped) ok = RigidPose(tool, match, points, options, &pose, &weights);
+    Eigen::Isometry3d checked;
+    ok = CheckMarkers(tool, match, options, pose.tracker_from_tool, points, &rays, &dropped, &checked);
+    if (ok && dropped && !RigidPose(tool, match, points, options, &pose, &weights)) {
+      // The triangulated markers left cannot fix the pose alone (three in a line, as the paper tools'
+      // A1, A2, A6): the rays do,
+      // from the checked fit; RefineWithRays below must then succeed or the tool is not visible.
+      ok = !rays.empty();
+      pose.tracker_from_tool = checked;
+    }
   }
   if (!ok || pose.fre_mm > options.max_fre_mm || !pose.tracker_from_tool.matrix().allFinite())
     return NotVisible(tool, pose.markers);
@@ -282,7 +346,7 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   pose.markers = points;  // without the markers the gate dropped
   int rays_used = 0;
   const std::optional<Eigen::Matrix3d> ray_tip_covariance =
-      options.method == PoseMethod::kRigidFit ? RefineWithRays(tool, match, points, options, &pose, &rays_used)
+      options.method == PoseMethod::kRigidFit ? RefineWithRays(tool, match, points, rays, options, &pose, &rays_used)
                                               : std::nullopt;
   int point_count = 0;
   for (const auto& p : points) point_count += p.has_value();

@@ -286,5 +286,34 @@ TEST(ToolPoseEstimation, APreciseOutlierIsDroppedByTheOutlierTest) {
   EXPECT_GT((*kept.tip - truth * *tool.tip).norm(), (*pose.tip - truth * *tool.tip).norm());
 }
 
+// Four triangulated markers, one of them 0.9 mm off along the right camera's line of sight (its left
+// detection pulled off centre: the point slides along the right ray), and two markers seen by the
+// right camera only. With the rays the outlier is found and dropped, and the three left with the rays
+// give the true tip (the three alone, A1, A2, A6, lie on the hypotenuse: the rays fix the pose). In the rendered
+// protocol the four passed the test alone and the tip was 2.6 mm off before the rays were tested with
+// the points.
+TEST(ToolPoseEstimation, RaysExposeAnOutlierThatFourMarkersHide) {
+  const ToolDefinition tool = PaperTool('B');
+  const Eigen::Isometry3d truth = TruthPose();
+  const Eigen::Vector3d right(430, 0, 0);
+  ToolMatch match = MatchWithCovariances(tool, truth);
+  SeenByOneCamera(&match, tool, truth, 2, right);
+  SeenByOneCamera(&match, tool, truth, 4, right);
+  const Eigen::Vector3d along_right_ray = (*match.markers[3].point - right).normalized();
+  *match.markers[3].point += 0.9 * along_right_ray;
+  const ToolPose pose = EstimateToolPose(tool, match);
+  ASSERT_TRUE(pose.visible);
+  EXPECT_FALSE(pose.markers[3].has_value());
+  const double tip_error = (*pose.tip - truth * *tool.tip).norm();
+  EXPECT_LT(tip_error, 0.1);
+  EXPECT_GT(pose.tip_error_mm, 0.0);
+  // The four alone, without the rays, cannot drop it (three would be below the minimum): here the test
+  // sees it and the tool is not visible; a smaller offset would pass and pull the tip.
+  ToolMatch without_rays = match;
+  for (auto& m : without_rays.markers) m.ray.reset();
+  const ToolPose four = EstimateToolPose(tool, without_rays);
+  EXPECT_FALSE(four.visible && (*four.tip - truth * *tool.tip).norm() < 0.1);
+}
+
 }  // namespace
 }  // namespace nir
