@@ -328,15 +328,17 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   bool ok = options.method == PoseMethod::kPaperFrame ? PaperPose(tool, points, options, &pose)
                                                       : RigidPose(tool, match, points, options, &pose, &weights);
   std::vector<RayObservation> rays;
+  bool needs_rays = false;
   if (ok && options.method == PoseMethod::kRigidFit) {
     bool dropped = false;
     Eigen::Isometry3d checked;
     ok = CheckMarkers(tool, match, options, pose.tracker_from_tool, points, &rays, &dropped, &checked);
     if (ok && dropped && !RigidPose(tool, match, points, options, &pose, &weights)) {
       // The triangulated markers left cannot fix the pose alone (three in a line, as the paper tools'
-      // A1, A2, A6): the rays do,
-      // from the checked fit; RefineWithRays below must then succeed or the tool is not visible.
+      // A1, A2, A6): the rays do, starting from the checked fit. RefineWithRays below must then use at
+      // least one, or the tool is not visible.
       ok = !rays.empty();
+      needs_rays = true;
       pose.tracker_from_tool = checked;
     }
   }
@@ -351,7 +353,8 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   int point_count = 0;
   for (const auto& p : points) point_count += p.has_value();
   // Markers seen by one camera were needed to reach the minimum and did not agree with the others.
-  if (point_count + rays_used < MinVisible(tool)) return NotVisible(tool, pose.markers);
+  if (point_count + rays_used < MinVisible(tool) || (needs_rays && rays_used == 0))
+    return NotVisible(tool, pose.markers);
   if (tool.tip && !pose.tip) pose.tip = pose.tracker_from_tool * *tool.tip;
   if (tool.tip && options.method == PoseMethod::kRigidFit) {
     std::vector<Eigen::Vector3d> fitted;
