@@ -487,9 +487,8 @@ struct DefaultRecognizer::Impl {
 
   // Unassigned markers of the hypothesis that one view shows where it predicts them (a detection within
   // the epipolar tolerance that no hypothesis of another tool uses as a marker seen by both cameras)
-  // while the other
-  // view has nothing there and explains why (AbsenceExplained): one sphere hidden behind another, or
-  // merged with a glint, in that view. Also, without a ray, those both views show at the prediction
+  // while the other view has nothing there and explains why (AbsenceExplained): one sphere hidden
+  // behind another, or merged with a glint, in that view. Also, without a ray, those both views show at the prediction
   // but that did not pair into an assigned candidate (one centre pulled off by a touching glint).
   // Breaks ties in the interpretation, where tools that differ in a marker seen by one camera alone,
   // or seen off centre (the paper's B without A3 and C without A3), would otherwise tie.
@@ -783,6 +782,12 @@ struct DefaultRecognizer::Impl {
     if (CompleteWithMonocular(reported, &hypotheses)) reported = CertainHypotheses(hypotheses);
     FrameMatches result;
     std::vector<bool> left_used(left.markers.size(), false), right_used(right.markers.size(), false);
+    // A detection explains one marker: one that two reported tools would each take as seen in one view
+    // goes to neither. (Detections seen in both views are kept apart by the interpretation.)
+    std::vector<int> left_rays(left.markers.size(), 0), right_rays(right.markers.size(), 0);
+    for (int i : reported)
+      for (const MonocularMarker& mono : hypotheses[i].monocular)
+        if (mono.has_ray()) ++(mono.view == 0 ? left_rays : right_rays)[mono.detection];
     for (int i : reported) {
       const Hypothesis& h = hypotheses[i];
       ToolMatch match;
@@ -799,7 +804,7 @@ struct DefaultRecognizer::Impl {
         right_used[candidates[c].right] = true;
       }
       for (const MonocularMarker& mono : h.monocular) {
-        if (!mono.has_ray()) continue;
+        if (!mono.has_ray() || (mono.view == 0 ? left_rays : right_rays)[mono.detection] > 1) continue;
         MarkerMatch& marker = match.markers[mono.marker];
         (mono.view == 0 ? marker.left : marker.right) = mono.detection;
         (mono.view == 0 ? left_used : right_used)[mono.detection] = true;
