@@ -2,10 +2,11 @@
 // spheres and ghosts. Pairs detections by the epipolar constraint, triangulates every candidate, and
 // finds tools by geometry: distance signatures of marker triples, a rigid fit per hypothesis (Arun et al.
 // 1987), completion with the other markers, gating on residuals, the facing side, negative evidence (a
-// marker predicted in plain sight of both cameras but absent counts against its hypothesis), and the
-// best global interpretation, in which every tool is in one place and a detection explains at most one
-// marker; a tool is reported only when every best interpretation holds it (the "when unsure, not
-// visible" rule).
+// marker predicted in plain sight of both cameras but absent counts against its hypothesis), markers
+// seen by one camera only (they break ties and go to the pose as rays), and the best global
+// interpretation, in which every tool is in one place and a detection explains at most one marker; a
+// tool is reported only when every best interpretation holds it (the "when unsure, not visible" rule).
+// Tools not reported are searched again with three markers in both views completed by one-view ones.
 // The approach is the classic geometric hashing / interpretation-tree idea of Grimson & Lozano-Perez
 // (1987) restricted to rigid point sets, as used by optical trackers (e.g. the NDI Polaris tool files).
 #pragma once

@@ -6,10 +6,11 @@
 //    n_z = n_x x n_y, T = A1, tip = R P_ins + T. Needs markers 0, 1 and 3 (A1, A2, A4). The tip is
 //    computed from the raw (not exactly orthonormal) R as printed; the reported matrix is its nearest
 //    rotation.
-//  - Markers seen by one camera only (a ToolMatch marker with a ray) then refine the rigid fit
-//    (ray_constrained_pose.h), and each matched marker is tested against the others (Baarda's data
-//    snooping with studentized residuals: Baarda, "A testing procedure for use in geodetic networks",
-//    1968; Foerstner & Wrobel, "Photogrammetric Computer Vision", 2016, 4.6).
+//  - kRigidFit then tests the triangulated markers and the markers seen by one camera only (a
+//    ToolMatch marker with a ray) together, dropping the one that disagrees with the others (Baarda's
+//    data snooping with studentized residuals: Baarda, "A testing procedure for use in geodetic
+//    networks", 1968; Foerstner & Wrobel, "Photogrammetric Computer Vision", 2016, 4.6), and the rays
+//    kept refine the fit (ray_constrained_pose.h).
 // Then: tip from the tool definition, its predicted error (target_registration_error.h) and gate, FRE,
 // and optionally everything re-expressed relative to a reference tool
 // (reference_from_tool = tracker_from_reference^-1 * tracker_from_tool).
