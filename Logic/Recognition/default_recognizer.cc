@@ -295,6 +295,17 @@ struct DefaultRecognizer::Impl {
     return true;
   }
 
+  // A hypothesis that passed the fit gates, as `out`; false when it does not face both cameras.
+  bool Accept(const ToolModel& model, std::vector<int> assignment, const Eigen::Isometry3d& pose, double rms_mm,
+              int count, Hypothesis* out) const {
+    out->tool = model.index;
+    out->assignment = std::move(assignment);
+    out->tracker_from_tool = pose;
+    out->rms_mm = rms_mm;
+    out->count = count;
+    return FacesCameras(model, *out);
+  }
+
   // Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
   bool Verify(const ToolModel& model, const std::array<int, 3>& roles,
               const std::array<int, 3>& seed, const SeedPass& pass, Hypothesis* out) const {
@@ -351,12 +362,7 @@ struct DefaultRecognizer::Impl {
     // The second pass only adds what the first could not find.
     if (pass.monocular_completion && count >= model.min_visible) return false;
     if (fit.rms_mm > options.max_rms_mm) return false;
-    out->tool = model.index;
-    out->assignment = std::move(assignment);
-    out->tracker_from_tool = pose;
-    out->rms_mm = fit.rms_mm;
-    out->count = count;
-    if (!FacesCameras(model, *out)) return false;
+    if (!Accept(model, std::move(assignment), pose, fit.rms_mm, count, out)) return false;
     if (pass.monocular_completion) {
       out->monocular = MonocularMarkers(model, *out);
       if (count + RayCount(out->monocular) < model.min_visible) return false;
@@ -556,12 +562,7 @@ struct DefaultRecognizer::Impl {
     for (int m = 0; m < model.marker_count; ++m)
       if (assignment[m] >= 0 && fit.residuals[k++] > Tolerance(assignment[m])) return false;
     if (fit.rms_mm > options.max_rms_mm) return false;
-    out->tool = model.index;
-    out->assignment = std::move(assignment);
-    out->tracker_from_tool = pose;
-    out->rms_mm = fit.rms_mm;
-    out->count = count;
-    return FacesCameras(model, *out);
+    return Accept(model, std::move(assignment), pose, fit.rms_mm, count, out);
   }
 
   // Each hypothesis also without the markers whose detections a complete hypothesis of another tool

@@ -49,19 +49,23 @@ const std::vector<SyntheticFrame>& TimingFramesFor(int tools) {
   return it->second;
 }
 
-void BM_Recognize(benchmark::State& state) {
-  const int tools = static_cast<int>(state.range(1));
-  const auto& frames = TimingFramesFor(tools);
-  auto recognizer = MakeRecognizer(RecognizerName(state.range(0)), PaperRig(), TimingTools(tools));
+// Recognizes the frames in turn; counter tools_found per frame.
+void RecognizeInTurn(benchmark::State& state, const std::vector<SyntheticFrame>& frames, Recognizer& recognizer) {
   std::size_t i = 0;
   double found = 0;
   for (auto _ : state) {
     const SyntheticFrame& frame = frames[i++ % frames.size()];
-    FrameMatches matches = recognizer->Recognize(frame.left, frame.right);
+    FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
     found += matches.tools.size();
     benchmark::DoNotOptimize(matches);
   }
   state.counters["tools_found"] = found / static_cast<double>(state.iterations());
+}
+
+void BM_Recognize(benchmark::State& state) {
+  const int tools = static_cast<int>(state.range(1));
+  auto recognizer = MakeRecognizer(RecognizerName(state.range(0)), PaperRig(), TimingTools(tools));
+  RecognizeInTurn(state, TimingFramesFor(tools), *recognizer);
   state.SetLabel(RecognizerName(state.range(0)));
 }
 BENCHMARK(BM_Recognize)
@@ -72,18 +76,8 @@ BENCHMARK(BM_Recognize)
 // the scene (with 4 loose spheres). The absent tools cost their search every frame (and the second,
 // monocular seeding pass runs for them).
 void BM_RecognizeWithAbsentTools(benchmark::State& state) {
-  const int present = static_cast<int>(state.range(0));
-  const auto& frames = TimingFramesFor(present);
   auto recognizer = MakeRecognizer("default", PaperRig(), TimingTools(3));
-  std::size_t i = 0;
-  double found = 0;
-  for (auto _ : state) {
-    const SyntheticFrame& frame = frames[i++ % frames.size()];
-    FrameMatches matches = recognizer->Recognize(frame.left, frame.right);
-    found += matches.tools.size();
-    benchmark::DoNotOptimize(matches);
-  }
-  state.counters["tools_found"] = found / static_cast<double>(state.iterations());
+  RecognizeInTurn(state, TimingFramesFor(static_cast<int>(state.range(0))), *recognizer);
 }
 BENCHMARK(BM_RecognizeWithAbsentTools)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
