@@ -17,6 +17,7 @@
 #include "Detection/marker_detector.h"
 #include "Geometry/stereo_rig.h"
 #include "Sequence/sequence_folder.h"
+#include "Session/run_setup.h"
 #include "command_registry.h"
 
 namespace {
@@ -62,14 +63,7 @@ nlohmann::json RejectedJson(const nir::ViewDetections& view) {
 
 int RunDetect(const DetectArguments& args) {
   const nir::SequenceReader reader(args.input);
-  nir::StereoRig rig;
-  if (!args.rig.empty()) {
-    rig = nir::LoadRig(args.rig);
-  } else if (reader.has_rig()) {
-    rig = reader.LoadRig();
-  } else {
-    throw std::invalid_argument(fmt::format("{} has no rig.yml: give the rig with --rig F", args.input));
-  }
+  const nir::StereoRig rig = nir::ResolveSequenceRig(args.rig, reader);
   const std::unique_ptr<nir::MarkerDetector> detector = nir::MakeMarkerDetector(args.detector);
 
   std::ofstream file;

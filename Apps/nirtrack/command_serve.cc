@@ -18,12 +18,13 @@
 
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
+#include "Session/run_publishers.h"
+#include "Session/run_setup.h"
 #include "Streaming/openigtlink_server.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/pipeline.h"
 #include "Tracking/serve_config.h"
 #include "command_registry.h"
-#include "frame_source_setup.h"
 
 namespace {
 
@@ -44,12 +45,7 @@ struct ServeArguments {
 };
 
 nir::ServeConfig ResolveConfig(ServeArguments& args) {
-  if (!args.cameras.empty()) {
-    const auto comma = args.cameras.find(',');
-    if (comma == std::string::npos)
-      throw std::invalid_argument("--cameras takes LEFT_ID,RIGHT_ID (two camera ids separated by a comma)");
-    args.cli.cameras = {args.cameras.substr(0, comma), args.cameras.substr(comma + 1)};
-  }
+  args.cli.cameras = nir::ParseCameraPair(args.cameras);
   nir::ServeConfig config = args.config_file.empty() ? nir::ServeConfig{} : nir::LoadServeConfig(args.config_file);
   if (args.config_file.empty()) {
     config = args.cli;
@@ -71,29 +67,10 @@ int RunServe(ServeArguments& args) {
   // Standard output carries "listening on" and --json; logs and metrics go to standard error.
   if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
   const nir::ServeConfig config = ResolveConfig(args);
-  nir::app::FrameSourceRequest request;
-  request.input = config.input;
-  request.cameras = config.cameras;
-  request.scene = config.scene;
-  request.rig = config.rig;
-  request.tools = config.tools;
-  request.rate_hz = config.rate;
-  request.loop = config.loop;
-  request.seed = config.seed;
-  nir::app::FrameSourceSetup setup = nir::app::MakeFrameSource(request);
-
-  nir::FrameProcessorOptions processor_options;
-  processor_options.detector = config.detector;
-  processor_options.recognizer = config.recognizer;
-  processor_options.pose.method = nir::PoseMethodFromString(config.pose_method);
-  processor_options.pose.max_tip_error_mm = config.max_tip_error;
-  processor_options.pose.marker_model_sigma_mm = config.marker_allowance;
+  nir::RunSetup setup = nir::OpenRun(nir::RunRequestFromServeConfig(config));
   std::optional<std::string> reference;
-  if (!config.reference.empty()) {
-    reference = config.reference;
-    processor_options.pose.reference_tool = config.reference;
-  }
-  auto processor = std::make_shared<nir::FrameProcessor>(setup.rig, setup.tools, processor_options);
+  if (!config.reference.empty()) reference = config.reference;
+  auto processor = setup.MakeProcessor();
 
   nir::ServerOptions server_options;
   server_options.host = config.host;
@@ -103,18 +80,15 @@ int RunServe(ServeArguments& args) {
   server_options.stale_after_s = config.stale_after;
   nir::OpenIGTLinkServer server(setup.tools, reference, server_options);
 
-  std::vector<std::string> tool_names;
-  for (const auto& t : setup.tools) tool_names.push_back(t.name);
+  const std::vector<std::string> tool_names = setup.tool_names();
   nir::PipelineOptions pipeline_options;
   pipeline_options.max_frames = config.max_frames;
   const std::string source_description = setup.source->Describe();
   nir::Pipeline pipeline(std::move(setup.source), nir::MakeFrameFunction(processor), tool_names, pipeline_options);
   nir::PipelineMetrics& metrics = pipeline.metrics();
-  server.SetFrameWrittenObserver([&metrics](const nir::FrameWritten& w) {
-    metrics.RecordLatency(nir::Stage::kEndToEnd,
-                          std::chrono::duration<double, std::milli>(w.written - w.available).count());
-  });
-  pipeline.AddPublisher([&server](const nir::PublishedFrame& p) { server.Publish(p.tracked, p.index, p.available); });
+  nir::RunPublishers publishers;
+  publishers.server = &server;
+  nir::ConnectPublishers(pipeline, publishers);
 
   g_signal = 0;
   std::signal(SIGINT, OnSignal);

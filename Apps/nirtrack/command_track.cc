@@ -14,6 +14,7 @@
 #include "Sequence/sequence_folder.h"
 #include "Sequence/tracking_jsonl.h"
 #include "Tracking/frame_processor.h"
+#include "Session/run_setup.h"
 #include "command_registry.h"
 
 namespace {
@@ -34,31 +35,10 @@ struct TrackArguments {
 
 int RunTrack(const TrackArguments& args) {
   const nir::SequenceReader reader(args.input);
-  nir::StereoRig rig;
-  if (!args.rig.empty()) {
-    rig = nir::LoadRig(args.rig);
-  } else if (reader.has_rig()) {
-    rig = reader.LoadRig();
-  } else {
-    throw std::invalid_argument(fmt::format("{} has no rig.yml: give the rig with --rig F", args.input));
-  }
-  std::vector<nir::ToolDefinition> tools;
-  if (!args.tools.empty()) {
-    tools = nir::LoadToolDefinitions(args.tools);
-  } else if (reader.has_tools()) {
-    tools = reader.LoadTools();
-  } else {
-    throw std::invalid_argument(fmt::format("{} has no tools/: give tool definitions with --tools", args.input));
-  }
-  if (tools.empty()) throw std::invalid_argument("no tool definitions found in --tools");
-
-  nir::FrameProcessorOptions options;
-  options.detector = args.detector;
-  options.recognizer = args.recognizer;
-  options.pose.method = nir::PoseMethodFromString(args.pose_method);
-  options.pose.max_tip_error_mm = args.max_tip_error;
-  options.pose.marker_model_sigma_mm = args.marker_allowance;
-  if (!args.reference.empty()) options.pose.reference_tool = args.reference;
+  const nir::StereoRig rig = nir::ResolveSequenceRig(args.rig, reader);
+  const std::vector<nir::ToolDefinition> tools = nir::ResolveSequenceTools(args.tools, reader);
+  const nir::FrameProcessorOptions options = nir::MakeProcessorOptions(
+      args.detector, args.recognizer, args.pose_method, args.max_tip_error, args.marker_allowance, args.reference);
   nir::FrameProcessor processor(rig, tools, options);
 
   std::ofstream file;

@@ -14,7 +14,8 @@
 #include "Geometry/tool_definition.h"
 #include "Tracking/frame_processor.h"
 #include "command_registry.h"
-#include "frame_source_setup.h"
+#include "Session/run_publishers.h"
+#include "Session/run_setup.h"
 
 #ifdef NIR_HAVE_VTK
 #include <vtkActor.h>
@@ -57,23 +58,19 @@ struct ViewArguments {
   double rate = 60.0;
 };
 
-using ViewSource = nir::app::FrameSourceSetup;
+using ViewSource = nir::RunSetup;
 
 // The same sources as `nirtrack serve` (docs/interfaces.md: "source flags as serve"); a snapshot takes
 // frames as fast as they come.
 ViewSource MakeViewSource(const ViewArguments& a) {
-  nir::app::FrameSourceRequest request;
+  nir::RunRequest request;
   request.input = a.input;
-  if (!a.cameras.empty()) {
-    const auto comma = a.cameras.find(',');
-    if (comma == std::string::npos) throw std::invalid_argument("--cameras takes LEFT_ID,RIGHT_ID");
-    request.cameras = {a.cameras.substr(0, comma), a.cameras.substr(comma + 1)};
-  }
+  request.cameras = nir::ParseCameraPair(a.cameras);
   request.scene = a.scene;
   request.rig = a.rig;
   request.tools = a.tools;
   request.rate_hz = a.snapshot.empty() ? a.rate : 0.0;
-  return nir::app::MakeFrameSource(request);
+  return nir::OpenRun(request);
 }
 
 #ifdef NIR_HAVE_VTK
@@ -271,13 +268,13 @@ int RunSnapshot(const ViewArguments& args, ViewSource& s) {
 }
 
 int RunWindow(const ViewArguments& args, ViewSource& s) {
-  std::vector<std::string> names;
-  for (const auto& tool : s.tools) names.push_back(tool.name);
-  auto processor = std::make_shared<nir::FrameProcessor>(s.rig, s.tools);
-  nir::Pipeline pipeline(std::move(s.source), nir::MakeFrameFunction(processor), names);
+  const std::vector<std::string> names = s.tool_names();
+  nir::Pipeline pipeline(std::move(s.source), nir::MakeFrameFunction(s.MakeProcessor()), names);
   // Pipeline thread -> GUI thread: the newest tracked frame only.
   nir::LatestFrameBuffer<nir::TrackedFrame> latest;
-  pipeline.AddPublisher([&latest](const nir::PublishedFrame& frame) { latest.Put(frame.tracked); });
+  nir::RunPublishers publishers;
+  publishers.frames = &latest;
+  nir::ConnectPublishers(pipeline, publishers);
 
   SceneView view(s.rig, s.tools);
   vtkNew<vtkRenderWindow> window;

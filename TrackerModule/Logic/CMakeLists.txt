@@ -15,6 +15,7 @@ set(${KIT}_SRCS
 
 # The pipeline (capture -> detection -> recognition -> pose) and the OpenIGTLink server.
 set(${KIT}_TARGET_LIBRARIES
+  nir_session
   nir_tracking
   nir_streaming
   )

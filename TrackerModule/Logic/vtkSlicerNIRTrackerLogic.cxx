@@ -18,17 +18,13 @@
 #include <vtkObjectFactory.h>
 
 // NIRTracker libraries (MRML-free, tested without Slicer)
-#include "Capture/sequence_source.h"
-#include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
-#include "Sequence/sequence_folder.h"
+#include "Session/run_publishers.h"
+#include "Session/run_setup.h"
 #include "Streaming/openigtlink_server.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/latest_pose_buffer.h"
 #include "Tracking/pipeline.h"
-#ifdef NIR_HAVE_ARAVIS
-#include "Capture/aravis_stereo_source.h"
-#endif
 
 // STD includes
 #include <exception>
@@ -80,69 +76,25 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
   Internal& d = *this->Internals;
   try
   {
-    std::unique_ptr<nir::FrameSource> source;
-    nir::StereoRig rig;
-    std::vector<nir::ToolDefinition> tools;
-    if (!settings.InputSequence.empty())
+    // The same run setup as `nirtrack serve` (Logic/Session/run_setup.h): one set of defaults and
+    // refusals for the module and the command line.
+    nir::RunRequest request;
+    request.input = settings.InputSequence;
+    if (!settings.LeftCamera.empty() || !settings.RightCamera.empty())
     {
-      nir::SequenceSourceOptions options;
-      options.rate_hz = settings.ReplayRateHz;
-      options.loop = settings.Loop;
-      auto sequence = std::make_unique<nir::SequenceSource>(settings.InputSequence, options);
-      if (settings.RigFile.empty() && sequence->reader().has_rig())
-      {
-        rig = sequence->reader().LoadRig();
-      }
-      if (settings.ToolFiles.empty() && sequence->reader().has_tools())
-      {
-        tools = sequence->reader().LoadTools();
-      }
-      source = std::move(sequence);
+      request.cameras = {settings.LeftCamera, settings.RightCamera};
     }
-    else if (!settings.LeftCamera.empty() && !settings.RightCamera.empty())
-    {
-#ifdef NIR_HAVE_ARAVIS
-      source = std::make_unique<nir::AravisStereoSource>(settings.LeftCamera, settings.RightCamera);
-#else
-      error = "this build has no Aravis camera support";
-      return false;
-#endif
-    }
-    else
-    {
-      error = "choose an input sequence or two cameras";
-      return false;
-    }
-    if (!settings.RigFile.empty())
-    {
-      rig = nir::LoadRig(settings.RigFile);
-    }
-    else if (settings.InputSequence.empty())
-    {
-      error = "live cameras need a rig file";
-      return false;
-    }
-    if (!settings.ToolFiles.empty())
-    {
-      tools = nir::LoadToolDefinitions(settings.ToolFiles);
-    }
-    if (tools.empty())
-    {
-      error = "no tool definitions given";
-      return false;
-    }
-
-    nir::FrameProcessorOptions processorOptions;
-    if (!settings.ReferenceTool.empty())
-    {
-      processorOptions.pose.reference_tool = settings.ReferenceTool;
-    }
-    auto processor = std::make_shared<nir::FrameProcessor>(rig, tools, processorOptions);
-    std::vector<std::string> names;
-    for (const auto& tool : tools)
-    {
-      names.push_back(tool.name);
-    }
+    request.scene = settings.SceneFile;
+    request.rig = settings.RigFile;
+    request.tools = settings.ToolFiles;
+    request.rate_hz = settings.ReplayRateHz;
+    request.loop = settings.Loop;
+    request.processor.pose.reference_tool =
+      settings.ReferenceTool.empty() ? std::optional<std::string>() : std::optional<std::string>(settings.ReferenceTool);
+    nir::RunSetup setup = nir::OpenRun(request);
+    const std::vector<nir::ToolDefinition> tools = setup.tools;
+    const std::vector<std::string> names = setup.tool_names();
+    auto processor = setup.MakeProcessor();
 
     d.Tools = tools;
     d.ReferenceTool = settings.ReferenceTool;
@@ -159,18 +111,13 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
       d.Server = std::make_unique<nir::OpenIGTLinkServer>(tools, reference, serverOptions);
       d.Server->Start();
     }
-    d.Pipeline = std::make_unique<nir::Pipeline>(std::move(source),
+    d.Pipeline = std::make_unique<nir::Pipeline>(std::move(setup.source),
                                                  nir::MakeFrameFunction(processor), names);
-    nir::LatestPoseBuffer* poses = d.Poses.get();
-    nir::OpenIGTLinkServer* server = d.Server.get();
-    // Pipeline thread: must not block and must not touch MRML.
-    d.Pipeline->AddPublisher([poses, server](const nir::PublishedFrame& frame) {
-      poses->Put(frame.tracked);
-      if (server)
-      {
-        server->Publish(frame.tracked, frame.index, frame.available);
-      }
-    });
+    // Pipeline thread: the publishers must not block and must not touch MRML.
+    nir::RunPublishers publishers;
+    publishers.poses = d.Poses.get();
+    publishers.server = d.Server.get();
+    nir::ConnectPublishers(*d.Pipeline, publishers);
     d.Pipeline->Start();
   }
   catch (const std::exception& e)

@@ -37,13 +37,15 @@ public:
   vtkTypeMacro(vtkSlicerNIRTrackerLogic, vtkSlicerModuleLogic);
   void PrintSelf(ostream& os, vtkIndent indent) override;
 
-  /// What to track and where the frames come from.
+  /// What to track and where the frames come from: the fields of nir::RunRequest
+  /// (Logic/Session/run_setup.h), whose defaults and refusals apply unchanged.
   struct TrackerSettings
   {
-    std::string RigFile;                 ///< rig.yml; empty: the sequence's rig.yml
-    std::vector<std::string> ToolFiles;  ///< tool files or folders; empty: the sequence's tools
+    std::string RigFile;                 ///< rig.yml; empty: the sequence's rig.yml (required for cameras)
+    std::vector<std::string> ToolFiles;  ///< tool files or folders; empty: the source's own tools
     std::string InputSequence;           ///< replay this sequence folder, or ...
-    std::string LeftCamera, RightCamera; ///< ... two Aravis cameras (id, serial or address)
+    std::string LeftCamera, RightCamera; ///< ... two Aravis cameras (id, serial or address), or ...
+    std::string SceneFile;               ///< ... neither: the simulated scene (empty: the built-in one)
     double ReplayRateHz = 60.0;
     bool Loop = true;
     std::string ReferenceTool;           ///< poses as <Tool>To<Reference>; empty: <Tool>ToTracker

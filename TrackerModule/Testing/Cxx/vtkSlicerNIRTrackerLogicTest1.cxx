@@ -97,9 +97,11 @@ int vtkSlicerNIRTrackerLogicTest1(int vtkNotUsed(argc), char* vtkNotUsed(argv)[]
   tip->GetMatrixTransformToParent(matrix);
   CHECK(std::abs(matrix->GetElement(1, 3) - 214.14) < 1e-12);
 
-  // Starting without a source is refused with a reason, and leaves the nodes alone.
+  // A source that cannot be opened is refused with a reason, and leaves the nodes alone.
   std::string error;
-  CHECK(!logic->StartTracking(vtkSlicerNIRTrackerLogic::TrackerSettings(), error));
+  vtkSlicerNIRTrackerLogic::TrackerSettings missing;
+  missing.InputSequence = "/nonexistent/sequence";
+  CHECK(!logic->StartTracking(missing, error));
   CHECK(!error.empty());
   CHECK(!logic->IsTracking());
 

@@ -1,0 +1,25 @@
+// Where a running pipeline's tracked frames go, wired in one place for every front end: the
+// OpenIGTLink server (and its frame-written latency into the pipeline's metrics), the lock-guarded
+// latest-pose buffer that a GUI timer reads (the Slicer module), and a latest-frame buffer (`view`).
+// Publishers run on the pipeline's processing thread and must not block.
+#pragma once
+
+#include "Sequence/stereo_frame.h"
+#include "Tracking/latest_frame_buffer.h"
+
+namespace nir {
+
+class LatestPoseBuffer;
+class OpenIGTLinkServer;
+class Pipeline;
+
+struct RunPublishers {
+  OpenIGTLinkServer* server = nullptr;            // Publish() every frame; latency -> metrics
+  LatestPoseBuffer* poses = nullptr;              // Put() every frame
+  LatestFrameBuffer<TrackedFrame>* frames = nullptr;  // Put() every frame
+};
+
+// Call before pipeline.Start(); the targets must outlive the pipeline's run.
+void ConnectPublishers(Pipeline& pipeline, const RunPublishers& publishers);
+
+}  // namespace nir
