@@ -78,3 +78,6 @@ endif()
 if(NIR_BUILD_TESTS)
   add_subdirectory(Testing)
 endif()
+
+# A .cc file under Logic/<Stage>/ that no target lists fails the configure step.
+nir_check_stage_sources()

@@ -1,13 +1,15 @@
-# One library per pipeline stage, lowest first (see docs/architecture.md).
+# One library per pipeline stage, lowest first (see docs/architecture.md); Testing/ holds what only
+# tests, benchmarks and `nirtrack bench` link.
 add_subdirectory(Geometry)
 add_subdirectory(Sequence)
 add_subdirectory(Capture)
+add_subdirectory(Calibration)
 add_subdirectory(Simulation)
 add_subdirectory(Detection)
 add_subdirectory(Recognition)
 add_subdirectory(Reconstruction)
-add_subdirectory(Calibration)
 add_subdirectory(Tracking)
 add_subdirectory(Streaming)
 add_subdirectory(Session)
 add_subdirectory(Evaluation)
+add_subdirectory(Testing)

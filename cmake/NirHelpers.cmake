@@ -1,38 +1,93 @@
-# nir_add_stage(NAME DEPS ... [TEST_DEPS ...]): one Logic/ stage folder as a static library.
-# Sources are every *.cc in the folder except *_test.cc and *_benchmark.cc; tests are every *_test.cc,
-# built into one GoogleTest executable NAME_tests registered with CTest; benchmarks *_benchmark.cc into
-# NAME_benchmarks. Globbing keeps stages independent: adding a file touches no CMakeLists.
-function(nir_add_stage name)
-  cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
-  file(GLOB all_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-  set(lib_sources "")
-  set(test_sources "")
-  set(bench_sources "")
-  foreach(src ${all_sources})
-    if(src MATCHES "_test\\.cc$")
-      list(APPEND test_sources ${src})
-    elseif(src MATCHES "_benchmark\\.cc$")
-      list(APPEND bench_sources ${src})
-    else()
-      list(APPEND lib_sources ${src})
+# Helpers for the Logic/ stage libraries. Sources are listed explicitly in each stage's CMakeLists.txt;
+# nir_check_stage_sources (called once at the end of the top-level CMakeLists.txt) fails the configure
+# step when a .cc file under Logic/<Stage>/ belongs to no target, so a file is never silently dropped.
+
+# nir_add_library(NAME SOURCES ... [PUBLIC deps...] [PRIVATE deps...]): one stage as a static library.
+# Headers are included as "Stage/file.h" from Logic/. PUBLIC holds what the stage's headers include,
+# PRIVATE what only its sources use.
+function(nir_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  _nir_declare_sources(${ARG_SOURCES})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${NIR_SOURCE_DIR}/Logic)
+  target_link_libraries(${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
+  target_compile_definitions(${name} PUBLIC NIR_RESOURCES_DIR="${NIR_RESOURCES_DIR}")
+endfunction()
+
+# nir_add_tests(NAME SOURCES ... LINKS ...): the stage's *_test.cc files as one GoogleTest executable,
+# each test registered with CTest (label unit).
+function(nir_add_tests name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINKS" ${ARGN})
+  _nir_declare_sources(${ARG_SOURCES})
+  if(NOT NIR_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINKS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE NIR_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test-tmp")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+# nir_add_benchmarks(NAME SOURCES ... LINKS ...): the stage's *_benchmark.cc files as one Google
+# Benchmark program.
+function(nir_add_benchmarks name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINKS" ${ARGN})
+  _nir_declare_sources(${ARG_SOURCES})
+  if(NOT NIR_BUILD_BENCHMARKS)
+    return()
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINKS} benchmark::benchmark benchmark::benchmark_main)
+endfunction()
+
+# Records SOURCES as declared (whether or not tests and benchmarks are built) for the orphan check.
+function(_nir_declare_sources)
+  foreach(src ${ARGN})
+    get_filename_component(abs ${src} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+    set_property(GLOBAL APPEND PROPERTY NIR_DECLARED_SOURCES ${abs})
+  endforeach()
+endfunction()
+
+# Every target defined in DIR and the folders below it.
+function(_nir_collect_targets dir out)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub ${subdirs})
+    _nir_collect_targets(${sub} sub_targets)
+    list(APPEND targets ${sub_targets})
+  endforeach()
+  set(${out} ${targets} PARENT_SCOPE)
+endfunction()
+
+# Fails with one line per orphan when a Logic/<Stage>/*.cc file is in no target's sources (a file a
+# merge added to a folder without adding it to that folder's CMakeLists.txt).
+function(nir_check_stage_sources)
+  _nir_collect_targets(${NIR_SOURCE_DIR} targets)
+  get_property(used GLOBAL PROPERTY NIR_DECLARED_SOURCES)
+  foreach(target ${targets})
+    get_target_property(type ${target} TYPE)
+    if(type STREQUAL "INTERFACE_LIBRARY" OR type STREQUAL "UTILITY")
+      continue()
+    endif()
+    get_target_property(sources ${target} SOURCES)
+    get_target_property(source_dir ${target} SOURCE_DIR)
+    foreach(src ${sources})
+      get_filename_component(abs ${src} ABSOLUTE BASE_DIR ${source_dir})
+      list(APPEND used ${abs})
+    endforeach()
+  endforeach()
+  file(GLOB stage_sources ${NIR_SOURCE_DIR}/Logic/*/*.cc)
+  set(orphans "")
+  foreach(src ${stage_sources})
+    list(FIND used ${src} index)
+    if(index EQUAL -1)
+      file(RELATIVE_PATH rel ${NIR_SOURCE_DIR} ${src})
+      list(APPEND orphans ${rel})
     endif()
   endforeach()
-  add_library(${name} STATIC ${lib_sources})
-  target_include_directories(${name} PUBLIC ${NIR_SOURCE_DIR}/Logic)
-  target_link_libraries(${name} PUBLIC ${ARG_DEPS})
-  target_compile_definitions(${name} PUBLIC NIR_RESOURCES_DIR="${NIR_RESOURCES_DIR}")
-  set_property(GLOBAL APPEND PROPERTY NIR_APP_LIBRARIES ${name})
-  if(NIR_BUILD_TESTS AND test_sources)
-    add_executable(${name}_tests ${test_sources})
-    target_link_libraries(${name}_tests PRIVATE ${name} ${ARG_TEST_DEPS} GTest::gtest GTest::gtest_main)
-    target_compile_definitions(${name}_tests PRIVATE
-      NIR_TEST_DATA_DIR="${NIR_SOURCE_DIR}/Testing/Data"
-      NIR_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test-tmp")
-    gtest_discover_tests(${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-  endif()
-  if(NIR_BUILD_BENCHMARKS AND bench_sources)
-    add_executable(${name}_benchmarks ${bench_sources})
-    target_link_libraries(${name}_benchmarks PRIVATE ${name} ${ARG_TEST_DEPS} benchmark::benchmark
-      benchmark::benchmark_main)
+  if(orphans)
+    list(JOIN orphans "\n  " orphan_lines)
+    message(FATAL_ERROR "These files are in no target; add each to the SOURCES of its folder's "
+      "CMakeLists.txt (library, tests or benchmarks):\n  ${orphan_lines}")
   endif()
 endfunction()

@@ -4,9 +4,10 @@ file(GLOB NIRTRACK_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/comman
 add_executable(nirtrack main.cc command_registry.cc ${NIRTRACK_COMMANDS})
 target_include_directories(nirtrack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nirtrack PRIVATE CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
-# Libraries that exist are linked; each stage adds itself to NIR_APP_LIBRARIES in its CMakeLists.
-get_property(nir_app_libraries GLOBAL PROPERTY NIR_APP_LIBRARIES)
-target_link_libraries(nirtrack PRIVATE ${nir_app_libraries})
+# nir_testing only for `nirtrack bench` (detection, recognition and streaming timing).
+target_link_libraries(nirtrack PRIVATE nir_session nir_evaluation nir_testing nir_streaming nir_tracking
+  nir_calibration nir_simulation nir_reconstruction nir_recognition nir_detection nir_capture
+  nir_sequence nir_geometry opencv_core opencv_imgcodecs)
 install(TARGETS nirtrack RUNTIME DESTINATION bin)
 # nirtrack view (command_view.cc): the VTK 3D view, when VTK was found at top level. Only the modules
 # it uses are linked. Debian's VTK::InteractionStyle pulls in VTK::mpi, whose MPI::MPI_C needs the C

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "Calibration/calibration_target.h"
-#include "Calibration/simulated_target.h"
+#include "Simulation/simulated_target.h"
 #include "Simulation/checkerboard_sequence.h"
 #include "command_registry.h"
 

@@ -1,1 +1,9 @@
-nir_add_stage(nir_calibration DEPS nir_geometry nir_sequence nir_simulation ${OpenCV_LIBS})
+nir_add_library(nir_calibration
+  SOURCES calibration_target.cc charuco_detection.cc pivot_calibration.cc pose_file.cc
+    stereo_calibration.cc
+  PUBLIC nir_geometry nir_sequence opencv_core opencv_aruco
+  PRIVATE opencv_calib3d opencv_imgproc)
+nir_add_tests(nir_calibration_tests
+  SOURCES charuco_calibration_test.cc charuco_detection_test.cc pivot_calibration_test.cc
+    pose_file_test.cc stereo_calibration_test.cc
+  LINKS nir_calibration nir_simulation nir_testing)

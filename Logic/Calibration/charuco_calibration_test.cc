@@ -8,8 +8,8 @@
 #include <random>
 
 #include "Calibration/calibration_target.h"
-#include "Calibration/calibration_test_support.h"
-#include "Calibration/simulated_target.h"
+#include "Testing/calibration_test_support.h"
+#include "Simulation/simulated_target.h"
 #include "Calibration/stereo_calibration.h"
 #include "Geometry/stereo_rig.h"
 #include "Simulation/checkerboard_sequence.h"

@@ -9,7 +9,7 @@
 
 #include "Calibration/calibration_target.h"
 #include "Calibration/charuco_detection.h"
-#include "Calibration/simulated_target.h"
+#include "Simulation/simulated_target.h"
 #include "Geometry/stereo_rig.h"
 #include "Simulation/checkerboard_sequence.h"
 

@@ -251,6 +251,281 @@ double Coverage(const std::vector<std::vector<cv::Point2f>>& views, cv::Size siz
   return static_cast<double>(std::count(hit.begin(), hit.end(), true)) / hit.size();
 }
 
+// Step 0 of CalibrateStereo: each view's corners sorted by what can use them. left[i] / right[i] hold a
+// camera's corners of view i (empty where that camera cannot use the view); common[i] the ids seen in
+// both images where the pair can use it.
+struct UsableCorners {
+  std::vector<Corners> left, right;
+  std::vector<std::vector<int>> common;
+  std::vector<int> left_indices, right_indices;  // views each camera can use
+  int both = 0;                                  // views the pair can use
+};
+
+UsableCorners SortCorners(const std::vector<StereoBoardView>& views, const CalibrationTarget& target,
+                          const StereoCalibrationOptions& options, const CalibrationProgress& progress,
+                          std::vector<CalibrationViewReport>* reports) {
+  const std::vector<cv::Point3f> object = target.ObjectPoints();
+  const std::size_t corner_count = object.size();
+  const bool charuco = target.is_charuco();
+  std::vector<int> all_ids(corner_count);
+  std::iota(all_ids.begin(), all_ids.end(), 0);
+  UsableCorners u;
+  u.left.resize(views.size());
+  u.right.resize(views.size());
+  u.common.resize(views.size());
+  // Why one side's corners cannot be used ("" if they can).
+  const auto side_problem = [&](const std::vector<cv::Point2f>& points, const std::vector<int>& ids,
+                                const std::string& where) -> std::string {
+    if (!charuco) return points.size() == corner_count ? "" : "board not found in the " + where;
+    if (ids.size() != points.size()) {
+      throw std::invalid_argument(where + ": " + std::to_string(points.size()) + " corners but " +
+                                  std::to_string(ids.size()) + " ids");
+    }
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      if (ids[k] < 0 || ids[k] >= static_cast<int>(corner_count) || (k > 0 && ids[k] <= ids[k - 1])) {
+        throw std::invalid_argument(where + ": ChArUco corner ids must be ascending, 0.." +
+                                    std::to_string(corner_count - 1));
+      }
+    }
+    const std::string problem = CharucoCornersProblem(ids, object, target, options.min_corners);
+    return problem.empty() ? "" : where + ": " + problem;
+  };
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    CalibrationViewReport report;
+    report.name = views[i].name;
+    report.corners_left = static_cast<int>(views[i].left.size());
+    report.corners_right = static_cast<int>(views[i].right.size());
+    const std::string left_problem = side_problem(views[i].left, views[i].left_ids, "left image");
+    const std::string right_problem = side_problem(views[i].right, views[i].right_ids, "right image");
+    report.found_left = left_problem.empty();
+    report.found_right = right_problem.empty();
+    if (report.found_left) {
+      u.left[i] = {views[i].left, charuco ? views[i].left_ids : all_ids};
+      u.left_indices.push_back(static_cast<int>(i));
+    }
+    if (report.found_right) {
+      u.right[i] = {views[i].right, charuco ? views[i].right_ids : all_ids};
+      u.right_indices.push_back(static_cast<int>(i));
+    }
+    if (!report.found_left || !report.found_right) {
+      if (!charuco) {
+        report.dropped_reason = std::string("board not found in the ") +
+                                (!report.found_left && !report.found_right
+                                     ? "left and right images"
+                                     : (!report.found_left ? "left image" : "right image"));
+      } else {
+        report.dropped_reason = left_problem + (left_problem.empty() || right_problem.empty() ? "" : "; ") +
+                                right_problem;
+      }
+    } else {
+      u.common[i] = CommonIds(u.left[i].ids, u.right[i].ids);
+      report.corners_stereo = static_cast<int>(u.common[i].size());
+      const std::string problem =
+          charuco ? CharucoCornersProblem(u.common[i], object, target, options.min_corners) : "";
+      if (problem.empty()) {
+        ++u.both;
+      } else {
+        report.dropped_reason = "seen in both images: " + problem + " (used for each camera alone)";
+        u.common[i].clear();
+      }
+    }
+    if (!report.dropped_reason.empty() && progress) {
+      progress("view " + report.name + " not used for the pair: " + report.dropped_reason);
+    }
+    reports->push_back(report);
+  }
+  return u;
+}
+
+// Identical placements add no constraint: the pair's views that are distinct placements (mean shift
+// of the corners two views share > 2 px in the left image; views sharing fewer than 4 corners are
+// distinct).
+std::vector<int> DistinctPlacements(const UsableCorners& u) {
+  std::vector<int> distinct;
+  for (std::size_t i = 0; i < u.common.size(); ++i) {
+    if (u.common[i].empty()) continue;
+    bool is_new = true;
+    for (int j : distinct) {
+      const std::vector<int> shared = CommonIds(u.left[i].ids, u.left[j].ids);
+      if (shared.size() < 4) continue;
+      const std::vector<cv::Point2f> a = PointsAt(u.left[i], shared), b = PointsAt(u.left[j], shared);
+      double shift = 0.0;
+      for (std::size_t c = 0; c < shared.size(); ++c) shift += cv::norm(a[c] - b[c]);
+      if (shift / shared.size() < 2.0) {
+        is_new = false;
+        break;
+      }
+    }
+    if (is_new) distinct.push_back(static_cast<int>(i));
+  }
+  return distinct;
+}
+
+// Views usable for the pair: in both cameras' kept sets, with enough corners in common; and the largest
+// angle between their board normals (from the left mono poses), degrees.
+std::vector<int> PairViews(const UsableCorners& u, const MonoResult& mono_left, double* tilt_spread_deg) {
+  std::vector<int> stereo;
+  std::vector<Eigen::Vector3d> normals;
+  for (std::size_t k = 0; k < u.left_indices.size(); ++k) {
+    const int i = u.left_indices[k];
+    if (std::find(u.right_indices.begin(), u.right_indices.end(), i) == u.right_indices.end()) continue;
+    if (u.common[i].empty()) continue;
+    stereo.push_back(i);
+    cv::Mat rotation;
+    cv::Rodrigues(mono_left.rotations[k], rotation);
+    normals.emplace_back(rotation.at<double>(0, 2), rotation.at<double>(1, 2),
+                         rotation.at<double>(2, 2));
+  }
+  double spread = 0.0;
+  for (std::size_t a = 0; a < normals.size(); ++a) {
+    for (std::size_t b = a + 1; b < normals.size(); ++b) {
+      spread = std::max(spread, std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)));
+    }
+  }
+  *tilt_spread_deg = spread * 180.0 / M_PI;
+  return stereo;
+}
+
+// The pair's corners per view: those seen in both images (a checkerboard's are all of them), the
+// right view's order aligned with the left's (a checkerboard may be read from either end; ChArUco
+// corners are matched by id).
+struct PairCorners {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> left, right;
+  bool every_corner_in_pair = true;  // no corner of a pair view seen by one camera alone
+};
+
+PairCorners PairCornersOf(const std::vector<int>& stereo, const std::vector<cv::Point3f>& object, bool charuco,
+                          UsableCorners* u) {
+  if (!charuco) {
+    for (int i : stereo) {
+      const cv::Point2f dl = u->left[i].points.back() - u->left[i].points.front();
+      const cv::Point2f dr = u->right[i].points.back() - u->right[i].points.front();
+      if (dl.dot(dr) < 0.f) std::reverse(u->right[i].points.begin(), u->right[i].points.end());
+    }
+  }
+  PairCorners pair;
+  pair.object.resize(u->common.size());
+  pair.left.resize(u->common.size());
+  pair.right.resize(u->common.size());
+  for (int i : stereo) {
+    pair.object[i] = ObjectPointsOf(object, u->common[i]);
+    pair.left[i] = PointsAt(u->left[i], u->common[i]);
+    pair.right[i] = PointsAt(u->right[i], u->common[i]);
+    pair.every_corner_in_pair = pair.every_corner_in_pair && u->common[i].size() == u->left[i].ids.size() &&
+                                u->common[i].size() == u->right[i].ids.size();
+  }
+  return pair;
+}
+
+// Step 2: the pair, seeded by the mono results: extrinsics with intrinsics fixed, then all together
+// (when nothing outside the overlap constrains the intrinsics); views whose stereo RMS is an outlier
+// are dropped and the pair calibrated again (at most three rounds). On return `stereo` holds the views
+// used; result's stereo RMS, per-view RMS and drop reasons are filled in.
+struct PairCalibration {
+  cv::Mat k1, d1, k2, d2, r, t;
+};
+
+PairCalibration CalibratePair(const PairCorners& pair, const UsableCorners& u, const MonoResult& mono_left,
+                              const MonoResult& mono_right, cv::Size image_size,
+                              const StereoCalibrationOptions& options, const CalibrationProgress& progress,
+                              std::vector<int>* stereo_views, StereoCalibrationResult* result) {
+  std::vector<int>& stereo = *stereo_views;
+  PairCalibration c;
+  c.k1 = mono_left.camera_matrix.clone();
+  c.d1 = mono_left.distortion.clone();
+  c.k2 = mono_right.camera_matrix.clone();
+  c.d2 = mono_right.distortion.clone();
+  cv::Mat e, f, per_view;
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                  options.max_iterations, 1e-9);
+  for (int round = 0;; ++round) {
+    if (static_cast<int>(stereo.size()) < options.min_views) {
+      throw CalibrationError(std::to_string(stereo.size()) +
+                             " views left after dropping stereo outliers; at least " +
+                             std::to_string(options.min_views) + " needed");
+    }
+    std::vector<std::vector<cv::Point3f>> object_points;
+    std::vector<std::vector<cv::Point2f>> left_points, right_points;
+    for (int i : stereo) {
+      object_points.push_back(pair.object[i]);
+      left_points.push_back(pair.left[i]);
+      right_points.push_back(pair.right[i]);
+    }
+    if (progress) progress("stereo: calibrating the pair from " + std::to_string(stereo.size()) +
+                           " views");
+    c.k1 = mono_left.camera_matrix.clone();
+    c.d1 = mono_left.distortion.clone();
+    c.k2 = mono_right.camera_matrix.clone();
+    c.d2 = mono_right.distortion.clone();
+    result->rms_stereo_px =
+        cv::stereoCalibrate(object_points, left_points, right_points, c.k1, c.d1, c.k2, c.d2, image_size, c.r,
+                            c.t, e, f, per_view, cv::CALIB_FIX_INTRINSIC, criteria);
+    // Views, or corners, seen by one camera only constrain its intrinsics where the stereo overlap
+    // does not reach; refining the intrinsics on the stereo corners alone would discard that.
+    result->intrinsics_refined_in_stereo = u.left_indices.size() <= stereo.size() &&
+                                           u.right_indices.size() <= stereo.size() &&
+                                           pair.every_corner_in_pair;
+    if (result->intrinsics_refined_in_stereo) {
+      result->rms_stereo_px = cv::stereoCalibrate(
+          object_points, left_points, right_points, c.k1, c.d1, c.k2, c.d2, image_size, c.r, c.t, e, f,
+          per_view, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_USE_EXTRINSIC_GUESS, criteria);
+    }
+    std::vector<double> errors;
+    for (int k = 0; k < per_view.rows; ++k) {
+      const double el = per_view.at<double>(k, 0), er = per_view.at<double>(k, 1);
+      errors.push_back(std::sqrt(0.5 * (el * el + er * er)));
+      result->views[stereo[k]].rms_stereo_px = errors.back();
+    }
+    const double median = Median(errors);
+    const double limit = std::max(options.outlier_factor * median, options.outlier_floor_px);
+    std::vector<int> kept;
+    for (std::size_t k = 0; k < stereo.size(); ++k) {
+      if (errors[k] > limit && round < 3) {
+        auto& report = result->views[stereo[k]];
+        report.dropped_reason = "stereo reprojection RMS " + Format(errors[k]) + " px > " +
+                                Format(limit) + " px";
+        if (progress) progress("dropped view " + report.name + ": " + report.dropped_reason);
+      } else {
+        kept.push_back(stereo[k]);
+      }
+    }
+    if (kept.size() == stereo.size()) break;
+    stereo = kept;
+  }
+  return c;
+}
+
+// Epipolar error of the used corners, in pixels of the camera whose line it is (Hartley & Zisserman
+// sec. 9.6): RMS and largest distance, both ways.
+void EpipolarError(const std::vector<int>& stereo, const PairCorners& pair, const PairCalibration& c,
+                   const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, double* rms_px,
+                   double* max_px) {
+  Eigen::Matrix3d skew;
+  skew << 0, -translation.z(), translation.y(), translation.z(), 0, -translation.x(),
+      -translation.y(), translation.x(), 0;
+  const Eigen::Matrix3d essential = skew * rotation;
+  const double focal_left = 0.5 * (c.k1.at<double>(0, 0) + c.k1.at<double>(1, 1));
+  const double focal_right = 0.5 * (c.k2.at<double>(0, 0) + c.k2.at<double>(1, 1));
+  double sum_squares = 0.0;
+  int count = 0;
+  for (int i : stereo) {
+    for (std::size_t k = 0; k < pair.left[i].size(); ++k) {
+      const Eigen::Vector3d xl = Undistorted(pair.left[i][k], c.k1, c.d1).homogeneous();
+      const Eigen::Vector3d xr = Undistorted(pair.right[i][k], c.k2, c.d2).homogeneous();
+      const Eigen::Vector3d line_right = essential * xl;
+      const Eigen::Vector3d line_left = essential.transpose() * xr;
+      const double algebraic = xr.dot(line_right);
+      const double dr = std::abs(algebraic) / line_right.head<2>().norm() * focal_right;
+      const double dl = std::abs(algebraic) / line_left.head<2>().norm() * focal_left;
+      sum_squares += dr * dr + dl * dl;
+      count += 2;
+      *max_px = std::max({*max_px, dr, dl});
+    }
+  }
+  *rms_px = std::sqrt(sum_squares / std::max(count, 1));
+}
+
 }  // namespace
 
 std::vector<cv::Point2f> DetectCheckerboardCorners(const cv::Mat& image,
@@ -365,78 +640,10 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
                                         const CalibrationProgress& progress) {
   StereoCalibrationResult result;
   result.views_given = static_cast<int>(views.size());
-  const std::vector<cv::Point3f> object = target.ObjectPoints();
-  const std::size_t corner_count = object.size();
   const bool charuco = target.is_charuco();
-  std::vector<int> all_ids(corner_count);
-  std::iota(all_ids.begin(), all_ids.end(), 0);
-  // Per view: each camera's corners (empty where that camera cannot use the view), and the ids seen
-  // in both images where the pair can use it.
-  std::vector<Corners> left(views.size()), right(views.size());
-  std::vector<std::vector<int>> common(views.size());
-  std::vector<int> left_indices, right_indices;
-  int both = 0;
-  // Why one side's corners cannot be used ("" if they can).
-  const auto side_problem = [&](const std::vector<cv::Point2f>& points, const std::vector<int>& ids,
-                                const std::string& where) -> std::string {
-    if (!charuco) return points.size() == corner_count ? "" : "board not found in the " + where;
-    if (ids.size() != points.size()) {
-      throw std::invalid_argument(where + ": " + std::to_string(points.size()) + " corners but " +
-                                  std::to_string(ids.size()) + " ids");
-    }
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      if (ids[k] < 0 || ids[k] >= static_cast<int>(corner_count) || (k > 0 && ids[k] <= ids[k - 1])) {
-        throw std::invalid_argument(where + ": ChArUco corner ids must be ascending, 0.." +
-                                    std::to_string(corner_count - 1));
-      }
-    }
-    const std::string problem = CharucoCornersProblem(ids, object, target, options.min_corners);
-    return problem.empty() ? "" : where + ": " + problem;
-  };
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    CalibrationViewReport report;
-    report.name = views[i].name;
-    report.corners_left = static_cast<int>(views[i].left.size());
-    report.corners_right = static_cast<int>(views[i].right.size());
-    const std::string left_problem = side_problem(views[i].left, views[i].left_ids, "left image");
-    const std::string right_problem = side_problem(views[i].right, views[i].right_ids, "right image");
-    report.found_left = left_problem.empty();
-    report.found_right = right_problem.empty();
-    if (report.found_left) {
-      left[i] = {views[i].left, charuco ? views[i].left_ids : all_ids};
-      left_indices.push_back(static_cast<int>(i));
-    }
-    if (report.found_right) {
-      right[i] = {views[i].right, charuco ? views[i].right_ids : all_ids};
-      right_indices.push_back(static_cast<int>(i));
-    }
-    if (!report.found_left || !report.found_right) {
-      if (!charuco) {
-        report.dropped_reason = std::string("board not found in the ") +
-                                (!report.found_left && !report.found_right
-                                     ? "left and right images"
-                                     : (!report.found_left ? "left image" : "right image"));
-      } else {
-        report.dropped_reason = left_problem + (left_problem.empty() || right_problem.empty() ? "" : "; ") +
-                                right_problem;
-      }
-    } else {
-      common[i] = CommonIds(left[i].ids, right[i].ids);
-      report.corners_stereo = static_cast<int>(common[i].size());
-      const std::string problem =
-          charuco ? CharucoCornersProblem(common[i], object, target, options.min_corners) : "";
-      if (problem.empty()) {
-        ++both;
-      } else {
-        report.dropped_reason = "seen in both images: " + problem + " (used for each camera alone)";
-        common[i].clear();
-      }
-    }
-    if (!report.dropped_reason.empty() && progress) {
-      progress("view " + report.name + " not used for the pair: " + report.dropped_reason);
-    }
-    result.views.push_back(report);
-  }
+  // 0. Which camera, and whether the pair, can use each view; enough distinct placements.
+  UsableCorners usable = SortCorners(views, target, options, progress, &result.views);
+  const int both = usable.both;
   if (both < options.min_views) {
     throw CalibrationError(
         "only " + std::to_string(both) + " of " + std::to_string(views.size()) +
@@ -445,26 +652,7 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
                  : std::string(" views show the whole board in both images; at least ")) +
         std::to_string(options.min_views) + " needed");
   }
-
-  // Identical placements add no constraint: count the distinct ones (mean shift of the corners two
-  // views share > 2 px; views sharing fewer than 4 corners are distinct).
-  std::vector<int> distinct;
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    if (common[i].empty()) continue;
-    bool is_new = true;
-    for (int j : distinct) {
-      const std::vector<int> shared = CommonIds(left[i].ids, left[j].ids);
-      if (shared.size() < 4) continue;
-      const std::vector<cv::Point2f> a = PointsAt(left[i], shared), b = PointsAt(left[j], shared);
-      double shift = 0.0;
-      for (std::size_t c = 0; c < shared.size(); ++c) shift += cv::norm(a[c] - b[c]);
-      if (shift / shared.size() < 2.0) {
-        is_new = false;
-        break;
-      }
-    }
-    if (is_new) distinct.push_back(static_cast<int>(i));
-  }
+  const std::vector<int> distinct = DistinctPlacements(usable);
   if (static_cast<int>(distinct.size()) < options.min_views) {
     throw CalibrationError("views too alike: " + std::to_string(both) +
                            " views show the board in both images but only " +
@@ -474,174 +662,58 @@ StereoCalibrationResult CalibrateStereo(const std::vector<StereoBoardView>& view
   }
 
   // 1. Each camera alone (the paper's mono step).
-  const MonoResult mono_left = CalibrateMono("left", left, &left_indices, target, image_size,
+  const MonoResult mono_left = CalibrateMono("left", usable.left, &usable.left_indices, target, image_size,
                                              options, &result.views, true, progress);
-  const MonoResult mono_right = CalibrateMono("right", right, &right_indices, target, image_size,
+  const MonoResult mono_right = CalibrateMono("right", usable.right, &usable.right_indices, target, image_size,
                                               options, &result.views, false, progress);
   result.rms_left_px = mono_left.rms_px;
   result.rms_right_px = mono_right.rms_px;
   result.left_intrinsics_std = mono_left.intrinsics_std;
   result.right_intrinsics_std = mono_right.intrinsics_std;
 
-  // Views usable for the pair: in both kept sets, with enough corners in common. Board normals from
-  // the left mono poses.
-  std::vector<int> stereo;
-  std::vector<Eigen::Vector3d> normals;
-  for (std::size_t k = 0; k < left_indices.size(); ++k) {
-    const int i = left_indices[k];
-    if (std::find(right_indices.begin(), right_indices.end(), i) == right_indices.end()) continue;
-    if (common[i].empty()) continue;
-    stereo.push_back(i);
-    cv::Mat rotation;
-    cv::Rodrigues(mono_left.rotations[k], rotation);
-    normals.emplace_back(rotation.at<double>(0, 2), rotation.at<double>(1, 2),
-                         rotation.at<double>(2, 2));
-  }
+  // The pair's views and their spread of orientations.
+  std::vector<int> stereo = PairViews(usable, mono_left, &result.tilt_spread_deg);
   if (static_cast<int>(stereo.size()) < options.min_views) {
     throw CalibrationError(std::to_string(stereo.size()) +
                            " views usable in both cameras after dropping outliers; at least " +
                            std::to_string(options.min_views) + " needed");
   }
-  double spread = 0.0;
-  for (std::size_t a = 0; a < normals.size(); ++a) {
-    for (std::size_t b = a + 1; b < normals.size(); ++b) {
-      spread = std::max(spread, std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)));
-    }
-  }
-  result.tilt_spread_deg = spread * 180.0 / M_PI;
   if (result.tilt_spread_deg < options.min_tilt_spread_deg) {
     throw CalibrationError("board orientations too alike: the largest angle between two board "
                            "normals is " + Format(result.tilt_spread_deg, 1) + " deg, at least " +
                            Format(options.min_tilt_spread_deg, 1) +
                            " needed (tilt the board differently between views)");
   }
+  const PairCorners pair = PairCornersOf(stereo, target.ObjectPoints(), charuco, &usable);
 
-  // A checkerboard may be read from either end: align the right view's corner order with the left's.
-  // (ChArUco corners are matched by id.)
-  if (!charuco) {
-    for (int i : stereo) {
-      const cv::Point2f dl = left[i].points.back() - left[i].points.front();
-      const cv::Point2f dr = right[i].points.back() - right[i].points.front();
-      if (dl.dot(dr) < 0.f) std::reverse(right[i].points.begin(), right[i].points.end());
-    }
-  }
-  // The pair's corners: those seen in both images (a checkerboard's are all of them).
-  std::vector<std::vector<cv::Point3f>> pair_object(views.size());
-  std::vector<std::vector<cv::Point2f>> pair_left(views.size()), pair_right(views.size());
-  bool every_corner_in_pair = true;
-  for (int i : stereo) {
-    pair_object[i] = ObjectPointsOf(object, common[i]);
-    pair_left[i] = PointsAt(left[i], common[i]);
-    pair_right[i] = PointsAt(right[i], common[i]);
-    every_corner_in_pair = every_corner_in_pair && common[i].size() == left[i].ids.size() &&
-                           common[i].size() == right[i].ids.size();
-  }
-
-  // 2. The pair, seeded by the mono results: extrinsics with intrinsics fixed, then all together.
-  cv::Mat k1 = mono_left.camera_matrix.clone(), d1 = mono_left.distortion.clone();
-  cv::Mat k2 = mono_right.camera_matrix.clone(), d2 = mono_right.distortion.clone();
-  cv::Mat r, t, e, f, per_view;
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-                                  options.max_iterations, 1e-9);
-  for (int round = 0;; ++round) {
-    if (static_cast<int>(stereo.size()) < options.min_views) {
-      throw CalibrationError(std::to_string(stereo.size()) +
-                             " views left after dropping stereo outliers; at least " +
-                             std::to_string(options.min_views) + " needed");
-    }
-    std::vector<std::vector<cv::Point3f>> object_points;
-    std::vector<std::vector<cv::Point2f>> left_points, right_points;
-    for (int i : stereo) {
-      object_points.push_back(pair_object[i]);
-      left_points.push_back(pair_left[i]);
-      right_points.push_back(pair_right[i]);
-    }
-    if (progress) progress("stereo: calibrating the pair from " + std::to_string(stereo.size()) +
-                           " views");
-    k1 = mono_left.camera_matrix.clone();
-    d1 = mono_left.distortion.clone();
-    k2 = mono_right.camera_matrix.clone();
-    d2 = mono_right.distortion.clone();
-    result.rms_stereo_px =
-        cv::stereoCalibrate(object_points, left_points, right_points, k1, d1, k2, d2, image_size, r,
-                            t, e, f, per_view, cv::CALIB_FIX_INTRINSIC, criteria);
-    // Views, or corners, seen by one camera only constrain its intrinsics where the stereo overlap
-    // does not reach; refining the intrinsics on the stereo corners alone would discard that.
-    result.intrinsics_refined_in_stereo = left_indices.size() <= stereo.size() &&
-                                          right_indices.size() <= stereo.size() &&
-                                          every_corner_in_pair;
-    if (result.intrinsics_refined_in_stereo) {
-      result.rms_stereo_px = cv::stereoCalibrate(
-          object_points, left_points, right_points, k1, d1, k2, d2, image_size, r, t, e, f,
-          per_view, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_USE_EXTRINSIC_GUESS, criteria);
-    }
-    std::vector<double> errors;
-    for (int k = 0; k < per_view.rows; ++k) {
-      const double el = per_view.at<double>(k, 0), er = per_view.at<double>(k, 1);
-      errors.push_back(std::sqrt(0.5 * (el * el + er * er)));
-      result.views[stereo[k]].rms_stereo_px = errors.back();
-    }
-    const double median = Median(errors);
-    const double limit = std::max(options.outlier_factor * median, options.outlier_floor_px);
-    std::vector<int> kept;
-    for (std::size_t k = 0; k < stereo.size(); ++k) {
-      if (errors[k] > limit && round < 3) {
-        auto& report = result.views[stereo[k]];
-        report.dropped_reason = "stereo reprojection RMS " + Format(errors[k]) + " px > " +
-                                Format(limit) + " px";
-        if (progress) progress("dropped view " + report.name + ": " + report.dropped_reason);
-      } else {
-        kept.push_back(stereo[k]);
-      }
-    }
-    if (kept.size() == stereo.size()) break;
-    stereo = kept;
-  }
+  // 2. The pair, seeded by the mono results.
+  const PairCalibration calibrated =
+      CalibratePair(pair, usable, mono_left, mono_right, image_size, options, progress, &stereo, &result);
   for (int i : stereo) result.views[i].used = true;
   result.views_used = static_cast<int>(stereo.size());
-  result.views_used_left = static_cast<int>(left_indices.size());
-  result.views_used_right = static_cast<int>(right_indices.size());
+  result.views_used_left = static_cast<int>(usable.left_indices.size());
+  result.views_used_right = static_cast<int>(usable.right_indices.size());
 
-  // Epipolar error of the used corners, in pixels of the camera whose line it is.
+  // 3. Quality: epipolar error and image coverage of the used corners.
   Eigen::Matrix3d rotation;
   Eigen::Vector3d translation;
-  cv::cv2eigen(r, rotation);
-  cv::cv2eigen(t, translation);
-  Eigen::Matrix3d skew;
-  skew << 0, -translation.z(), translation.y(), translation.z(), 0, -translation.x(),
-      -translation.y(), translation.x(), 0;
-  const Eigen::Matrix3d essential = skew * rotation;
-  const double focal_left = 0.5 * (k1.at<double>(0, 0) + k1.at<double>(1, 1));
-  const double focal_right = 0.5 * (k2.at<double>(0, 0) + k2.at<double>(1, 1));
-  double sum_squares = 0.0;
-  int count = 0;
+  cv::cv2eigen(calibrated.r, rotation);
+  cv::cv2eigen(calibrated.t, translation);
+  EpipolarError(stereo, pair, calibrated, rotation, translation, &result.epipolar_rms_px, &result.epipolar_max_px);
   std::vector<std::vector<cv::Point2f>> used_left, used_right;
   for (int i : stereo) {
-    used_left.push_back(pair_left[i]);
-    used_right.push_back(pair_right[i]);
-    for (std::size_t c = 0; c < pair_left[i].size(); ++c) {
-      const Eigen::Vector3d xl = Undistorted(pair_left[i][c], k1, d1).homogeneous();
-      const Eigen::Vector3d xr = Undistorted(pair_right[i][c], k2, d2).homogeneous();
-      const Eigen::Vector3d line_right = essential * xl;
-      const Eigen::Vector3d line_left = essential.transpose() * xr;
-      const double algebraic = xr.dot(line_right);
-      const double dr = std::abs(algebraic) / line_right.head<2>().norm() * focal_right;
-      const double dl = std::abs(algebraic) / line_left.head<2>().norm() * focal_left;
-      sum_squares += dr * dr + dl * dl;
-      count += 2;
-      result.epipolar_max_px = std::max({result.epipolar_max_px, dr, dl});
-    }
+    used_left.push_back(pair.left[i]);
+    used_right.push_back(pair.right[i]);
   }
-  result.epipolar_rms_px = std::sqrt(sum_squares / std::max(count, 1));
   result.coverage_left = Coverage(used_left, image_size);
   result.coverage_right = Coverage(used_right, image_size);
 
-  // The rig file's form.
+  // 4. The rig file's form.
   Eigen::Matrix3d camera_left, camera_right;
-  cv::cv2eigen(k1, camera_left);
-  cv::cv2eigen(k2, camera_right);
-  const std::vector<double> dist_left(d1.begin<double>(), d1.end<double>());
-  const std::vector<double> dist_right(d2.begin<double>(), d2.end<double>());
+  cv::cv2eigen(calibrated.k1, camera_left);
+  cv::cv2eigen(calibrated.k2, camera_right);
+  const std::vector<double> dist_left(calibrated.d1.begin<double>(), calibrated.d1.end<double>());
+  const std::vector<double> dist_right(calibrated.d2.begin<double>(), calibrated.d2.end<double>());
   result.rig.left = CameraModel(camera_left, dist_left, image_size.width, image_size.height);
   result.rig.right = CameraModel(camera_right, dist_right, image_size.width, image_size.height);
   result.rig.right_from_left.linear() = NearestRotation(rotation);

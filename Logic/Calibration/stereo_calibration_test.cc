@@ -11,7 +11,7 @@
 #include <random>
 
 #include "Calibration/calibration_target.h"
-#include "Calibration/calibration_test_support.h"
+#include "Testing/calibration_test_support.h"
 #include "Sequence/sequence_folder.h"
 #include "Simulation/checkerboard_sequence.h"
 

@@ -1,5 +1,11 @@
-nir_add_stage(nir_capture DEPS nir_sequence)
+# The Aravis files compile to nothing without NIR_HAVE_ARAVIS.
+nir_add_library(nir_capture
+  SOURCES aravis_camera.cc aravis_stereo_source.cc sequence_source.cc timestamp_pairer.cc
+  PUBLIC nir_sequence opencv_core)
 if(NIR_WITH_ARAVIS)
-  target_link_libraries(nir_capture PUBLIC PkgConfig::ARAVIS)
+  target_link_libraries(nir_capture PRIVATE PkgConfig::ARAVIS)
   target_compile_definitions(nir_capture PUBLIC NIR_HAVE_ARAVIS)
 endif()
+nir_add_tests(nir_capture_tests
+  SOURCES aravis_stereo_source_test.cc sequence_source_test.cc timestamp_pairer_test.cc
+  LINKS nir_capture $<$<BOOL:${NIR_WITH_ARAVIS}>:PkgConfig::ARAVIS>)

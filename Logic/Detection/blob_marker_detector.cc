@@ -244,14 +244,11 @@ std::vector<MarkerObservation> SplitMergedBlob(const cv::Mat& image, const std::
   return markers;
 }
 
+// Full scale: 255 for 8 bits; for 16-bit containers the smallest 2^b - 1 above the brightest scanned
+// pixel, so 10- and 12-bit sensors get their own contrast floor and saturation level.
 template <typename T>
-ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
-                           const BlobDetectorOptions& options) {
-  ViewDetections result;
+double FullScale(const cv::Mat& image, int step) {
   const int w = image.cols, h = image.rows;
-  const int step = std::max(1, options.seed_row_step);
-  // Full scale: 255 for 8 bits; for 16-bit containers the smallest 2^b - 1 above the brightest scanned
-  // pixel, so 10- and 12-bit sensors get their own contrast floor and saturation level.
   double full_scale = MaxGreyLevel(image);
   if (image.depth() == CV_16U) {
     T brightest = 0;
@@ -263,19 +260,437 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
     while (bits_full < brightest && bits_full < 65535.0) bits_full = 2.0 * bits_full + 1.0;
     full_scale = bits_full;
   }
-  // Background samples on scanned rows (every 4th of them): the scan then finds those rows cached.
-  const BackgroundEstimate background = EstimateBackground(image, step / 2, 4 * step);
-  const double contrast =
-      std::max(options.threshold_sigmas * background.noise, options.min_contrast_fraction * full_scale);
-  const double threshold = background.level + contrast;
-  if (threshold >= full_scale) return result;  // nothing can stand out of a saturated frame
-  const T scan_threshold = static_cast<T>(std::floor(threshold));
+  return full_scale;
+}
 
-  const MarkerSizeRange size = ExpectedMarkerDiameterPx(
-      camera, options.sphere_diameter_mm, options.near_mm, options.far_mm, options.size_tolerance);
+// What every region of one image is judged against.
+struct FrameLevels {
+  double full_scale = 255.0;
+  BackgroundEstimate background;
+  double threshold = 0.0;  // detection threshold, grey levels
+  double noise = 0.5;      // background noise, at least the quantisation floor
+  MarkerSizeRange size;
+};
+
+// A grown region's bounding box and peak.
+struct RegionExtent {
+  int x_min = 0, x_max = -1, y_min = 0, y_max = -1;
+  float peak = 0.0f;
+  cv::Rect box;
+  Eigen::Vector2d box_centre;
+};
+
+RegionExtent ExtentOf(const std::vector<RegionPixel>& region, int w, int h) {
+  RegionExtent e;
+  e.x_min = w;
+  e.y_min = h;
+  for (const RegionPixel& p : region) {
+    e.x_min = std::min(e.x_min, p.x);
+    e.x_max = std::max(e.x_max, p.x);
+    e.y_min = std::min(e.y_min, p.y);
+    e.y_max = std::max(e.y_max, p.y);
+    e.peak = std::max(e.peak, p.value);
+  }
+  e.box = cv::Rect(e.x_min, e.y_min, e.x_max - e.x_min + 1, e.y_max - e.y_min + 1);
+  e.box_centre = Eigen::Vector2d(0.5 * (e.x_min + e.x_max), 0.5 * (e.y_min + e.y_max));
+  return e;
+}
+
+// Local background: mean of the ring `margin` pixels outside the box, excluding other bright pixels
+// (above `threshold`); `fallback` when the whole ring is bright.
+template <typename T>
+double LocalBackground(const cv::Mat& image, const RegionExtent& e, int margin, double threshold,
+                       double fallback) {
+  double ring_sum = 0.0;
+  int ring_count = 0;
+  auto add_ring = [&](int rx, int ry) {
+    const double v = Pixel<T>(image, rx, ry);
+    if (v <= threshold) {
+      ring_sum += v;
+      ++ring_count;
+    }
+  };
+  for (int rx = e.x_min - margin; rx <= e.x_max + margin; ++rx) {
+    add_ring(rx, e.y_min - margin);
+    add_ring(rx, e.y_max + margin);
+  }
+  for (int ry = e.y_min - margin + 1; ry < e.y_max + margin; ++ry) {
+    add_ring(e.x_min - margin, ry);
+    add_ring(e.x_max + margin, ry);
+  }
+  return ring_count > 0 ? ring_sum / ring_count : fallback;
+}
+
+// Shape from the pixels above half maximum: independent of brightness and exposure. False when no
+// pixel reaches `half`.
+bool HalfMaximumMoments(const std::vector<RegionPixel>& region, double half, const Eigen::Vector2d& reference,
+                        Moments* shape) {
+  double sn = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;  // scalars: no memory chain
+  const double x_ref = reference.x(), y_ref = reference.y();  // keeps the sums small
+  for (const RegionPixel& p : region) {
+    if (p.value < half) continue;
+    const double dx = p.x - x_ref, dy = p.y - y_ref;
+    sn += 1.0;
+    sx += dx;
+    sy += dy;
+    sxx += dx * dx;
+    syy += dy * dy;
+    sxy += dx * dy;
+  }
+  if (sn < 1.0) return false;
+  shape->n = sn;
+  shape->mean = Eigen::Vector2d(sx, sy) / sn;
+  shape->cov << sxx / shape->n - shape->mean.x() * shape->mean.x(), sxy / shape->n - shape->mean.x() * shape->mean.y(),
+      sxy / shape->n - shape->mean.x() * shape->mean.y(), syy / shape->n - shape->mean.y() * shape->mean.y();
+  shape->mean += Eigen::Vector2d(x_ref, y_ref);
+  shape->cov += Eigen::Matrix2d::Identity() / 12.0;  // each pixel is a unit square, not a point
+  return true;
+}
+
+// The half-maximum shape in undistorted pixel units, where a round marker is round.
+struct UndistortedShape {
+  Eigen::Matrix2d to_undistorted;  // pixel offsets -> locally undistorted, round-marker units
+  Eigen::Vector2d major;           // long axis, undistorted units
+  double lambda_min = 0.0, lambda_max = 0.0;
+  double axis_ratio = 0.0;
+  double diameter = 0.0;  // of the disc with the shape's undistorted area
+};
+
+// Shape is judged in undistorted pixel units: the lens maps a round marker to an ellipse (the paper's
+// right lens squeezes the corners radially by 20 %). `to_undistorted` is the inverse of the local lens
+// Jacobian, scaled to pixels. Empty when the centre lies outside the lens's domain.
+std::optional<UndistortedShape> UndistortShape(const CameraModel& camera, const Moments& shape) {
+  const auto shape_normalized = camera.PixelToNormalized(shape.mean);
+  if (!shape_normalized) return std::nullopt;
+  UndistortedShape u;
+  const Eigen::Matrix2d pixel_from_normalized =
+      camera.camera_matrix().topLeftCorner<2, 2>() * camera.DistortJacobian(*shape_normalized);
+  Eigen::Matrix2d to_undistorted = camera.focal_px() * pixel_from_normalized.inverse();
+  // A sphere off the axis images as an ellipse stretched radially by 1 / cos(field angle) (the
+  // cone's section by the image plane); compress that direction back so true markers are round.
+  const double field_radius = shape_normalized->norm();
+  if (field_radius > 1e-9) {
+    const Eigen::Vector2d radial = *shape_normalized / field_radius;
+    const double cos_field = 1.0 / std::sqrt(1.0 + field_radius * field_radius);
+    to_undistorted = (Eigen::Matrix2d::Identity() - (1.0 - cos_field) * radial * radial.transpose()) *
+                     to_undistorted;
+  }
+  const Eigen::Matrix2d cov_undistorted = to_undistorted * shape.cov * to_undistorted.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(cov_undistorted);
+  u.lambda_min = std::max(eigen.eigenvalues()(0), 1e-12);
+  u.lambda_max = std::max(eigen.eigenvalues()(1), 1e-12);
+  u.axis_ratio = std::sqrt(u.lambda_min / u.lambda_max);
+  u.diameter = 2.0 * std::sqrt(shape.n * std::abs(to_undistorted.determinant()) / M_PI);
+  u.major = eigen.eigenvectors().col(1);
+  u.to_undistorted = to_undistorted;
+  return u;
+}
+
+// Boundary radii: pixels above half maximum with a 4-neighbour below it. radial_rmse is the normalised
+// RMSE of their undistorted distances from the centre (the paper's circularity); max_radius their
+// largest distance in pixels.
+struct BoundaryRadii {
+  double radial_rmse = 1.0;
+  double max_radius = 0.0;
+};
+
+template <typename T>
+BoundaryRadii MeasureBoundary(const cv::Mat& image, const std::vector<RegionPixel>& region, double half,
+                              const Eigen::Vector2d& centre, const Eigen::Matrix2d& to_undistorted) {
+  double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius = 0.0;
+  int boundary = 0;
+  for (const RegionPixel& p : region) {
+    if (p.value < half) continue;
+    const bool edge = Pixel<T>(image, p.x - 1, p.y) < half || Pixel<T>(image, p.x + 1, p.y) < half ||
+                      Pixel<T>(image, p.x, p.y - 1) < half || Pixel<T>(image, p.x, p.y + 1) < half;
+    if (!edge) continue;
+    const Eigen::Vector2d offset = Eigen::Vector2d(p.x, p.y) - centre;
+    const double r = (to_undistorted * offset).norm();
+    radius_sum += r;
+    radius_sq_sum += r * r;
+    max_radius = std::max(max_radius, offset.norm());
+    ++boundary;
+  }
+  BoundaryRadii b;
+  const double mean_radius = boundary > 0 ? radius_sum / boundary : 0.0;
+  b.radial_rmse =
+      mean_radius > 0.0
+          ? std::sqrt(std::max(0.0, radius_sq_sum / boundary - mean_radius * mean_radius)) / mean_radius
+          : 1.0;
+  b.max_radius = max_radius;
+  return b;
+}
+
+// A blob that is not round: two touching discs (merged) when it is narrow in the middle of the major
+// axis and as wide as one marker; then `waist` is where the discs meet, along the major axis from the
+// centre (the narrowest central bin of the width profile).
+struct WaistTest {
+  bool merged = false;
+  double waist = 0.0;
+};
+
+WaistTest TestWaist(const std::vector<RegionPixel>& region, double half, const Moments& shape,
+                    const UndistortedShape& u, const MarkerSizeRange& size, const BlobDetectorOptions& options) {
+  const double half_length = 2.0 * std::sqrt(u.lambda_max) + 1.0;
+  const int bins = static_cast<int>(std::ceil(2.0 * half_length)) + 1;
+  std::vector<int> width(bins, 0);
+  for (const RegionPixel& p : region) {
+    if (p.value < half) continue;
+    const double t = (u.to_undistorted * (Eigen::Vector2d(p.x, p.y) - shape.mean)).dot(u.major) + half_length;
+    const int bin = std::clamp(static_cast<int>(std::floor(t)), 0, bins - 1);
+    ++width[bin];
+  }
+  const int centre_bin = static_cast<int>(std::floor(half_length));
+  const int third = std::max(1, bins / 6);
+  int central_min = width[centre_bin], outer_max = 0;
+  for (int b = std::max(0, centre_bin - third / 2); b <= std::min(bins - 1, centre_bin + third / 2); ++b)
+    central_min = std::min(central_min, width[b]);
+  for (int b = 0; b < bins; ++b)
+    if (std::abs(b - centre_bin) > third / 2) outer_max = std::max(outer_max, width[b]);
+  const double minor_diameter = 4.0 * std::sqrt(u.lambda_min);
+  const bool waisted = central_min < options.merged_waist_ratio * outer_max;
+  const bool marker_wide = minor_diameter >= size.min_diameter_px && minor_diameter <= size.max_diameter_px;
+  WaistTest test;
+  test.merged = waisted && marker_wide;
+  if (test.merged) {
+    int waist_bin = centre_bin;
+    for (int b = std::max(0, centre_bin - third / 2); b <= std::min(bins - 1, centre_bin + third / 2); ++b)
+      if (width[b] < width[waist_bin]) waist_bin = b;
+    test.waist = waist_bin + 0.5 - half_length;
+  }
+  return test;
+}
+
+// The sub-pixel centre of a round blob and its uncertainty.
+struct SubPixelCentre {
+  Eigen::Vector2d centre;
+  Eigen::Matrix2d spread;  // second moments of the weights, for the lens correction
+  double sigma2 = 0.0;     // centre variance, px^2
+};
+
+// Background-subtracted, intensity-weighted centroid over a disc around the half-maximum centre, with
+// the propagation of independent pixel noise through it. Empty when no pixel carries weight.
+template <typename T>
+std::optional<SubPixelCentre> WeightedCentroid(const cv::Mat& image, const Eigen::Vector2d& shape_centre,
+                                               double max_radius, double local_background, double noise,
+                                               double full_scale, const BlobDetectorOptions& options) {
+  const int w = image.cols, h = image.rows;
+  const double disc_radius = max_radius + 0.5 + options.window_margin_px;
+  const double cut = local_background + options.weight_cut_sigmas * noise;
+  const int wx0 = std::max(0, static_cast<int>(std::floor(shape_centre.x() - disc_radius)));
+  const int wx1 = std::min(w - 1, static_cast<int>(std::ceil(shape_centre.x() + disc_radius)));
+  const int wy0 = std::max(0, static_cast<int>(std::floor(shape_centre.y() - disc_radius)));
+  const int wy1 = std::min(h - 1, static_cast<int>(std::ceil(shape_centre.y() + disc_radius)));
+  double sw = 0.0, swx = 0.0, swy = 0.0, swxx = 0.0, swyy = 0.0, swxy = 0.0;
+  // Noise sums: per-pixel variance v = noise^2 + shot * (I - background), times 1, dx, dx^2.
+  double sv = 0.0, svx = 0.0, svy = 0.0, svxx = 0.0, svyy = 0.0;
+  const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
+  for (int yy = wy0; yy <= wy1; ++yy) {
+    const T* wrow = image.ptr<T>(yy);
+    const double dy = yy - shape_centre.y();
+    for (int xx = wx0; xx <= wx1; ++xx) {
+      const double dx = xx - shape_centre.x();
+      if (dx * dx + dy * dy > disc_radius * disc_radius) continue;
+      const double weight = static_cast<double>(wrow[xx]) - cut;
+      if (weight <= 0.0) continue;
+      sw += weight;
+      swx += weight * dx;
+      swy += weight * dy;
+      swxx += weight * dx * dx;
+      swyy += weight * dy * dy;
+      swxy += weight * dx * dy;
+      const double variance =
+          noise * noise + shot * std::max(0.0, static_cast<double>(wrow[xx]) - local_background);
+      sv += variance;
+      svx += variance * dx;
+      svy += variance * dy;
+      svxx += variance * dx * dx;
+      svyy += variance * dy * dy;
+    }
+  }
+  if (sw <= 0.0) return std::nullopt;
+  SubPixelCentre result;
+  const double mx = swx / sw, my = swy / sw;
+  result.centre = shape_centre + Eigen::Vector2d(mx, my);
+  result.spread << swxx / sw - mx * mx, swxy / sw - mx * my, swxy / sw - mx * my, swyy / sw - my * my;
+  result.spread += Eigen::Matrix2d::Identity() / 12.0;
+  // var(centre_x) = sum v_i (x_i - cx)^2 / (sum w)^2 over the weighted pixels, plus the model
+  // floor; the mean of both axes is reported.
+  const double sum_sq_x = svxx - 2.0 * mx * svx + sv * mx * mx;
+  const double sum_sq_y = svyy - 2.0 * my * svy + sv * my * my;
+  result.sigma2 = 0.5 * (sum_sq_x + sum_sq_y) / (sw * sw) + options.sigma_floor_px * options.sigma_floor_px;
+  return result;
+}
+
+// The lens's second-order bias of a blob's centroid: the unscented transform of the blob's spread (in
+// normalized coordinates) through the lens and K, each sigma point weighted by the local area
+// magnification of the lens, minus the image of the centre. Empty when the spread is degenerate.
+std::optional<Eigen::Vector2d> LensBias(const CameraModel& camera, const Eigen::Vector2d& normalized,
+                                        const Eigen::Matrix2d& spread) {
+  const Eigen::Matrix2d k_linear = camera.camera_matrix().topLeftCorner<2, 2>();
+  const Eigen::Matrix2d pixel_from_normalized = k_linear * camera.DistortJacobian(normalized);
+  const Eigen::Matrix2d inverse = pixel_from_normalized.inverse();
+  const Eigen::Matrix2d spread_normalized = inverse * spread * inverse.transpose();
+  Eigen::LLT<Eigen::Matrix2d> llt(spread_normalized);
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  const Eigen::Matrix2d root = llt.matrixL();
+  const Eigen::Vector2d image_of_centre = camera.NormalizedToPixel(normalized);
+  Eigen::Vector2d predicted = Eigen::Vector2d::Zero();
+  double weight_sum = 0.0;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (double sign : {-1.0, 1.0}) {
+      const Eigen::Vector2d point = normalized + sign * std::sqrt(2.0) * root.col(axis);
+      const double area = std::abs(camera.DistortJacobian(point).determinant());
+      predicted += area * camera.NormalizedToPixel(point);
+      weight_sum += area;
+    }
+  }
+  predicted /= weight_sum;
+  return Eigen::Vector2d(predicted - image_of_centre);
+}
+
+// One grown region: rejected (with its reason) or turned into markers, appended to `result`.
+// `complete`: the region was grown whole (not cut off at the pixel limit).
+template <typename T>
+void AnalyseRegion(const cv::Mat& image, const CameraModel& camera, const BlobDetectorOptions& options,
+                   const FrameLevels& levels, const std::vector<RegionPixel>& region, bool complete,
+                   ViewDetections* result) {
+  const int w = image.cols, h = image.rows;
+  const MarkerSizeRange& size = levels.size;
+  auto reject = [&](const cv::Rect& box, const Eigen::Vector2d& pixel, RejectReason reason) {
+    RejectedRegion r;
+    r.bounding_box = box;
+    r.pixel = pixel;
+    r.reason = reason;
+    result->rejected.push_back(r);
+  };
+  const RegionExtent extent = ExtentOf(region, w, h);
+  const cv::Rect& box = extent.box;
+  if (!complete) {
+    reject(box, extent.box_centre, RejectReason::kTooLarge);
+    return;
+  }
+  const int margin = static_cast<int>(std::ceil(options.window_margin_px)) + 1;
+  if (extent.x_min - margin < 0 || extent.y_min - margin < 0 || extent.x_max + margin >= w ||
+      extent.y_max + margin >= h) {
+    reject(box, extent.box_centre, RejectReason::kTouchesBorder);
+    return;
+  }
+  const double local_background =
+      LocalBackground<T>(image, extent, margin, levels.threshold, levels.background.level);
+  const float peak = extent.peak;
+  const double half = local_background + 0.5 * (peak - local_background);
+  Moments shape;
+  if (!HalfMaximumMoments(region, half, extent.box_centre, &shape)) {
+    reject(box, extent.box_centre, RejectReason::kOther);
+    return;
+  }
+  const std::optional<UndistortedShape> undistorted = UndistortShape(camera, shape);
+  if (!undistorted) {
+    reject(box, shape.mean, RejectReason::kNotInLensDomain);
+    return;
+  }
+  const BoundaryRadii boundary = MeasureBoundary<T>(image, region, half, shape.mean, undistorted->to_undistorted);
+  const Eigen::Vector2d shape_centre = shape.mean;
+
+  // Specks far below the smallest marker have no meaningful shape; anything larger is judged by
+  // shape first, so that a thin glint is reported as not round rather than as too small.
+  if (undistorted->diameter < 0.7 * size.min_diameter_px) {
+    reject(box, shape_centre, RejectReason::kTooSmall);
+    return;
+  }
+  const bool round = undistorted->axis_ratio >= options.min_axis_ratio && boundary.radial_rmse <= options.max_radial_rmse;
+  if (!round) {
+    const WaistTest waist = TestWaist(region, half, shape, *undistorted, size, options);
+    reject(box, shape_centre, waist.merged ? RejectReason::kMerged : RejectReason::kNotRound);
+    if (waist.merged && options.split_merged) {
+      MergedBlob blob;
+      blob.centre = shape.mean;
+      blob.to_undistorted = undistorted->to_undistorted;
+      blob.major = undistorted->major;
+      blob.waist = waist.waist;
+      blob.half = half;
+      blob.peak = peak;
+      blob.saturated = peak >= options.saturation_fraction * levels.full_scale;
+      for (MarkerObservation& m : SplitMergedBlob<T>(image, region, blob, size, options))
+        if (const auto normalized = camera.PixelToNormalized(m.pixel)) {
+          m.normalized = *normalized;
+          result->markers.push_back(m);
+        }
+    }
+    return;
+  }
+  if (undistorted->diameter < size.min_diameter_px) {
+    reject(box, shape_centre, RejectReason::kTooSmall);
+    return;
+  }
+  if (undistorted->diameter > size.max_diameter_px) {
+    reject(box, shape_centre, RejectReason::kTooLarge);
+    return;
+  }
+
+  // Sub-pixel centre.
+  MarkerObservation marker;
+  marker.area_px = shape.n;
+  marker.circularity = undistorted->axis_ratio;
+  marker.peak = peak;
+  marker.saturated = peak >= options.saturation_fraction * levels.full_scale;
+  Eigen::Vector2d centre = shape_centre;
+  Eigen::Matrix2d spread = shape.cov;  // second moments of the weights, for the lens correction
+  double sigma2 = 0.0;
+  if (options.centroid == CentroidMethod::kWeighted) {
+    const std::optional<SubPixelCentre> weighted = WeightedCentroid<T>(
+        image, shape_centre, boundary.max_radius, local_background, levels.noise, levels.full_scale, options);
+    if (!weighted) {
+      reject(box, shape_centre, RejectReason::kOther);
+      return;
+    }
+    centre = weighted->centre;
+    spread = weighted->spread;
+    sigma2 = weighted->sigma2;
+  } else {
+    sigma2 = (1.0 / 12.0) / shape.n;  // quantisation of a binary centroid
+  }
+  marker.sigma_px = std::sqrt(std::max(sigma2, 0.0));
+
+  std::optional<Eigen::Vector2d> normalized = camera.PixelToNormalized(centre);
+  if (normalized && options.correct_distortion_bias) {
+    if (const std::optional<Eigen::Vector2d> bias = LensBias(camera, *normalized, spread)) {
+      centre -= *bias;
+      normalized = camera.PixelToNormalized(centre);
+    }
+  }
+  if (!normalized) {
+    reject(box, centre, RejectReason::kNotInLensDomain);
+    return;
+  }
+  marker.pixel = centre;
+  marker.normalized = *normalized;
+  result->markers.push_back(marker);
+}
+
+// Seeding and region growing over the whole image; each region is then analysed alone (AnalyseRegion).
+template <typename T>
+ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
+                           const BlobDetectorOptions& options) {
+  ViewDetections result;
+  const int w = image.cols, h = image.rows;
+  const int step = std::max(1, options.seed_row_step);
+  FrameLevels levels;
+  levels.full_scale = FullScale<T>(image, step);
+  // Background samples on scanned rows (every 4th of them): the scan then finds those rows cached.
+  levels.background = EstimateBackground(image, step / 2, 4 * step);
+  const double contrast = std::max(options.threshold_sigmas * levels.background.noise,
+                                   options.min_contrast_fraction * levels.full_scale);
+  levels.threshold = levels.background.level + contrast;
+  if (levels.threshold >= levels.full_scale) return result;  // nothing can stand out of a saturated frame
+  const T scan_threshold = static_cast<T>(std::floor(levels.threshold));
+
+  levels.size = ExpectedMarkerDiameterPx(camera, options.sphere_diameter_mm, options.near_mm, options.far_mm,
+                                         options.size_tolerance);
   // Regions larger than a few merged markers are not analysed pixel by pixel.
   const std::size_t max_pixels =
-      static_cast<std::size_t>(4.0 * M_PI / 4.0 * std::pow(size.max_diameter_px + 4.0, 2));
+      static_cast<std::size_t>(4.0 * M_PI / 4.0 * std::pow(levels.size.max_diameter_px + 4.0, 2));
 
   std::vector<std::uint8_t>& visited = VisitedBuffer(static_cast<std::size_t>(w) * h);
   std::vector<int> marked, stack;
@@ -283,15 +698,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
   marked.reserve(8192);
   stack.reserve(1024);
   region.reserve(1024);
-  const double noise = std::max(background.noise, 0.5);  // quantisation floor for noiseless images
-
-  auto reject = [&](const cv::Rect& box, const Eigen::Vector2d& pixel, RejectReason reason) {
-    RejectedRegion r;
-    r.bounding_box = box;
-    r.pixel = pixel;
-    r.reason = reason;
-    result.rejected.push_back(r);
-  };
+  levels.noise = std::max(levels.background.noise, 0.5);  // quantisation floor for noiseless images
 
   for (int y = step / 2; y < h; y += step) {
     const T* row = image.ptr<T>(y);
@@ -307,280 +714,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
          x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
       if (visited[y * w + x]) continue;
       const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
-
-      int x_min = w, x_max = -1, y_min = h, y_max = -1;
-      float peak = 0.0f;
-      for (const RegionPixel& p : region) {
-        x_min = std::min(x_min, p.x);
-        x_max = std::max(x_max, p.x);
-        y_min = std::min(y_min, p.y);
-        y_max = std::max(y_max, p.y);
-        peak = std::max(peak, p.value);
-      }
-      const cv::Rect box(x_min, y_min, x_max - x_min + 1, y_max - y_min + 1);
-      const Eigen::Vector2d box_centre(0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
-      if (!complete) {
-        reject(box, box_centre, RejectReason::kTooLarge);
-        continue;
-      }
-
-      // Local background: mean of the ring just outside the window, excluding other bright pixels.
-      const int margin = static_cast<int>(std::ceil(options.window_margin_px)) + 1;
-      if (x_min - margin < 0 || y_min - margin < 0 || x_max + margin >= w || y_max + margin >= h) {
-        reject(box, box_centre, RejectReason::kTouchesBorder);
-        continue;
-      }
-      double ring_sum = 0.0;
-      int ring_count = 0;
-      auto add_ring = [&](int rx, int ry) {
-        const double v = Pixel<T>(image, rx, ry);
-        if (v <= threshold) {
-          ring_sum += v;
-          ++ring_count;
-        }
-      };
-      for (int rx = x_min - margin; rx <= x_max + margin; ++rx) {
-        add_ring(rx, y_min - margin);
-        add_ring(rx, y_max + margin);
-      }
-      for (int ry = y_min - margin + 1; ry < y_max + margin; ++ry) {
-        add_ring(x_min - margin, ry);
-        add_ring(x_max + margin, ry);
-      }
-      const double local_background = ring_count > 0 ? ring_sum / ring_count : background.level;
-
-      // Shape from the pixels above half maximum: independent of brightness and exposure.
-      const double half = local_background + 0.5 * (peak - local_background);
-      Moments shape;
-      double sn = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;  // scalars: no memory chain
-      const double x_ref = box_centre.x(), y_ref = box_centre.y();  // keeps the sums small
-      for (const RegionPixel& p : region) {
-        if (p.value < half) continue;
-        const double dx = p.x - x_ref, dy = p.y - y_ref;
-        sn += 1.0;
-        sx += dx;
-        sy += dy;
-        sxx += dx * dx;
-        syy += dy * dy;
-        sxy += dx * dy;
-      }
-      if (sn < 1.0) {
-        reject(box, box_centre, RejectReason::kOther);
-        continue;
-      }
-      shape.n = sn;
-      shape.mean = Eigen::Vector2d(sx, sy) / sn;
-      shape.cov << sxx / shape.n - shape.mean.x() * shape.mean.x(), sxy / shape.n - shape.mean.x() * shape.mean.y(),
-          sxy / shape.n - shape.mean.x() * shape.mean.y(), syy / shape.n - shape.mean.y() * shape.mean.y();
-      shape.mean += Eigen::Vector2d(x_ref, y_ref);
-      shape.cov += Eigen::Matrix2d::Identity() / 12.0;  // each pixel is a unit square, not a point
-
-      // Shape is judged in undistorted pixel units: the lens maps a round marker to an ellipse (the
-      // paper's right lens squeezes the corners radially by 20 %). `to_undistorted` is the inverse of
-      // the local lens Jacobian, scaled to pixels.
-      const auto shape_normalized = camera.PixelToNormalized(shape.mean);
-      if (!shape_normalized) {
-        reject(box, shape.mean, RejectReason::kNotInLensDomain);
-        continue;
-      }
-      const Eigen::Matrix2d pixel_from_normalized =
-          camera.camera_matrix().topLeftCorner<2, 2>() * camera.DistortJacobian(*shape_normalized);
-      Eigen::Matrix2d to_undistorted = camera.focal_px() * pixel_from_normalized.inverse();
-      // A sphere off the axis images as an ellipse stretched radially by 1 / cos(field angle) (the
-      // cone's section by the image plane); compress that direction back so true markers are round.
-      const double field_radius = shape_normalized->norm();
-      if (field_radius > 1e-9) {
-        const Eigen::Vector2d radial = *shape_normalized / field_radius;
-        const double cos_field = 1.0 / std::sqrt(1.0 + field_radius * field_radius);
-        to_undistorted = (Eigen::Matrix2d::Identity() - (1.0 - cos_field) * radial * radial.transpose()) *
-                         to_undistorted;
-      }
-      const Eigen::Matrix2d cov_undistorted = to_undistorted * shape.cov * to_undistorted.transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(cov_undistorted);
-      const double lambda_min = std::max(eigen.eigenvalues()(0), 1e-12);
-      const double lambda_max = std::max(eigen.eigenvalues()(1), 1e-12);
-      const double axis_ratio = std::sqrt(lambda_min / lambda_max);
-      const double diameter = 2.0 * std::sqrt(shape.n * std::abs(to_undistorted.determinant()) / M_PI);
-
-      // Boundary radii: pixels above half maximum with a 4-neighbour below it.
-      double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius = 0.0;
-      int boundary = 0;
-      for (const RegionPixel& p : region) {
-        if (p.value < half) continue;
-        const bool edge = Pixel<T>(image, p.x - 1, p.y) < half || Pixel<T>(image, p.x + 1, p.y) < half ||
-                          Pixel<T>(image, p.x, p.y - 1) < half || Pixel<T>(image, p.x, p.y + 1) < half;
-        if (!edge) continue;
-        const Eigen::Vector2d offset = Eigen::Vector2d(p.x, p.y) - shape.mean;
-        const double r = (to_undistorted * offset).norm();
-        radius_sum += r;
-        radius_sq_sum += r * r;
-        max_radius = std::max(max_radius, offset.norm());
-        ++boundary;
-      }
-      const double mean_radius = boundary > 0 ? radius_sum / boundary : 0.0;
-      const double radial_rmse =
-          mean_radius > 0.0
-              ? std::sqrt(std::max(0.0, radius_sq_sum / boundary - mean_radius * mean_radius)) / mean_radius
-              : 1.0;
-      const Eigen::Vector2d shape_centre = shape.mean;
-
-      // Specks far below the smallest marker have no meaningful shape; anything larger is judged by
-      // shape first, so that a thin glint is reported as not round rather than as too small.
-      if (diameter < 0.7 * size.min_diameter_px) {
-        reject(box, shape_centre, RejectReason::kTooSmall);
-        continue;
-      }
-      const bool round = axis_ratio >= options.min_axis_ratio && radial_rmse <= options.max_radial_rmse;
-      if (!round) {
-        // Two touching discs: narrow in the middle of the major axis, and as wide as one marker.
-        const Eigen::Vector2d major = eigen.eigenvectors().col(1);
-        const double half_length = 2.0 * std::sqrt(lambda_max) + 1.0;
-        const int bins = static_cast<int>(std::ceil(2.0 * half_length)) + 1;
-        std::vector<int> width(bins, 0);
-        for (const RegionPixel& p : region) {
-          if (p.value < half) continue;
-          const double t = (to_undistorted * (Eigen::Vector2d(p.x, p.y) - shape.mean)).dot(major) + half_length;
-          const int bin = std::clamp(static_cast<int>(std::floor(t)), 0, bins - 1);
-          ++width[bin];
-        }
-        const int centre_bin = static_cast<int>(std::floor(half_length));
-        const int third = std::max(1, bins / 6);
-        int central_min = width[centre_bin], outer_max = 0;
-        for (int b = std::max(0, centre_bin - third / 2); b <= std::min(bins - 1, centre_bin + third / 2); ++b)
-          central_min = std::min(central_min, width[b]);
-        for (int b = 0; b < bins; ++b)
-          if (std::abs(b - centre_bin) > third / 2) outer_max = std::max(outer_max, width[b]);
-        const double minor_diameter = 4.0 * std::sqrt(lambda_min);
-        const bool waisted = central_min < options.merged_waist_ratio * outer_max;
-        const bool marker_wide = minor_diameter >= size.min_diameter_px && minor_diameter <= size.max_diameter_px;
-        const bool merged = waisted && marker_wide;
-        reject(box, shape_centre, merged ? RejectReason::kMerged : RejectReason::kNotRound);
-        if (merged && options.split_merged) {
-          // The narrowest central bin is where the two discs meet.
-          int waist_bin = centre_bin;
-          for (int b = std::max(0, centre_bin - third / 2); b <= std::min(bins - 1, centre_bin + third / 2); ++b)
-            if (width[b] < width[waist_bin]) waist_bin = b;
-          MergedBlob blob;
-          blob.centre = shape.mean;
-          blob.to_undistorted = to_undistorted;
-          blob.major = major;
-          blob.waist = waist_bin + 0.5 - half_length;
-          blob.half = half;
-          blob.peak = peak;
-          blob.saturated = peak >= options.saturation_fraction * full_scale;
-          for (MarkerObservation& m : SplitMergedBlob<T>(image, region, blob, size, options))
-            if (const auto normalized = camera.PixelToNormalized(m.pixel)) {
-              m.normalized = *normalized;
-              result.markers.push_back(m);
-            }
-        }
-        continue;
-      }
-      if (diameter < size.min_diameter_px) {
-        reject(box, shape_centre, RejectReason::kTooSmall);
-        continue;
-      }
-      if (diameter > size.max_diameter_px) {
-        reject(box, shape_centre, RejectReason::kTooLarge);
-        continue;
-      }
-
-      // Sub-pixel centre.
-      MarkerObservation marker;
-      marker.area_px = shape.n;
-      marker.circularity = axis_ratio;
-      marker.peak = peak;
-      marker.saturated = peak >= options.saturation_fraction * full_scale;
-      Eigen::Vector2d centre = shape_centre;
-      Eigen::Matrix2d spread = shape.cov;  // second moments of the weights, for the lens correction
-      double sigma2 = 0.0;
-      if (options.centroid == CentroidMethod::kWeighted) {
-        const double disc_radius = max_radius + 0.5 + options.window_margin_px;
-        const double cut = local_background + options.weight_cut_sigmas * noise;
-        const int wx0 = std::max(0, static_cast<int>(std::floor(shape_centre.x() - disc_radius)));
-        const int wx1 = std::min(w - 1, static_cast<int>(std::ceil(shape_centre.x() + disc_radius)));
-        const int wy0 = std::max(0, static_cast<int>(std::floor(shape_centre.y() - disc_radius)));
-        const int wy1 = std::min(h - 1, static_cast<int>(std::ceil(shape_centre.y() + disc_radius)));
-        double sw = 0.0, swx = 0.0, swy = 0.0, swxx = 0.0, swyy = 0.0, swxy = 0.0;
-        // Noise sums: per-pixel variance v = noise^2 + shot * (I - background), times 1, dx, dx^2.
-        double sv = 0.0, svx = 0.0, svy = 0.0, svxx = 0.0, svyy = 0.0;
-        const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
-        for (int yy = wy0; yy <= wy1; ++yy) {
-          const T* wrow = image.ptr<T>(yy);
-          const double dy = yy - shape_centre.y();
-          for (int xx = wx0; xx <= wx1; ++xx) {
-            const double dx = xx - shape_centre.x();
-            if (dx * dx + dy * dy > disc_radius * disc_radius) continue;
-            const double weight = static_cast<double>(wrow[xx]) - cut;
-            if (weight <= 0.0) continue;
-            sw += weight;
-            swx += weight * dx;
-            swy += weight * dy;
-            swxx += weight * dx * dx;
-            swyy += weight * dy * dy;
-            swxy += weight * dx * dy;
-            const double variance =
-                noise * noise + shot * std::max(0.0, static_cast<double>(wrow[xx]) - local_background);
-            sv += variance;
-            svx += variance * dx;
-            svy += variance * dy;
-            svxx += variance * dx * dx;
-            svyy += variance * dy * dy;
-          }
-        }
-        if (sw <= 0.0) {
-          reject(box, shape_centre, RejectReason::kOther);
-          continue;
-        }
-        const double mx = swx / sw, my = swy / sw;
-        centre = shape_centre + Eigen::Vector2d(mx, my);
-        spread << swxx / sw - mx * mx, swxy / sw - mx * my, swxy / sw - mx * my, swyy / sw - my * my;
-        spread += Eigen::Matrix2d::Identity() / 12.0;
-        // var(centre_x) = sum v_i (x_i - cx)^2 / (sum w)^2 over the weighted pixels, plus the model
-        // floor; the mean of both axes is reported.
-        const double sum_sq_x = svxx - 2.0 * mx * svx + sv * mx * mx;
-        const double sum_sq_y = svyy - 2.0 * my * svy + sv * my * my;
-        sigma2 = 0.5 * (sum_sq_x + sum_sq_y) / (sw * sw) + options.sigma_floor_px * options.sigma_floor_px;
-      } else {
-        sigma2 = (1.0 / 12.0) / shape.n;  // quantisation of a binary centroid
-      }
-      marker.sigma_px = std::sqrt(std::max(sigma2, 0.0));
-
-      std::optional<Eigen::Vector2d> normalized = camera.PixelToNormalized(centre);
-      if (normalized && options.correct_distortion_bias) {
-        // Unscented transform of the blob's spread (in normalized coordinates) through the lens and
-        // K, each sigma point weighted by the local area magnification of the lens.
-        const Eigen::Matrix2d k_linear = camera.camera_matrix().topLeftCorner<2, 2>();
-        const Eigen::Matrix2d pixel_from_normalized = k_linear * camera.DistortJacobian(*normalized);
-        const Eigen::Matrix2d inverse = pixel_from_normalized.inverse();
-        const Eigen::Matrix2d spread_normalized = inverse * spread * inverse.transpose();
-        Eigen::LLT<Eigen::Matrix2d> llt(spread_normalized);
-        if (llt.info() == Eigen::Success) {
-          const Eigen::Matrix2d root = llt.matrixL();
-          const Eigen::Vector2d image_of_centre = camera.NormalizedToPixel(*normalized);
-          Eigen::Vector2d predicted = Eigen::Vector2d::Zero();
-          double weight_sum = 0.0;
-          for (int axis = 0; axis < 2; ++axis) {
-            for (double sign : {-1.0, 1.0}) {
-              const Eigen::Vector2d point = *normalized + sign * std::sqrt(2.0) * root.col(axis);
-              const double area = std::abs(camera.DistortJacobian(point).determinant());
-              predicted += area * camera.NormalizedToPixel(point);
-              weight_sum += area;
-            }
-          }
-          predicted /= weight_sum;
-          const Eigen::Vector2d bias = predicted - image_of_centre;
-          centre -= bias;
-          normalized = camera.PixelToNormalized(centre);
-        }
-      }
-      if (!normalized) {
-        reject(box, centre, RejectReason::kNotInLensDomain);
-        continue;
-      }
-      marker.pixel = centre;
-      marker.normalized = *normalized;
-      result.markers.push_back(marker);
+      AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
     }
   }
   for (int index : marked) visited[index] = 0;

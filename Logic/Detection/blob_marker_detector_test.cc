@@ -8,8 +8,8 @@
 #include <random>
 #include <thread>
 
-#include "Detection/rendered_views.h"
-#include "Detection/test_marker_image.h"
+#include "Testing/rendered_views.h"
+#include "Testing/test_marker_image.h"
 #include "Geometry/stereo_rig.h"
 
 namespace nir {

@@ -1,4 +1,4 @@
-// Detection benchmark (issue 4): accuracy against the true projection of each sphere centre, misses
+// Detection benchmark: accuracy against the true projection of each sphere centre, misses
 // and false detections per 1000 markers, and time per 1280x1024 view beside SimpleBlobDetector and
 // one plain pass over the pixels. Figures are Google Benchmark counters; docs/detection.md quotes
 // them. Frames come from the simulator's renderer (Simulation/sphere_renderer.h) through the
@@ -13,9 +13,9 @@
 #include <random>
 
 #include "Detection/blob_marker_detector.h"
-#include "Detection/detection_timing.h"
+#include "Testing/detection_timing.h"
 #include "Detection/paper_marker_detector.h"
-#include "Detection/rendered_views.h"
+#include "Testing/rendered_views.h"
 #include "Geometry/stereo_rig.h"
 
 namespace nir {

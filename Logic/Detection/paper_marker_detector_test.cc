@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "Detection/test_marker_image.h"
+#include "Testing/test_marker_image.h"
 #include "Geometry/stereo_rig.h"
 
 namespace nir {

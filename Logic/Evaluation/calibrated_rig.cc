@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "Calibration/calibration_target.h"
-#include "Calibration/simulated_target.h"
+#include "Simulation/simulated_target.h"
 #include "Simulation/checkerboard_sequence.h"
 
 namespace nir {

@@ -43,10 +43,10 @@ Eigen::Isometry3d FacingPoseAt(const StereoRig& rig, const ToolDefinition& tool,
   const Eigen::Vector3d facing = RandomDirectionInCone(to_rig, limits.max_facing_angle_deg * kDegree, rng);
   const double roll = (2.0 * UniformRandom(rng) - 1.0) * limits.max_roll_deg * kDegree;
   const Eigen::Vector3d tool_facing = tool.facing.value_or(Eigen::Vector3d::UnitZ());
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = FacingRotation(facing, tool_facing, roll);
-  pose.translation() = centroid - pose.linear() * MarkerCentroid(tool);
-  return pose;
+  Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();
+  tracker_from_tool.linear() = FacingRotation(facing, tool_facing, roll);
+  tracker_from_tool.translation() = centroid - tracker_from_tool.linear() * MarkerCentroid(tool);
+  return tracker_from_tool;
 }
 
 std::optional<Eigen::Isometry3d> SampleToolPlacement(const StereoRig& rig, const ToolDefinition& tool,
@@ -63,8 +63,8 @@ std::optional<Eigen::Isometry3d> SampleToolPlacement(const StereoRig& rig, const
     bool too_close = false;
     for (const auto& other : avoid) too_close = too_close || (other - centroid).norm() < min_separation_mm;
     if (too_close) continue;
-    const Eigen::Isometry3d pose = FacingPoseAt(rig, tool, centroid, limits, rng);
-    if (ToolAndTipInBothImages(rig, tool, pose, limits.margin_px)) return pose;
+    const Eigen::Isometry3d tracker_from_tool = FacingPoseAt(rig, tool, centroid, limits, rng);
+    if (ToolAndTipInBothImages(rig, tool, tracker_from_tool, limits.margin_px)) return tracker_from_tool;
   }
   return std::nullopt;
 }

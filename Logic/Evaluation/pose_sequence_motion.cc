@@ -17,9 +17,9 @@ Eigen::Isometry3d PoseSequenceMotion::PoseAt(std::int64_t index, double, std::ui
 }
 
 Eigen::Isometry3d AbsentPose() {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = Eigen::Vector3d(0.0, 0.0, -10000.0);
-  return pose;
+  Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();
+  tracker_from_tool.translation() = Eigen::Vector3d(0.0, 0.0, -10000.0);
+  return tracker_from_tool;
 }
 
 }  // namespace nir

@@ -26,9 +26,9 @@ Scene MakeReplayScene(const ExperimentSetup& setup, const std::vector<ToolDefini
   for (const auto& positions : loose_positions) {
     std::vector<Eigen::Isometry3d> poses;
     for (const auto& p : positions) {
-      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-      pose.translation() = p;
-      poses.push_back(pose);
+      Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();
+      tracker_from_tool.translation() = p;
+      poses.push_back(tracker_from_tool);
     }
     SceneLooseSphere sphere;
     sphere.motion = std::make_shared<PoseSequenceMotion>(std::move(poses));

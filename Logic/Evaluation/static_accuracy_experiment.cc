@@ -51,9 +51,9 @@ StaticResult RunStaticAccuracyExperiment(const ExperimentSetup& setup, int trial
       if (attempt == 1000)
         throw std::runtime_error("static accuracy: the rig cannot see the tool at " + spec.name);
       for (double s : steps) {
-        Eigen::Isometry3d pose = base;
-        pose.translation().x() += s;
-        poses[0].push_back(pose);
+        Eigen::Isometry3d tracker_from_tool = base;
+        tracker_from_tool.translation().x() += s;
+        poses[0].push_back(tracker_from_tool);
       }
     }
   }

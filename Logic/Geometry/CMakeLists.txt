@@ -1,2 +1,8 @@
-nir_add_stage(nir_geometry DEPS Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS})
-target_include_directories(nir_geometry PUBLIC ${OpenCV_INCLUDE_DIRS})
+nir_add_library(nir_geometry
+  SOURCES camera_model.cc rigid_fit.cc stereo_rig.cc tool_definition.cc tool_symmetry.cc triangulation.cc
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE opencv_core)
+nir_add_tests(nir_geometry_tests
+  SOURCES camera_model_test.cc rigid_fit_test.cc stereo_rig_test.cc tool_definition_test.cc
+    tool_symmetry_test.cc triangulation_test.cc
+  LINKS nir_geometry opencv_core opencv_calib3d)

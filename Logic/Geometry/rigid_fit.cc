@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace nir {
 namespace {
@@ -24,33 +25,38 @@ double Planarity(const Eigen::Matrix3d& scatter) {
 
 }  // namespace
 
-RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
-                        const std::vector<Eigen::Vector3d>& target,
-                        const std::vector<double>& weights) {
+std::optional<RigidFitResult> TryFitRigid(const std::vector<Eigen::Vector3d>& source,
+                                          const std::vector<Eigen::Vector3d>& target,
+                                          const std::vector<double>& weights, std::string* problem) {
+  // Degenerate input: the reason (built only when asked for), and no fit.
+  const auto fail = [problem](auto&& reason) -> std::optional<RigidFitResult> {
+    if (problem) *problem = reason();
+    return std::nullopt;
+  };
   const std::size_t n = source.size();
   if (n != target.size()) {
-    throw std::invalid_argument("rigid fit: " + std::to_string(n) + " source points but " +
-                                std::to_string(target.size()) + " target points");
+    return fail([&] { return std::string("rigid fit: " + std::to_string(n) + " source points but " +
+                                std::to_string(target.size()) + " target points"); });
   }
   if (!weights.empty() && weights.size() != n) {
-    throw std::invalid_argument("rigid fit: " + std::to_string(weights.size()) + " weights for " +
-                                std::to_string(n) + " points");
+    return fail([&] { return std::string("rigid fit: " + std::to_string(weights.size()) + " weights for " +
+                                std::to_string(n) + " points"); });
   }
-  if (n < 3) throw std::invalid_argument("rigid fit needs at least 3 points, got " + std::to_string(n));
+  if (n < 3) return fail([&] { return std::string("rigid fit needs at least 3 points, got " + std::to_string(n)); });
   double weight_sum = 0.0;
   int positive = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!source[i].allFinite() || !target[i].allFinite()) {
-      throw std::invalid_argument("rigid fit: point " + std::to_string(i) + " is not finite");
+      return fail([&] { return std::string("rigid fit: point " + std::to_string(i) + " is not finite"); });
     }
     const double w = weights.empty() ? 1.0 : weights[i];
     if (!(w >= 0.0) || !std::isfinite(w)) {
-      throw std::invalid_argument("rigid fit: weight " + std::to_string(i) + " is negative or not finite");
+      return fail([&] { return std::string("rigid fit: weight " + std::to_string(i) + " is negative or not finite"); });
     }
     weight_sum += w;
     positive += w > 0.0;
   }
-  if (positive < 3) throw std::invalid_argument("rigid fit needs at least 3 points with positive weight");
+  if (positive < 3) return fail([&] { return std::string("rigid fit needs at least 3 points with positive weight"); });
 
   Eigen::Vector3d source_mean = Eigen::Vector3d::Zero(), target_mean = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
@@ -72,10 +78,10 @@ RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
   // Collinear (or coincident) points leave the rotation about their line undetermined.
   constexpr double kMinPlanarity = 1e-8;
   if (Planarity(source_scatter) < kMinPlanarity) {
-    throw std::invalid_argument("rigid fit: source points are collinear or coincident");
+    return fail([&] { return std::string("rigid fit: source points are collinear or coincident"); });
   }
   if (Planarity(target_scatter) < kMinPlanarity) {
-    throw std::invalid_argument("rigid fit: target points are collinear or coincident");
+    return fail([&] { return std::string("rigid fit: target points are collinear or coincident"); });
   }
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
@@ -99,11 +105,16 @@ RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
 
 namespace nir {
 
-RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
-                                const std::array<Eigen::Vector3d, 3>& target) {
+std::optional<RigidFitResult> TryFitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
+                                                  const std::array<Eigen::Vector3d, 3>& target,
+                                                  std::string* problem) {
+  const auto fail = [problem](auto&& reason) -> std::optional<RigidFitResult> {
+    if (problem) *problem = reason();
+    return std::nullopt;
+  };
   for (int i = 0; i < 3; ++i)
     if (!source[i].allFinite() || !target[i].allFinite())
-      throw std::invalid_argument("rigid fit: point " + std::to_string(i) + " is not finite");
+      return fail([&] { return std::string("rigid fit: point " + std::to_string(i) + " is not finite"); });
   const Eigen::Vector3d source_mean = (source[0] + source[1] + source[2]) / 3.0;
   const Eigen::Vector3d target_mean = (target[0] + target[1] + target[2]) / 3.0;
   const Eigen::Vector3d source_cross = (source[1] - source[0]).cross(source[2] - source[0]);
@@ -115,9 +126,9 @@ RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
     return !(cross.squaredNorm() > 1e-8 * longest_sq * longest_sq);
   };
   if (degenerate(source, source_cross))
-    throw std::invalid_argument("rigid fit: source points are collinear or coincident");
+    return fail([&] { return std::string("rigid fit: source points are collinear or coincident"); });
   if (degenerate(target, target_cross))
-    throw std::invalid_argument("rigid fit: target points are collinear or coincident");
+    return fail([&] { return std::string("rigid fit: target points are collinear or coincident"); });
   const Eigen::Vector3d n_source = source_cross.normalized(), n_target = target_cross.normalized();
   // Turn the source plane onto the target plane (the shortest rotation between the normals) ...
   const Eigen::Matrix3d onto_plane = Eigen::Quaterniond::FromTwoVectors(n_source, n_target).toRotationMatrix();
@@ -141,6 +152,23 @@ RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
   }
   result.rms_mm = std::sqrt(sum_sq / 3.0);
   return result;
+}
+
+RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
+                        const std::vector<Eigen::Vector3d>& target,
+                        const std::vector<double>& weights) {
+  std::string problem;
+  std::optional<RigidFitResult> fit = TryFitRigid(source, target, weights, &problem);
+  if (!fit) throw std::invalid_argument(problem);
+  return std::move(*fit);
+}
+
+RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
+                                const std::array<Eigen::Vector3d, 3>& target) {
+  std::string problem;
+  std::optional<RigidFitResult> fit = TryFitRigidTriangle(source, target, &problem);
+  if (!fit) throw std::invalid_argument(problem);
+  return std::move(*fit);
 }
 
 }  // namespace nir

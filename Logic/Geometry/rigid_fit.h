@@ -5,6 +5,8 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace nir {
@@ -22,6 +24,14 @@ RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
                         const std::vector<Eigen::Vector3d>& target,
                         const std::vector<double>& weights = {});
 
+// The same fit, empty on degenerate input instead of throwing (and, when `problem` is given, the
+// reason FitRigid would throw): for the per-frame path, where a degenerate marker set means "tool not
+// visible", not an error.
+std::optional<RigidFitResult> TryFitRigid(const std::vector<Eigen::Vector3d>& source,
+                                          const std::vector<Eigen::Vector3d>& target,
+                                          const std::vector<double>& weights = {},
+                                          std::string* problem = nullptr);
+
 // The same least-squares fit for exactly three points, in closed form: the optimal rotation turns the
 // source triangle's plane onto the target's, then about the target normal by the angle that best
 // aligns the centred points, tan(theta) = sum (a_i x b_i).n / sum a_i.b_i (Horn, "Closed-form solution
@@ -30,5 +40,9 @@ RigidFitResult FitRigid(const std::vector<Eigen::Vector3d>& source,
 // std::invalid_argument when either triangle is degenerate or a point is not finite.
 RigidFitResult FitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
                                 const std::array<Eigen::Vector3d, 3>& target);
+// FitRigidTriangle, empty instead of throwing on degenerate input.
+std::optional<RigidFitResult> TryFitRigidTriangle(const std::array<Eigen::Vector3d, 3>& source,
+                                                  const std::array<Eigen::Vector3d, 3>& target,
+                                                  std::string* problem = nullptr);
 
 }  // namespace nir

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+#include <string>
+
 #include <random>
 
 namespace nir {
@@ -73,6 +76,30 @@ TEST(RigidFit, RefusesDegenerateInput) {
   EXPECT_THROW(FitRigid(triangle, triangle, {1, 1}), std::invalid_argument);
   EXPECT_THROW(FitRigid(triangle, triangle, {1, 1, -1}), std::invalid_argument);
   EXPECT_THROW(FitRigid(triangle, triangle, {1, 1, 0}), std::invalid_argument);
+}
+
+// The per-frame form: no fit instead of an exception, and the same reason FitRigid throws.
+TEST(RigidFit, TryFitRigidIsEmptyOnDegenerateInputAndAgreesOtherwise) {
+  const std::vector<Eigen::Vector3d> collinear = {{0, 0, 0}, {10, 0, 0}, {20, 0, 0}, {35, 0, 0}};
+  std::string problem;
+  EXPECT_FALSE(TryFitRigid(collinear, collinear, {}, &problem));
+  EXPECT_EQ(problem, "rigid fit: source points are collinear or coincident");
+  const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {10, 0, 0}};
+  EXPECT_FALSE(TryFitRigid(two, two));
+  const std::vector<Eigen::Vector3d> triangle = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}};
+  EXPECT_FALSE(TryFitRigid(triangle, triangle, {1, 1, 0}));
+  EXPECT_FALSE(TryFitRigidTriangle({triangle[0], triangle[1], triangle[2]},
+                                   {collinear[0], collinear[1], collinear[2]}, &problem));
+  EXPECT_EQ(problem, "rigid fit: target points are collinear or coincident");
+
+  // A known motion: 90 degrees about z, then 5 mm along x.
+  std::vector<Eigen::Vector3d> moved;
+  for (const Eigen::Vector3d& p : triangle) moved.emplace_back(5.0 - p.y(), p.x(), p.z());
+  const std::optional<RigidFitResult> fit = TryFitRigid(triangle, moved);
+  ASSERT_TRUE(fit);
+  EXPECT_TRUE(fit->target_from_source.isApprox(FitRigid(triangle, moved).target_from_source, 1e-12));
+  EXPECT_NEAR((fit->target_from_source * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(5, 1, 0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(fit->rms_mm, 0.0, 1e-9);
 }
 
 }  // namespace

@@ -1,1 +1,10 @@
-nir_add_stage(nir_recognition DEPS nir_geometry nir_detection)
+# The default recognizer is four files: default_recognizer.cc (construction and the frame's steps),
+# tool_hypotheses.cc, negative_evidence.cc and global_interpretation.cc (default_recognizer_impl.h).
+nir_add_library(nir_recognition
+  SOURCES default_recognizer.cc global_interpretation.cc negative_evidence.cc paper_recognizer.cc
+    recognizer.cc stereo_candidates.cc tool_hypotheses.cc
+  PUBLIC nir_detection nir_geometry)
+nir_add_tests(nir_recognition_tests
+  SOURCES default_recognizer_test.cc global_interpretation_test.cc paper_recognizer_test.cc
+    stereo_candidates_test.cc tool_hypotheses_test.cc
+  LINKS nir_recognition nir_testing)

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "Geometry/rigid_fit.h"
-#include "Recognition/recognition_test_scenes.h"
+#include "Testing/recognition_test_scenes.h"
 #include "Recognition/stereo_candidates.h"
 
 namespace nir {

@@ -5,7 +5,7 @@
 
 #include <random>
 
-#include "Recognition/recognition_test_scenes.h"
+#include "Testing/recognition_test_scenes.h"
 
 namespace nir {
 namespace {

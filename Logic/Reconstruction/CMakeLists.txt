@@ -1,1 +1,6 @@
-nir_add_stage(nir_reconstruction DEPS nir_recognition nir_geometry)
+nir_add_library(nir_reconstruction
+  SOURCES ray_constrained_pose.cc target_registration_error.cc tool_pose_estimation.cc
+  PUBLIC nir_recognition nir_geometry)
+nir_add_tests(nir_reconstruction_tests
+  SOURCES ray_constrained_pose_test.cc target_registration_error_test.cc tool_pose_estimation_test.cc
+  LINKS nir_reconstruction)

@@ -88,12 +88,9 @@ bool RigidPose(const ToolDefinition& tool, const ToolMatch& match,
       }
     if (static_cast<int>(source.size()) < MinPoints(tool, match)) return false;
     if (!all_weighted) weights.clear();
-    RigidFitResult fit;
-    try {
-      fit = FitRigid(source, target, weights);
-    } catch (const std::invalid_argument&) {
-      return false;
-    }
+    const std::optional<RigidFitResult> fitted = TryFitRigid(source, target, weights);
+    if (!fitted) return false;
+    const RigidFitResult& fit = *fitted;
     const auto worst = std::max_element(fit.residuals.begin(), fit.residuals.end());
     if (*worst > options.max_marker_error_mm) {
       points[index[worst - fit.residuals.begin()]].reset();

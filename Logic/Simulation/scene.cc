@@ -234,13 +234,13 @@ SceneState SceneStateAt(const Scene& scene, std::int64_t index) {
   const double time = static_cast<double>(index) / scene.frame_rate_hz;
   for (std::size_t t = 0; t < scene.tools.size(); ++t) {
     const SceneTool& tool = scene.tools[t];
-    const Eigen::Isometry3d pose = tool.motion->PoseAt(index, time, MixSeed(scene.seed, 1000 + t));
-    state.tracker_from_tool.push_back(pose);
+    const Eigen::Isometry3d tracker_from_tool = tool.motion->PoseAt(index, time, MixSeed(scene.seed, 1000 + t));
+    state.tracker_from_tool.push_back(tracker_from_tool);
     const Eigen::Vector3d facing =
-        pose.linear() * tool.definition.facing.value_or(Eigen::Vector3d::UnitZ()).normalized();
+        tracker_from_tool.linear() * tool.definition.facing.value_or(Eigen::Vector3d::UnitZ()).normalized();
     for (std::size_t m = 0; m < tool.definition.markers.size(); ++m) {
       RenderSphere sphere;
-      sphere.centre = pose * tool.definition.markers[m];
+      sphere.centre = tracker_from_tool * tool.definition.markers[m];
       sphere.radius_mm = 0.5 * tool.definition.marker_diameter_mm;
       if (tool.definition.facing) sphere.facing = facing;
       sphere.reflectance = tool.reflectance;

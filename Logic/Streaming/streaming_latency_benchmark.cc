@@ -1,4 +1,4 @@
-// End-to-end latency of the live tracker (issue 7): frame available -> TRANSFORM bytes written, at
+// End-to-end latency of the live tracker: frame available -> TRANSFORM bytes written, at
 // 210 Hz with 3 tools and 10 OpenIGTLink clients. Two runs: with the full frame processor (detection,
 // recognition, pose on 1280x1024 stereo frames) and with poses precomputed (the transport alone:
 // pipeline threads, server queues, sockets). Target: p99 < 2 ms. Figures: docs/streaming.md.
@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "Simulation/stereo_simulator.h"
-#include "Streaming/latency_measurement.h"
+#include "Testing/latency_measurement.h"
 #include "Tracking/frame_processor.h"
 
 namespace {

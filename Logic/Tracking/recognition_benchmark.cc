@@ -1,4 +1,4 @@
-// Recognition measurements (issue 5), printed by Google Benchmark:
+// Recognition measurements, printed by Google Benchmark:
 //  - BM_Recognize/<recognizer>/<tools>: recognition alone on synthetic detections with 4 loose spheres
 //    (the paper's Table 4 protocol, 1/2/3 tools; and 10, 25 tools), same frames for both recognizers.
 //  - BM_RecognizeWithAbsentTools/<present>: the default with A, B and C configured and only the first
@@ -21,11 +21,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "Recognition/recognition_timing.h"
+#include "Testing/recognition_timing.h"
 #include "Simulation/scene.h"
 #include "Simulation/stereo_simulator.h"
 #include "Tracking/frame_processor.h"
-#include "Tracking/recognition_protocol.h"
+#include "Testing/recognition_protocol.h"
 
 namespace nir {
 namespace {

@@ -1,6 +1,6 @@
 // The recognition protocol at CI size (synthetic detections, exact truth): asserted bounds from the
 // issue's targets (>= 99.9 % found of the clear tool-frames; zero wrong identities or tips > 2 mm).
-#include "Tracking/recognition_protocol.h"
+#include "Testing/recognition_protocol.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Recognition protocol of Wang, Zhong & Zhu 2022, sec. 3.2 (tools placed at random facing the rig,
 // with and without interfering spheres), on synthetic detections with exact truth.
-#include "Tracking/recognition_protocol.h"
+#include "Testing/recognition_protocol.h"
 
 #include <algorithm>
 #include <cmath>

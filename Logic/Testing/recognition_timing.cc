@@ -1,6 +1,6 @@
 // Timing of the recognizers on synthetic detections; placements as in the paper's sec. 3.2 protocol
 // (tools facing the rig at random, loose interfering spheres).
-#include "Recognition/recognition_timing.h"
+#include "Testing/recognition_timing.h"
 
 #include <algorithm>
 #include <chrono>
@@ -35,10 +35,10 @@ std::vector<ToolDefinition> TimingTools(int count) {
 namespace {
 
 std::vector<Eigen::Vector2d> Projections(const StereoRig& rig, const ToolDefinition& tool,
-                                         const Eigen::Isometry3d& pose) {
+                                         const Eigen::Isometry3d& tracker_from_tool) {
   std::vector<Eigen::Vector2d> pixels;
   for (const auto& m : tool.markers) {
-    const Eigen::Vector3d p = pose * m;
+    const Eigen::Vector3d p = tracker_from_tool * m;
     if (auto l = rig.left.Project(p, -1e4)) pixels.push_back(*l);
     if (auto r = rig.right.Project(rig.right_from_left * p, -1e4))
       pixels.push_back(*r + Eigen::Vector2d(1e5, 0));  // keep the views apart
@@ -64,16 +64,16 @@ std::vector<SyntheticFrame> MakeTimingFrames(const StereoRig& rig, const std::ve
     for (std::size_t t = 0; t < tools.size(); ++t) {
       for (int attempt = 0; attempt < 400; ++attempt) {
         if (attempt && attempt % 100 == 0) max_depth += 300.0;  // crowded: use more depth
-        const Eigen::Isometry3d pose = RandomFacingPose(rig, tools[t], options.min_depth_mm, max_depth,
+        const Eigen::Isometry3d tracker_from_tool = RandomFacingPose(rig, tools[t], options.min_depth_mm, max_depth,
                                                         options.max_angle_deg, rng);
-        if (!ToolInBothImages(rig, tools[t], pose, 20.0)) continue;
-        const auto pixels = Projections(rig, tools[t], pose);
+        if (!ToolInBothImages(rig, tools[t], tracker_from_tool, 20.0)) continue;
+        const auto pixels = Projections(rig, tools[t], tracker_from_tool);
         bool clear = true;
         for (const auto& p : pixels)
           for (const auto& q : taken) clear = clear && (p - q).norm() > 30.0;
         if (!clear) continue;
         taken.insert(taken.end(), pixels.begin(), pixels.end());
-        scene.tracker_from_tool[t] = pose;
+        scene.tracker_from_tool[t] = tracker_from_tool;
         break;
       }
     }

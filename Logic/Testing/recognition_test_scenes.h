@@ -7,7 +7,7 @@
 
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
-#include "Recognition/synthetic_detections.h"
+#include "Testing/synthetic_detections.h"
 #include "Recognition/tool_match.h"
 
 namespace nir::testing {

@@ -13,7 +13,7 @@
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
 #include "Reconstruction/tool_pose_estimation.h"
-#include "Recognition/recognition_timing.h"
+#include "Testing/recognition_timing.h"
 
 namespace nir {
 

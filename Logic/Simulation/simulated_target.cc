@@ -1,7 +1,7 @@
 // Calibration target -> simulated board. ChArUco image from OpenCV's CharucoBoard::draw (OpenCV 4.6
 // contrib aruco; markers of Garrido-Jurado et al., Pattern Recognition 2014); checkerboard geometry
 // per Zhang 2000. See simulated_target.h.
-#include "Calibration/simulated_target.h"
+#include "Simulation/simulated_target.h"
 
 #include <cmath>
 #include <opencv2/core.hpp>

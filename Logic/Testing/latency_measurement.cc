@@ -1,5 +1,5 @@
 // Latency measurement of the live tracker (see latency_measurement.h).
-#include "Streaming/latency_measurement.h"
+#include "Testing/latency_measurement.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "Session/run_publishers.h"
 #include "Streaming/openigtlink_server.h"
 
 namespace nir {
@@ -75,12 +76,16 @@ StreamingLatencyResult MeasureStreamingLatency(const std::vector<StereoFrame>& f
   const std::int64_t first_counted = static_cast<std::int64_t>(options.warmup_s * options.rate_hz);
   LatencyHistogram end_to_end;
   std::mutex histogram_mutex;
+  // The pipeline feeds the server as in `serve` (ConnectPublishers); the frame-written observer is then
+  // replaced by one that leaves out the warm-up frames.
+  RunPublishers publishers;
+  publishers.server = &server;
+  ConnectPublishers(pipeline, publishers);
   server.SetFrameWrittenObserver([&](const FrameWritten& w) {
     if (w.frame_index < first_counted) return;
     std::lock_guard<std::mutex> lock(histogram_mutex);
     end_to_end.Add(std::chrono::duration<double, std::milli>(w.written - w.available).count());
   });
-  pipeline.AddPublisher([&server](const PublishedFrame& p) { server.Publish(p.tracked, p.index, p.available); });
   server.Start();
 
   std::vector<int> fds;

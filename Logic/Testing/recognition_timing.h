@@ -1,4 +1,4 @@
-// Recognition timing on synthetic detections (Recognition/synthetic_detections.h), for `nirtrack bench`
+// Recognition timing on synthetic detections (Testing/synthetic_detections.h), for `nirtrack bench`
 // and the benchmarks: the paper's Table 4 protocol (1, 2, 3 tools with 4 loose interfering spheres)
 // and beyond (10, 25 tools). The same frames are given to every recognizer.
 #pragma once
@@ -10,7 +10,7 @@
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
 #include "Recognition/recognizer.h"
-#include "Recognition/synthetic_detections.h"
+#include "Testing/synthetic_detections.h"
 
 namespace nir {
 

@@ -1,5 +1,5 @@
 // Stage timings (see detection_timing.h). Wall clock, std::chrono::steady_clock, median of runs.
-#include "Detection/detection_timing.h"
+#include "Testing/detection_timing.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,6 +1,6 @@
 // Synthetic detections through the pinhole + Brown-Conrady model of Geometry/camera_model.h. The
 // image radius of a sphere (for merging) is f * r / z, its apparent size under perspective.
-#include "Recognition/synthetic_detections.h"
+#include "Testing/synthetic_detections.h"
 
 #include <algorithm>
 #include <cmath>
@@ -37,13 +37,13 @@ SyntheticFrame MakeSyntheticFrame(const StereoRig& rig, const std::vector<ToolDe
   };
   for (std::size_t t = 0; t < tools.size() && t < scene.tracker_from_tool.size(); ++t) {
     if (!scene.tracker_from_tool[t]) continue;
-    const Eigen::Isometry3d& pose = *scene.tracker_from_tool[t];
-    const Eigen::Vector3d facing = pose.linear() * ToolFacing(tools[t]);
+    const Eigen::Isometry3d& tracker_from_tool = *scene.tracker_from_tool[t];
+    const Eigen::Vector3d facing = tracker_from_tool.linear() * ToolFacing(tools[t]);
     for (std::size_t m = 0; m < tools[t].markers.size(); ++m) {
       if (std::find(scene.hidden.begin(), scene.hidden.end(),
                     std::make_pair(static_cast<int>(t), static_cast<int>(m))) != scene.hidden.end())
         continue;
-      const Eigen::Vector3d p = pose * tools[t].markers[m];
+      const Eigen::Vector3d p = tracker_from_tool * tools[t].markers[m];
       for (int view = 0; view < 2; ++view) {
         const Eigen::Vector3d camera = view == 0 ? Eigen::Vector3d::Zero() : right_centre;
         if (facing.dot((camera - p).normalized()) < min_cos) continue;
@@ -134,7 +134,7 @@ Eigen::Isometry3d RandomFacingPose(const StereoRig& rig, const ToolDefinition& t
   for (const auto& m : tool.markers) centroid += m;
   centroid /= static_cast<double>(tool.markers.size());
   const Eigen::Vector3d facing_tool = ToolFacing(tool);
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();
   for (int attempt = 0; attempt < 1000; ++attempt) {
     const double z = min_depth_mm + unit(rng) * (max_depth_mm - min_depth_mm);
     // A point of the left image's central region, pushed to depth z; the image test below decides.
@@ -156,11 +156,11 @@ Eigen::Isometry3d RandomFacingPose(const StereoRig& rig, const ToolDefinition& t
     const Eigen::Matrix3d align =
         Eigen::Quaterniond::FromTwoVectors(facing_tool, facing).toRotationMatrix();
     const Eigen::Matrix3d spin(Eigen::AngleAxisd(2.0 * M_PI * unit(rng), facing));
-    pose.linear() = spin * align;
-    pose.translation() = position - pose.linear() * centroid;
-    if (ToolInBothImages(rig, tool, pose, 20.0)) return pose;
+    tracker_from_tool.linear() = spin * align;
+    tracker_from_tool.translation() = position - tracker_from_tool.linear() * centroid;
+    if (ToolInBothImages(rig, tool, tracker_from_tool, 20.0)) return tracker_from_tool;
   }
-  return pose;
+  return tracker_from_tool;
 }
 
 }  // namespace nir
