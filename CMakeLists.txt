@@ -1,7 +1,31 @@
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.16.3)
 project(NIRTracker VERSION 0.1.0 LANGUAGES CXX)
 
-# Optional layers. The Slicer module only builds when Slicer_DIR is given: Slicer cannot be built here.
+# Three ways to configure (docs/slicer.md):
+#   - plain: the libraries, nirtrack, the Qt widgets and their tests;
+#   - -DSlicer_DIR=<Slicer build tree>: additionally a Slicer extension holding the NIRTracker module
+#     (Slicer's Qt and VTK are used; EXTENSION_* metadata, packaging with Slicer_EXTENSION_CPACK);
+#   - -DSlicerMRML_DIR=<slicer-sdk build-mrml.sh output>: the module logic and its Testing/Cxx tests
+#     against real Slicer 5.2.2 MRML libraries (scripts/test-slicer.sh), without a Slicer build.
+if(Slicer_DIR)
+  # Slicer extension metadata (Slicer's Utilities/Templates/Extensions/Default/CMakeLists.txt).
+  set(EXTENSION_NAME NIRTracker)
+  set(EXTENSION_HOMEPAGE "https://github.com/nirtracker/NIRTracker/blob/main/docs/slicer.md")
+  set(EXTENSION_CATEGORY "IGT")
+  set(EXTENSION_CONTRIBUTORS "NIRTracker developers")
+  set(EXTENSION_DESCRIPTION "Near-infrared stereo optical tracker for passive-marker tools: two monochrome cameras (Aravis GigE/USB3 Vision), a recorded sequence or a simulator; publishes <Tool>ToTracker and <Tool>TipTo<Tool> transforms with OpenIGTLinkIF's attributes, pivot calibration.")
+  set(EXTENSION_ICONURL "https://raw.githubusercontent.com/nirtracker/NIRTracker/main/TrackerModule/Resources/Icons/NIRTracker.png")
+  set(EXTENSION_SCREENSHOTURLS "https://raw.githubusercontent.com/nirtracker/NIRTracker/main/docs/images/slicer-module.png")
+  # OpenIGTLinkIF (SlicerOpenIGTLink) serves the module's transforms; SlicerIGT's modules use them.
+  set(EXTENSION_DEPENDS "SlicerOpenIGTLink SlicerIGT")
+  set(EXTENSION_BUILD_SUBDIRECTORY .)
+  set(EXTENSION_README_FILE ${CMAKE_CURRENT_SOURCE_DIR}/README.md)
+  find_package(Slicer REQUIRED)
+  include(${Slicer_USE_FILE})
+  set(EXTENSION_LICENSE_FILE ${Slicer_LICENSE_FILE})  # the project ships no licence file of its own yet
+endif()
+
+# Optional layers.
 option(NIR_BUILD_WIDGETS "Build the Qt5 widgets (pivot calibration, tracker status)" ON)
 option(NIR_WITH_ARAVIS "Build Aravis (GigE / USB3 Vision) camera capture" ON)
 option(NIR_BUILD_TESTS "Build unit tests" ON)
@@ -69,8 +93,30 @@ if(NIR_BUILD_WIDGETS)
   endif()
 endif()
 
-if(Slicer_DIR AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/TrackerModule/CMakeLists.txt)
+if(Slicer_DIR)
   add_subdirectory(TrackerModule)
+  include(cmake/NirSlicerExtensionPackaging.cmake)  # Aravis, OpenCV, ... into the extension
+  include(${Slicer_EXTENSION_GENERATE_CONFIG})
+  include(${Slicer_EXTENSION_CPACK})
+elseif(SlicerMRML_DIR)
+  # Slicer module logic + its C++ tests against real Slicer 5.2.2 MRML libraries (slicer-sdk README):
+  #   cmake -S . -B build-mrml -G Ninja $(../shared/slicer-sdk/build-mrml.sh)
+  find_package(SlicerMRML 5.2.2 REQUIRED)      # after the project's own find_package(VTK)
+  enable_testing()
+  set(BUILD_TESTING ON)
+  set(MODULE_NAME NIRTracker)
+  set(MODULE_TITLE "NIR Tracker")
+  string(TOUPPER ${MODULE_NAME} MODULE_NAME_UPPER)
+  set(BUILD_SHARED_LIBS ON)                      # as UseSlicer.cmake: module libraries are shared
+  add_subdirectory(TrackerModule/Logic)          # SlicerMacroBuildModuleLogic -> vtkSlicerNIRTrackerModuleLogic
+  unset(BUILD_SHARED_LIBS)
+  SlicerMRML_loadable_module_standin(NAME ${MODULE_NAME}
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/TrackerModule
+    BINARY_DIR ${CMAKE_CURRENT_BINARY_DIR}/TrackerModule
+    INCLUDE_DIRECTORIES                          # = MODULE_INCLUDE_DIRECTORIES of TrackerModule/
+      ${CMAKE_CURRENT_SOURCE_DIR}/TrackerModule/Logic ${CMAKE_CURRENT_BINARY_DIR}/TrackerModule/Logic
+      ${NIR_SOURCE_DIR}/Widgets ${NIR_SOURCE_DIR}/Logic)
+  add_subdirectory(TrackerModule/Testing)        # qSlicerNIRTrackerModuleCxxTests + ctest tests
 else()
   message(STATUS "Slicer_DIR not given: the Slicer module (TrackerModule/) is skipped")
 endif()

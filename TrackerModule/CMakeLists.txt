@@ -1,11 +1,8 @@
-# NIRTracker: Slicer loadable module (Slicer's Utilities/Templates/Modules/Loadable layout). Built only
-# when Slicer_DIR is given; everything MRML-free it uses lives in Logic/ (nir_tracking,
-# nir_streaming) and Widgets/ (nir_widgets) of this project and is tested without Slicer.
-#
-# Slicer brings its own Qt and VTK: configure the project against Slicer's build (Slicer_DIR) in a
-# build directory of its own, so that those, not the system's, are found.
-find_package(Slicer REQUIRED)
-include(${Slicer_USE_FILE})
+# NIRTracker: Slicer loadable module (Slicer's Utilities/Templates/Modules/Loadable layout). Built
+# only when Slicer_DIR is given: the top-level CMakeLists.txt then finds Slicer (its Qt and VTK), sets
+# the extension's metadata and packages it. Everything MRML-free it uses lives in Logic/ (nir_session,
+# nir_tracking) and Widgets/ (nir_widgets) of this project and is tested without Slicer; the logic
+# and its Testing/Cxx tests also run against real Slicer MRML libraries (scripts/test-slicer.sh).
 
 #-----------------------------------------------------------------------------
 set(MODULE_NAME NIRTracker)

@@ -55,9 +55,12 @@ qSlicerNIRTrackerModule::~qSlicerNIRTrackerModule()
 QString qSlicerNIRTrackerModule::helpText() const
 {
   return "Tracks passive-marker tools with a near-infrared stereo camera pair (NIRTracker) and "
-         "publishes each tool's pose as a linear transform node named &lt;Tool&gt;ToTracker, with a "
-         "TransformValid attribute, and optionally over OpenIGTLink. Includes pivot calibration of "
-         "tool tips (&lt;Tool&gt;TipTo&lt;Tool&gt;).";
+         "publishes each tool's pose as a linear transform node named &lt;Tool&gt;ToTracker with "
+         "the attributes OpenIGTLinkIF gives a PlusServer connection's nodes (OpenIGTLink.TransformValid, "
+         "TransformStatus), so SlicerIGT's modules use it as they would a PlusServer. Tool tips are "
+         "&lt;Tool&gt;TipTo&lt;Tool&gt; under the tool's node, from the tool files or from pivot "
+         "calibration. Other programs can receive the transforms through an OpenIGTLinkIF server "
+         "connector. See docs/slicer.md.";
 }
 
 //-----------------------------------------------------------------------------
@@ -90,6 +93,7 @@ QStringList qSlicerNIRTrackerModule::categories() const
 //-----------------------------------------------------------------------------
 QStringList qSlicerNIRTrackerModule::dependencies() const
 {
+  // OpenIGTLinkIF is optional: only serving OpenIGTLink needs it (its connector node, by class name).
   return QStringList();
 }
 

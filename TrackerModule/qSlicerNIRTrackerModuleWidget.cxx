@@ -5,7 +5,9 @@
 ==============================================================================*/
 
 // Qt includes
-#include <QDebug>
+#include <QMetaMethod>
+#include <QSettings>
+#include <QTableWidgetItem>
 #include <QTimer>
 
 // Slicer includes
@@ -17,27 +19,46 @@
 
 // NIRTracker widgets (Widgets/, tested without Slicer)
 #include "pivot_calibration_widget.h"
-#include "tracker_status_widget.h"
+
+// STD includes
+#include <array>
+
+namespace
+{
+enum Source
+{
+  SourceSimulator = 0,
+  SourceSequence = 1,
+  SourceCameras = 2
+};
+enum Column
+{
+  ColumnTool = 0,
+  ColumnVisible,
+  ColumnFre,
+  ColumnTipError,
+  ColumnMarkers,
+  ColumnReason
+};
+// QSettings keys: Slicer keeps one settings file per user; modules prefix their keys.
+const char* const kSettingsGroup = "NIRTracker";
+} // namespace
 
 //-----------------------------------------------------------------------------
 class qSlicerNIRTrackerModuleWidgetPrivate : public Ui_qSlicerNIRTrackerModuleWidget
 {
 public:
-  qSlicerNIRTrackerModuleWidgetPrivate();
-
   vtkSlicerNIRTrackerLogic* logic() const;
+  void loadSettings();
+  void saveSettings() const;
 
   qSlicerNIRTrackerModuleWidget* q_ptr = nullptr;
   QTimer StateTimer;
+  QTimer RateTimer;
+  // The pivot widget also reports the full tool_from_tip (tipTransformAccepted): then the (x, y, z)
+  // signal only labels the result.
+  bool HasTipTransformSignal = false;
 };
-
-//-----------------------------------------------------------------------------
-// qSlicerNIRTrackerModuleWidgetPrivate methods
-
-//-----------------------------------------------------------------------------
-qSlicerNIRTrackerModuleWidgetPrivate::qSlicerNIRTrackerModuleWidgetPrivate()
-{
-}
 
 //-----------------------------------------------------------------------------
 vtkSlicerNIRTrackerLogic* qSlicerNIRTrackerModuleWidgetPrivate::logic() const
@@ -46,7 +67,38 @@ vtkSlicerNIRTrackerLogic* qSlicerNIRTrackerModuleWidgetPrivate::logic() const
 }
 
 //-----------------------------------------------------------------------------
-// qSlicerNIRTrackerModuleWidget methods
+void qSlicerNIRTrackerModuleWidgetPrivate::loadSettings()
+{
+  QSettings settings;
+  settings.beginGroup(kSettingsGroup);
+  this->SourceComboBox->setCurrentIndex(settings.value("Source", SourceSimulator).toInt());
+  this->ScenePathLineEdit->setCurrentPath(settings.value("SceneFile").toString());
+  this->SequencePathLineEdit->setCurrentPath(settings.value("SequenceFolder").toString());
+  this->CamerasLineEdit->setText(settings.value("Cameras").toString());
+  this->RigPathLineEdit->setCurrentPath(settings.value("RigFile").toString());
+  this->ToolsPathLineEdit->setCurrentPath(settings.value("ToolsFolder").toString());
+  this->ReferenceLineEdit->setText(settings.value("ReferenceTool").toString());
+  this->OpenIGTLinkCheckBox->setChecked(settings.value("OpenIGTLinkServer", false).toBool());
+  this->OpenIGTLinkPortSpinBox->setValue(settings.value("OpenIGTLinkPort", 18944).toInt());
+  settings.endGroup();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidgetPrivate::saveSettings() const
+{
+  QSettings settings;
+  settings.beginGroup(kSettingsGroup);
+  settings.setValue("Source", this->SourceComboBox->currentIndex());
+  settings.setValue("SceneFile", this->ScenePathLineEdit->currentPath());
+  settings.setValue("SequenceFolder", this->SequencePathLineEdit->currentPath());
+  settings.setValue("Cameras", this->CamerasLineEdit->text());
+  settings.setValue("RigFile", this->RigPathLineEdit->currentPath());
+  settings.setValue("ToolsFolder", this->ToolsPathLineEdit->currentPath());
+  settings.setValue("ReferenceTool", this->ReferenceLineEdit->text());
+  settings.setValue("OpenIGTLinkServer", this->OpenIGTLinkCheckBox->isChecked());
+  settings.setValue("OpenIGTLinkPort", this->OpenIGTLinkPortSpinBox->value());
+  settings.endGroup();
+}
 
 //-----------------------------------------------------------------------------
 qSlicerNIRTrackerModuleWidget::qSlicerNIRTrackerModuleWidget(QWidget* _parent)
@@ -68,23 +120,51 @@ void qSlicerNIRTrackerModuleWidget::setup()
   Q_D(qSlicerNIRTrackerModuleWidget);
   d->setupUi(this);
   this->Superclass::setup();
+  d->loadSettings();
 
   connect(d->StartButton, SIGNAL(clicked()), this, SLOT(startTracking()));
   connect(d->StopButton, SIGNAL(clicked()), this, SLOT(stopTracking()));
+  connect(d->SaveTipButton, SIGNAL(clicked()), this, SLOT(saveTipToToolFile()));
+  connect(d->SourceComboBox, SIGNAL(currentIndexChanged(int)), this, SLOT(updateSourceRows()));
   connect(d->PivotCalibrationWidget, SIGNAL(tipAccepted(QString, double, double, double, double)),
           this, SLOT(onTipAccepted(QString, double, double, double, double)));
+  // Newer pivot widgets also give the full tip frame (e.g. oriented along the shaft by a spin).
+  const QByteArray tipTransformSignal =
+    QMetaObject::normalizedSignature("tipTransformAccepted(QString,QVector<double>)");
+  if (d->PivotCalibrationWidget->metaObject()->indexOfSignal(tipTransformSignal.constData()) >= 0)
+  {
+    d->HasTipTransformSignal =
+      connect(d->PivotCalibrationWidget, SIGNAL(tipTransformAccepted(QString, QVector<double>)),
+              this, SLOT(onTipTransformAccepted(QString, QVector<double>)));
+  }
 
   vtkSlicerNIRTrackerLogic* logic = d->logic();
   if (logic)
   {
-    // Both widgets read the logic's buffer on the main thread; the buffer lives as long as the logic.
-    d->TrackerStatusWidget->setPoseBuffer(logic->GetPoseBuffer(), 100);
+    // Read on the main thread; the buffer lives as long as the logic.
     d->PivotCalibrationWidget->setPoseBuffer(logic->GetPoseBuffer());
   }
   d->StateTimer.setInterval(250);
   connect(&d->StateTimer, SIGNAL(timeout()), this, SLOT(updateGUIFromLogic()));
   d->StateTimer.start();
+  d->RateTimer.setInterval(1000);
+  connect(&d->RateTimer, SIGNAL(timeout()), this, SLOT(updateRate()));
+  d->RateTimer.start();
+  this->updateSourceRows();
   this->updateGUIFromLogic();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::updateSourceRows()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  const int source = d->SourceComboBox->currentIndex();
+  d->SceneLabel->setVisible(source == SourceSimulator);
+  d->ScenePathLineEdit->setVisible(source == SourceSimulator);
+  d->SequenceLabel->setVisible(source == SourceSequence);
+  d->SequencePathLineEdit->setVisible(source == SourceSequence);
+  d->CamerasLabel->setVisible(source == SourceCameras);
+  d->CamerasLineEdit->setVisible(source == SourceCameras);
 }
 
 //-----------------------------------------------------------------------------
@@ -96,6 +176,9 @@ void qSlicerNIRTrackerModuleWidget::startTracking()
   {
     return;
   }
+  d->saveSettings();
+  // Only the fields of the chosen source are filled; nir::OpenRun (via the logic) applies the same
+  // defaults and refusals as `nirtrack serve`.
   vtkSlicerNIRTrackerLogic::TrackerSettings settings;
   settings.RigFile = d->RigPathLineEdit->currentPath().toStdString();
   const QString tools = d->ToolsPathLineEdit->currentPath();
@@ -103,18 +186,31 @@ void qSlicerNIRTrackerModuleWidget::startTracking()
   {
     settings.ToolFiles.push_back(tools.toStdString());
   }
-  if (d->SourceComboBox->currentIndex() == 0)
+  switch (d->SourceComboBox->currentIndex())
   {
-    settings.InputSequence = d->SequencePathLineEdit->currentPath().toStdString();
-  }
-  else
-  {
-    const QStringList ids = d->CamerasLineEdit->text().split(',', QString::SkipEmptyParts);
-    if (ids.size() == 2)
+    case SourceSequence:
+      settings.InputSequence = d->SequencePathLineEdit->currentPath().toStdString();
+      if (settings.InputSequence.empty())
+      {
+        d->StatusLabel->setText(tr("Cannot start: choose a sequence folder"));
+        return;
+      }
+      break;
+    case SourceCameras:
     {
+      const QStringList ids = d->CamerasLineEdit->text().split(',', QString::SkipEmptyParts);
+      if (ids.size() != 2)
+      {
+        d->StatusLabel->setText(tr("Cannot start: give two cameras as LEFT,RIGHT"));
+        return;
+      }
       settings.LeftCamera = ids[0].trimmed().toStdString();
       settings.RightCamera = ids[1].trimmed().toStdString();
+      break;
     }
+    default:
+      settings.SceneFile = d->ScenePathLineEdit->currentPath().toStdString();
+      break;
   }
   settings.ReferenceTool = d->ReferenceLineEdit->text().trimmed().toStdString();
   settings.OpenIGTLinkPort = d->OpenIGTLinkCheckBox->isChecked() ? d->OpenIGTLinkPortSpinBox->value() : -1;
@@ -153,10 +249,75 @@ void qSlicerNIRTrackerModuleWidget::onTipAccepted(const QString& tool, double x,
   {
     return;
   }
-  if (d->logic()->SetToolTip(tool.toStdString(), x, y, z))
+  if (d->HasTipTransformSignal || d->logic()->SetToolTip(tool.toStdString(), x, y, z))
   {
     d->TipStatusLabel->setText(tr("%1TipTo%1 set (pivot RMS %2 mm)").arg(tool).arg(rmsMm, 0, 'f', 3));
   }
+  else
+  {
+    d->TipStatusLabel->setText(tr("%1: the tip was not accepted").arg(tool));
+  }
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::onTipTransformAccepted(const QString& tool, const QVector<double>& toolFromTipRowMajor)
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  if (!d->logic())
+  {
+    return;
+  }
+  std::string error = "the result has " + std::to_string(toolFromTipRowMajor.size()) + " numbers, not 16";
+  if (toolFromTipRowMajor.size() == 16)
+  {
+    std::array<double, 16> toolFromTip;
+    std::copy(toolFromTipRowMajor.begin(), toolFromTipRowMajor.end(), toolFromTip.begin());
+    if (d->logic()->SetToolTipTransform(tool.toStdString(), toolFromTip, &error))
+    {
+      d->TipStatusLabel->setText(tr("%1TipTo%1 set").arg(tool));
+      return;
+    }
+  }
+  d->TipStatusLabel->setText(tr("%1: the tip was not accepted: %2").arg(tool, QString::fromStdString(error)));
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::saveTipToToolFile()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  if (!d->logic())
+  {
+    return;
+  }
+  const QString tool = d->PivotCalibrationWidget->toolName();
+  std::string error;
+  if (d->logic()->SaveToolTipToFile(tool.toStdString(), error))
+  {
+    d->TipStatusLabel->setText(tr("%1's tip saved into its tool file").arg(tool));
+  }
+  else
+  {
+    d->TipStatusLabel->setText(tr("Not saved: %1").arg(QString::fromStdString(error)));
+  }
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::updateRate()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  vtkSlicerNIRTrackerLogic* logic = d->logic();
+  if (!logic || !logic->IsTracking())
+  {
+    d->RateLabel->clear();
+    return;
+  }
+  const vtkSlicerNIRTrackerLogic::RunStatus rate = logic->TakeRunStatus();
+  d->RateLabel->setText(tr("%1 fps (%2 captured), latency p50 %3 ms, p99 %4 ms, %5 dropped")
+                          .arg(rate.ProcessedFps, 0, 'f', 1)
+                          .arg(rate.CaptureFps, 0, 'f', 1)
+                          .arg(rate.LatencyP50Ms, 0, 'f', 2)
+                          .arg(rate.LatencyP99Ms, 0, 'f', 2)
+                          .arg(rate.FramesDropped));
 }
 
 //-----------------------------------------------------------------------------
@@ -180,6 +341,32 @@ void qSlicerNIRTrackerModuleWidget::updateGUIFromLogic()
   else if (tracking)
   {
     const int port = logic->GetOpenIGTLinkPort();
-    d->StatusLabel->setText(port >= 0 ? tr("Tracking; OpenIGTLink on port %1").arg(port) : tr("Tracking"));
+    d->StatusLabel->setText(port >= 0 ? tr("Tracking; OpenIGTLinkIF server %1 on port %2")
+                                          .arg(vtkSlicerNIRTrackerLogic::ServerConnectorName())
+                                          .arg(port)
+                                      : tr("Tracking"));
+  }
+
+  const std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> rows = logic->GetToolStatus();
+  QTableWidget* table = d->ToolTableWidget;
+  table->setRowCount(static_cast<int>(rows.size()));
+  auto setCell = [table](int row, int column, const QString& text) {
+    QTableWidgetItem* item = table->item(row, column);
+    if (!item)
+    {
+      item = new QTableWidgetItem;
+      table->setItem(row, column, item);
+    }
+    item->setText(text);
+  };
+  for (int i = 0; i < static_cast<int>(rows.size()); ++i)
+  {
+    const vtkSlicerNIRTrackerLogic::ToolStatus& row = rows[i];
+    setCell(i, ColumnTool, QString::fromStdString(row.Name));
+    setCell(i, ColumnVisible, row.Visible ? tr("yes") : QString::fromStdString(row.Status));
+    setCell(i, ColumnFre, row.Visible ? QString::number(row.FreMm, 'f', 2) : QString());
+    setCell(i, ColumnTipError, row.Visible && row.TipErrorMm > 0 ? QString::number(row.TipErrorMm, 'f', 2) : QString());
+    setCell(i, ColumnMarkers, tr("%1/%2").arg(row.MarkersSeen).arg(row.MarkersTotal));
+    setCell(i, ColumnReason, QString::fromStdString(row.Reason));
   }
 }

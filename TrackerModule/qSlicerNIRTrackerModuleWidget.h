@@ -12,12 +12,18 @@
 
 #include "qSlicerNIRTrackerModuleExport.h"
 
+// Qt includes
+#include <QVector>
+
 class qSlicerNIRTrackerModuleWidgetPrivate;
 class vtkMRMLNode;
 
 /// \ingroup Slicer_QtModules_NIRTracker
-/// Start/stop tracking, tracker status (nir::TrackerStatusWidget) and pivot calibration
-/// (nir::PivotCalibrationWidget, whose accepted tip becomes the <Tool>TipTo<Tool> transform).
+/// Source (simulator, sequence, cameras), rig and tool files, start/stop; a live tool table
+/// (visible, FRE, predicted tip error, markers seen, why not visible), frame rate and latency;
+/// pivot calibration (nir::PivotCalibrationWidget), whose accepted tip becomes <Tool>TipTo<Tool>
+/// and can be saved into the tool file. Settings are kept in QSettings ("NIRTracker/...") from one
+/// Slicer start to the next. The run itself is set up by the logic (nir::OpenRun, as `nirtrack`).
 class Q_SLICER_QTMODULES_NIRTRACKER_EXPORT qSlicerNIRTrackerModuleWidget : public qSlicerAbstractModuleWidget
 {
   Q_OBJECT
@@ -30,10 +36,17 @@ public:
 public slots:
   void startTracking();
   void stopTracking();
+  /// nir::PivotCalibrationWidget::tipAccepted: tip_in_tool (mm).
   void onTipAccepted(const QString& tool, double x, double y, double z, double rmsMm);
+  /// nir::PivotCalibrationWidget::tipTransformAccepted (when the widget has it): a full
+  /// tool_from_tip, 16 numbers row-major.
+  void onTipTransformAccepted(const QString& tool, const QVector<double>& toolFromTipRowMajor);
+  void saveTipToToolFile();
 
 protected slots:
   void updateGUIFromLogic();
+  void updateRate();
+  void updateSourceRows();
 
 protected:
   QScopedPointer<qSlicerNIRTrackerModuleWidgetPrivate> d_ptr;

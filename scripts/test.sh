@@ -9,3 +9,6 @@ cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build "$build" -j "$(nproc)"
 cd "$build"
 ctest --output-on-failure -j "$(nproc)" --timeout 600
+# The Slicer module against real Slicer 5.2.2 MRML libraries and headers (skipped, with a message,
+# where the slicer-sdk folder is absent).
+bash "$here/scripts/test-slicer.sh"

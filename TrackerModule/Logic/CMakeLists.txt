@@ -13,11 +13,12 @@ set(${KIT}_SRCS
   vtkSlicer${MODULE_NAME}Logic.h
   )
 
-# The pipeline (capture -> detection -> recognition -> pose) and the OpenIGTLink server.
+# The run setup and the pipeline (capture -> detection -> recognition -> pose). No OpenIGTLink
+# server: inside Slicer, OpenIGTLinkIF's connector node serves the module's nodes (docs/slicer.md).
 set(${KIT}_TARGET_LIBRARIES
   nir_session
   nir_tracking
-  nir_streaming
+  nlohmann_json::nlohmann_json
   )
 
 #-----------------------------------------------------------------------------
@@ -28,3 +29,10 @@ SlicerMacroBuildModuleLogic(
   SRCS ${${KIT}_SRCS}
   TARGET_LIBRARIES ${${KIT}_TARGET_LIBRARIES}
   )
+
+# Only the libraries the logic calls are loaded with it: nir_session's static archive lists
+# libOpenIGTLink (for `nirtrack serve`), which must not enter Slicer's process beside
+# SlicerOpenIGTLink's own copy (scripts/test-slicer.sh checks the library's NEEDED entries).
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  target_link_options(${KIT} PRIVATE "LINKER:--as-needed")
+endif()

@@ -12,33 +12,112 @@
 #include <vtkMRMLScene.h>
 
 // VTK includes
+#include <vtkCollection.h>
 #include <vtkIntArray.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
+#include <vtkSmartPointer.h>
 
 // NIRTracker libraries (MRML-free, tested without Slicer)
 #include "Geometry/tool_definition.h"
+#include "Geometry/tool_pose.h"
 #include "Session/run_publishers.h"
 #include "Session/run_setup.h"
-#include "Streaming/openigtlink_server.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/latest_pose_buffer.h"
+#include "Tracking/metrics.h"
 #include "Tracking/pipeline.h"
 
+#include <nlohmann/json.hpp>
+
 // STD includes
+#include <cmath>
+#include <cstdio>
 #include <exception>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace
+{
+// PLUS ToolStatus strings, as nir::TrackerMessages sends them (Streaming/tracker_messages.h).
+const char* const kStatusOk = "OK";
+const char* const kStatusOutOfView = "OUT_OF_VIEW";
+const char* const kStatusMissing = "MISSING";
+
+/// The attributes OpenIGTLinkIF gives a TRANSFORM whose metadata are TransformStatus=<status> and
+/// TransformValid=<"1"|"0"> (vtkMRMLIGTLConnectorNode.cxx: keys containing "Status" verbatim, every
+/// key as "OpenIGTLink.<key>"). SetAttribute fires Modified only on a change.
+void SetTransformStatus(vtkMRMLNode* node, const char* status)
+{
+  const bool valid = std::string(status) == kStatusOk;
+  node->SetAttribute(vtkSlicerNIRTrackerLogic::TransformStatusAttributeName(), status);
+  node->SetAttribute(vtkSlicerNIRTrackerLogic::IGTLTransformStatusAttributeName(), status);
+  node->SetAttribute(vtkSlicerNIRTrackerLogic::TransformValidAttributeName(), valid ? "1" : "0");
+}
+
+bool IsRigid(const std::array<double, 16>& m)
+{
+  for (double v : m)
+  {
+    if (!std::isfinite(v))
+    {
+      return false;
+    }
+  }
+  if (m[12] != 0.0 || m[13] != 0.0 || m[14] != 0.0 || m[15] != 1.0)
+  {
+    return false;
+  }
+  // R^T R = I and det R = +1, to 1e-6 (a rotation written with doubles).
+  for (int i = 0; i < 3; ++i)
+  {
+    for (int j = 0; j < 3; ++j)
+    {
+      double dot = 0.0;
+      for (int k = 0; k < 3; ++k)
+      {
+        dot += m[4 * k + i] * m[4 * k + j];
+      }
+      if (std::abs(dot - (i == j ? 1.0 : 0.0)) > 1e-6)
+      {
+        return false;
+      }
+    }
+  }
+  const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+                     m[2] * (m[4] * m[9] - m[5] * m[8]);
+  return det > 0.0;
+}
+} // namespace
 
 //----------------------------------------------------------------------------
 struct vtkSlicerNIRTrackerLogic::Internal
 {
   std::vector<nir::ToolDefinition> Tools;
   std::string ReferenceTool;
+  int ServerPort = -1;
   // Outlives the pipeline (declared first, destroyed last): the pipeline thread writes into it.
   // Never replaced, only Reset(): widgets hold a pointer to it.
   std::unique_ptr<nir::LatestPoseBuffer> Poses = std::make_unique<nir::LatestPoseBuffer>();
-  std::unique_ptr<nir::OpenIGTLinkServer> Server;
   std::unique_ptr<nir::Pipeline> Pipeline;
+  // Per tool node: the buffer's sequence of the pose last written, so that an unchanged pose is not
+  // written again (Watchdog must see a frozen source as stale).
+  std::map<std::string, std::uint64_t> AppliedSequence;
+
+  bool IsStreamed(const std::string& tool) const { return ReferenceTool.empty() || tool != ReferenceTool; }
+  const nir::ToolDefinition* FindTool(const std::string& name) const
+  {
+    for (const auto& tool : Tools)
+    {
+      if (tool.name == name)
+      {
+        return &tool;
+      }
+    }
+    return nullptr;
+  }
 };
 
 //----------------------------------------------------------------------------
@@ -92,31 +171,52 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     request.processor.pose.reference_tool =
       settings.ReferenceTool.empty() ? std::optional<std::string>() : std::optional<std::string>(settings.ReferenceTool);
     nir::RunSetup setup = nir::OpenRun(request);
-    const std::vector<nir::ToolDefinition> tools = setup.tools;
     const std::vector<std::string> names = setup.tool_names();
     auto processor = setup.MakeProcessor();
 
-    d.Tools = tools;
+    d.Tools = setup.tools;
     d.ReferenceTool = settings.ReferenceTool;
+    d.AppliedSequence.clear();
     d.Poses->Reset(names);  // the widgets keep their pointer to the buffer
+
+    // The nodes exist before the first frame: a user (or SlicerIGT) can select them at once.
+    if (this->GetMRMLScene())
+    {
+      for (const auto& tool : d.Tools)
+      {
+        if (d.IsStreamed(tool.name))
+        {
+          vtkMRMLLinearTransformNode* node = this->GetOrAddTransformNode(this->GetToolTransformName(tool.name));
+          if (node && !node->GetAttribute(TransformStatusAttributeName()))
+          {
+            SetTransformStatus(node, kStatusMissing);
+          }
+        }
+      }
+      for (const auto& tool : d.Tools)
+      {
+        if (tool.tip)
+        {
+          this->SetToolTip(tool.name, tool.tip->x(), tool.tip->y(), tool.tip->z());
+        }
+      }
+    }
+    d.ServerPort = -1;
     if (settings.OpenIGTLinkPort >= 0)
     {
-      nir::ServerOptions serverOptions;
-      serverOptions.port = settings.OpenIGTLinkPort;
-      std::optional<std::string> reference;
-      if (!settings.ReferenceTool.empty())
+      if (!this->AddOpenIGTLinkServer(settings.OpenIGTLinkPort, error))
       {
-        reference = settings.ReferenceTool;
+        this->StopTracking();
+        return false;
       }
-      d.Server = std::make_unique<nir::OpenIGTLinkServer>(tools, reference, serverOptions);
-      d.Server->Start();
     }
+
     d.Pipeline = std::make_unique<nir::Pipeline>(std::move(setup.source),
                                                  nir::MakeFrameFunction(processor), names);
-    // Pipeline thread: the publishers must not block and must not touch MRML.
+    // Pipeline thread: the publishers must not block and must not touch MRML. No OpenIGTLink
+    // server of the module's own: inside Slicer, OpenIGTLinkIF's connector serves the nodes.
     nir::RunPublishers publishers;
     publishers.poses = d.Poses.get();
-    publishers.server = d.Server.get();
     nir::ConnectPublishers(*d.Pipeline, publishers);
     d.Pipeline->Start();
   }
@@ -138,12 +238,7 @@ void vtkSlicerNIRTrackerLogic::StopTracking()
     d.Pipeline->Stop();
     d.Pipeline.reset();
   }
-  if (d.Server)
-  {
-    d.Server->Stop();
-    d.Server.reset();
-  }
-  // Every node goes invalid on the next update: no frame arrives any more.
+  // Every node goes invalid (MISSING) on the next update: no frame arrives any more.
   d.Poses->SetError("tracking stopped");
 }
 
@@ -171,7 +266,7 @@ std::string vtkSlicerNIRTrackerLogic::GetTrackingError() const
 //----------------------------------------------------------------------------
 int vtkSlicerNIRTrackerLogic::GetOpenIGTLinkPort() const
 {
-  return this->Internals->Server ? this->Internals->Server->port() : -1;
+  return this->Internals->ServerPort;
 }
 
 //----------------------------------------------------------------------------
@@ -190,6 +285,12 @@ std::string vtkSlicerNIRTrackerLogic::GetToolTransformName(const std::string& to
 {
   const std::string& reference = this->Internals->ReferenceTool;
   return tool + "To" + (reference.empty() ? std::string("Tracker") : reference);
+}
+
+//----------------------------------------------------------------------------
+std::string vtkSlicerNIRTrackerLogic::GetToolTipTransformName(const std::string& tool)
+{
+  return tool + "TipTo" + tool;
 }
 
 //----------------------------------------------------------------------------
@@ -212,42 +313,141 @@ int vtkSlicerNIRTrackerLogic::UpdateTransformNodes()
 }
 
 //----------------------------------------------------------------------------
+std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> vtkSlicerNIRTrackerLogic::GetToolStatus(const nir::PoseSnapshot& snapshot) const
+{
+  const Internal& d = *this->Internals;
+  const double staleAfter = d.Poses->stale_after_s();
+  std::vector<ToolStatus> rows;
+  for (const nir::ToolPoseStatus& tool : snapshot.tools)
+  {
+    ToolStatus row;
+    row.Name = tool.pose.name;
+    row.Visible = tool.valid;
+    row.VisibleRateHz = tool.visible_rate_hz;
+    row.MarkersTotal = static_cast<int>(tool.pose.markers.size());
+    for (const auto& marker : tool.pose.markers)
+    {
+      row.MarkersSeen += marker ? 1 : 0;
+    }
+    if (const nir::ToolDefinition* definition = d.FindTool(row.Name))
+    {
+      row.MarkersTotal = static_cast<int>(definition->markers.size());
+    }
+    if (tool.pose.visible)
+    {
+      row.FreMm = tool.pose.fre_mm;
+      row.TipErrorMm = tool.pose.tip_error_mm;
+    }
+    std::ostringstream reason;
+    if (tool.valid)
+    {
+      row.Status = kStatusOk;
+    }
+    else if (snapshot.error)
+    {
+      row.Status = kStatusMissing;
+      reason << *snapshot.error;
+    }
+    else if (tool.reports == 0)
+    {
+      row.Status = kStatusMissing;
+      reason << "no frame yet";
+    }
+    else if (tool.age_s > staleAfter)
+    {
+      row.Status = kStatusMissing;
+      reason.precision(2);
+      reason << std::fixed << "no frame for " << tool.age_s << " s";
+    }
+    else
+    {
+      // Reported and fresh but not visible.
+      row.Status = kStatusOutOfView;
+      const nir::ToolDefinition* definition = d.FindTool(row.Name);
+      reason << row.MarkersSeen << " of " << row.MarkersTotal << " markers located";
+      if (definition)
+      {
+        reason << " (needs " << definition->min_visible_markers << ")";
+      }
+    }
+    row.Reason = reason.str();
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+//----------------------------------------------------------------------------
+std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> vtkSlicerNIRTrackerLogic::GetToolStatus() const
+{
+  return this->GetToolStatus(this->Internals->Poses->Latest());
+}
+
+//----------------------------------------------------------------------------
+vtkSlicerNIRTrackerLogic::RunStatus vtkSlicerNIRTrackerLogic::TakeRunStatus()
+{
+  RunStatus status;
+  Internal& d = *this->Internals;
+  if (!d.Pipeline)
+  {
+    return status;
+  }
+  const nir::MetricsSnapshot window = d.Pipeline->metrics().TakeWindow();
+  status.CaptureFps = window.capture_fps;
+  status.ProcessedFps = window.processed_fps;
+  const nir::LatencySummary& latency = window.stages[static_cast<int>(nir::Stage::kAvailableToPublished)];
+  status.LatencyP50Ms = latency.p50_ms;
+  status.LatencyP99Ms = latency.p99_ms;
+  status.FramesDropped = window.frames_dropped;
+  return status;
+}
+
+//----------------------------------------------------------------------------
 int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
 {
   if (!this->GetMRMLScene())
   {
     return 0;
   }
+  Internal& d = *this->Internals;
+  const std::vector<ToolStatus> rows = this->GetToolStatus(snapshot);
   int valid = 0;
-  for (const nir::ToolPoseStatus& tool : snapshot.tools)
+  for (std::size_t i = 0; i < snapshot.tools.size(); ++i)
   {
+    const nir::ToolPoseStatus& tool = snapshot.tools[i];
+    if (!d.IsStreamed(tool.pose.name))
+    {
+      continue;  // the reference tool: its pose relative to itself is the identity (not sent either)
+    }
     vtkMRMLLinearTransformNode* node = this->GetOrAddTransformNode(this->GetToolTransformName(tool.pose.name));
     if (!node)
     {
       continue;
     }
+    // Attributes first, matrix second, events once at EndModify: an observer of
+    // TransformModifiedEvent (Pivot Calibration, Collect Points) reads the new validity.
+    const int wasModifying = node->StartModify();
+    SetTransformStatus(node, rows[i].Status.c_str());
     if (tool.valid)
     {
-      vtkNew<vtkMatrix4x4> matrix;
-      const Eigen::Matrix4d& m = tool.pose.tracker_from_tool.matrix();
-      for (int r = 0; r < 4; ++r)
-      {
-        for (int c = 0; c < 4; ++c)
-        {
-          matrix->SetElement(r, c, m(r, c));
-        }
-      }
-      node->SetMatrixTransformToParent(matrix);
       ++valid;
+      std::uint64_t& applied = d.AppliedSequence[node->GetName()];
+      if (applied != tool.last_visible_sequence)
+      {
+        applied = tool.last_visible_sequence;
+        vtkNew<vtkMatrix4x4> matrix;
+        const Eigen::Matrix4d& m = tool.pose.tracker_from_tool.matrix();
+        for (int r = 0; r < 4; ++r)
+        {
+          for (int c = 0; c < 4; ++c)
+          {
+            matrix->SetElement(r, c, m(r, c));
+          }
+        }
+        node->SetMatrixTransformToParent(matrix);
+      }
     }
-    const char* validText = tool.valid ? "true" : "false";
-    const char* current = node->GetAttribute("TransformValid");
-    if (!current || std::string(current) != validText)
-    {
-      node->SetAttribute("TransformValid", validText);
-      // Attribute changes alone do not fire Modified on every Slicer version.
-      node->Modified();
-    }
+    // Invalid: the matrix is left as it was (the last valid pose), so nothing fires after the status.
+    node->EndModify(wasModifying);
   }
   return valid;
 }
@@ -255,19 +455,240 @@ int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
 //----------------------------------------------------------------------------
 vtkMRMLLinearTransformNode* vtkSlicerNIRTrackerLogic::SetToolTip(const std::string& tool, double x, double y, double z)
 {
-  vtkMRMLLinearTransformNode* toolNode = this->GetOrAddTransformNode(this->GetToolTransformName(tool));
-  vtkMRMLLinearTransformNode* tipNode = this->GetOrAddTransformNode(tool + "TipTo" + tool);
-  if (!toolNode || !tipNode)
+  std::array<double, 16> toolFromTip = {1, 0, 0, x, 0, 1, 0, y, 0, 0, 1, z, 0, 0, 0, 1};
+  return this->SetToolTipTransform(tool, toolFromTip);
+}
+
+//----------------------------------------------------------------------------
+vtkMRMLLinearTransformNode* vtkSlicerNIRTrackerLogic::SetToolTipTransform(
+  const std::string& tool, const std::array<double, 16>& toolFromTipRowMajor, std::string* error)
+{
+  if (!nir::IsValidToolName(tool))
+  {
+    if (error)
+    {
+      *error = "'" + tool + "' is not a valid tool name";
+    }
+    return nullptr;
+  }
+  if (!IsRigid(toolFromTipRowMajor))
+  {
+    if (error)
+    {
+      *error = tool + "TipTo" + tool + ": the matrix is not a finite rigid transform";
+    }
+    return nullptr;
+  }
+  if (!this->GetMRMLScene())
+  {
+    if (error)
+    {
+      *error = "no MRML scene";
+    }
+    return nullptr;
+  }
+  vtkMRMLLinearTransformNode* tipNode = this->GetOrAddTransformNode(GetToolTipTransformName(tool));
+  if (!tipNode)
   {
     return nullptr;
   }
-  vtkNew<vtkMatrix4x4> tipToTool;
-  tipToTool->SetElement(0, 3, x);
-  tipToTool->SetElement(1, 3, y);
-  tipToTool->SetElement(2, 3, z);
-  tipNode->SetMatrixTransformToParent(tipToTool);
-  tipNode->SetAndObserveTransformNodeID(toolNode->GetID());
+  // The tool's node is the parent; for the reference tool (no node of its own: its frame is the
+  // poses' parent frame) the tip stays at the top.
+  vtkMRMLLinearTransformNode* toolNode = nullptr;
+  if (this->Internals->IsStreamed(tool))
+  {
+    toolNode = this->GetOrAddTransformNode(this->GetToolTransformName(tool));
+    if (toolNode && !toolNode->GetAttribute(TransformStatusAttributeName()))
+    {
+      SetTransformStatus(toolNode, kStatusMissing);
+    }
+  }
+  vtkNew<vtkMatrix4x4> toolFromTip;
+  for (int r = 0; r < 4; ++r)
+  {
+    for (int c = 0; c < 4; ++c)
+    {
+      toolFromTip->SetElement(r, c, toolFromTipRowMajor[4 * r + c]);
+    }
+  }
+  const int wasModifying = tipNode->StartModify();
+  SetTransformStatus(tipNode, kStatusOk);  // a fixed offset: never invalid
+  tipNode->SetMatrixTransformToParent(toolFromTip);
+  tipNode->SetAndObserveTransformNodeID(toolNode ? toolNode->GetID() : nullptr);
+  tipNode->EndModify(wasModifying);
   return tipNode;
+}
+
+//----------------------------------------------------------------------------
+bool vtkSlicerNIRTrackerLogic::SaveToolTipToFile(const std::string& tool, std::string& error)
+{
+  const nir::ToolDefinition* definition = this->Internals->FindTool(tool);
+  if (!definition)
+  {
+    error = "'" + tool + "' is not a configured tool";
+    return false;
+  }
+  if (definition->source_path.empty())
+  {
+    error = tool + " was not loaded from a file (built-in or simulated tool): nothing to save into";
+    return false;
+  }
+  vtkMRMLLinearTransformNode* tipNode = this->GetToolTipTransformNode(tool);
+  if (!tipNode)
+  {
+    error = "no " + GetToolTipTransformName(tool) + " node";
+    return false;
+  }
+  vtkNew<vtkMatrix4x4> toolFromTip;
+  tipNode->GetMatrixTransformToParent(toolFromTip);
+  const std::string& path = definition->source_path;
+  try
+  {
+    // Only "tip" changes: every other key of the file (extensions included) is kept as it is.
+    nlohmann::json json;
+    {
+      std::ifstream in(path);
+      if (!in)
+      {
+        error = path + ": cannot read tool file";
+        return false;
+      }
+      in >> json;
+    }
+    json["tip"] = {toolFromTip->GetElement(0, 3), toolFromTip->GetElement(1, 3), toolFromTip->GetElement(2, 3)};
+    nir::ToolDefinition updated = nir::ParseToolDefinition(json, path);  // refuses what it would refuse on load
+    const std::string temporary = path + ".tmp";
+    {
+      std::ofstream out(temporary);
+      out << json.dump(2) << "\n";
+      if (!out)
+      {
+        error = temporary + ": cannot write tool file";
+        return false;
+      }
+    }
+    if (std::rename(temporary.c_str(), path.c_str()) != 0)
+    {
+      error = path + ": cannot replace tool file";
+      return false;
+    }
+    for (auto& t : this->Internals->Tools)
+    {
+      if (t.name == tool)
+      {
+        t.tip = updated.tip;
+      }
+    }
+  }
+  catch (const std::exception& e)
+  {
+    error = e.what();
+    return false;
+  }
+  return true;
+}
+
+//----------------------------------------------------------------------------
+vtkMRMLNode* vtkSlicerNIRTrackerLogic::AddOpenIGTLinkServer(int port, std::string& error)
+{
+  vtkMRMLScene* scene = this->GetMRMLScene();
+  if (!scene)
+  {
+    error = "no MRML scene";
+    return nullptr;
+  }
+  if (port < 0 || port > 65535)
+  {
+    error = "OpenIGTLink port " + std::to_string(port) + " is not in 0..65535";
+    return nullptr;
+  }
+  // SlicerOpenIGTLink's connector class, registered with the scene by OpenIGTLinkIF's logic. Not
+  // linked: its OpenIGTLink/OpenIGTLinkIO are the only ones in Slicer's process.
+  const char* connectorClass = "vtkMRMLIGTLConnectorNode";
+  if (!scene->IsNodeClassRegistered(connectorClass))
+  {
+    error = "OpenIGTLinkIF (SlicerOpenIGTLink extension) is not loaded: cannot serve OpenIGTLink";
+    return nullptr;
+  }
+  vtkMRMLNode* connector = nullptr;
+  vtkSmartPointer<vtkCollection> existing =
+    vtkSmartPointer<vtkCollection>::Take(scene->GetNodesByClassByName(connectorClass, ServerConnectorName()));
+  if (existing && existing->GetNumberOfItems() > 0)
+  {
+    connector = vtkMRMLNode::SafeDownCast(existing->GetItemAsObject(0));
+  }
+  if (!connector)
+  {
+    // The attributes vtkMRMLIGTLConnectorNode::WriteXML writes and ReadXMLAttributes reads
+    // (connectorType, serverPort, persistent, state). A persistent connector whose state is not off
+    // is started by OpenIGTLinkIF's logic when the import ends (vtkSlicerOpenIGTLinkIFLogic::
+    // OnMRMLSceneEndImport): the way a saved scene brings its server back, done through MRML only.
+    const char* tag = "IGTLConnector";
+    std::ostringstream xml;
+    xml << "<MRML version=\"Slicer4.4.0\"><" << tag << " id=\"vtkMRMLIGTLConnectorNodeNIRTracker\" name=\""
+        << ServerConnectorName() << "\" connectorType=\"SERVER\" serverPort=\"" << port
+        << "\" persistent=\"1\" state=\"1\" restrictDeviceName=\"0\"></" << tag << "></MRML>";
+    const int loadFromString = scene->GetLoadFromXMLString();
+    scene->SetSceneXMLString(xml.str());
+    scene->SetLoadFromXMLString(1);
+    scene->Import();
+    scene->SetLoadFromXMLString(loadFromString);
+    existing = vtkSmartPointer<vtkCollection>::Take(scene->GetNodesByClassByName(connectorClass, ServerConnectorName()));
+    if (existing && existing->GetNumberOfItems() > 0)
+    {
+      connector = vtkMRMLNode::SafeDownCast(existing->GetItemAsObject(0));
+    }
+  }
+  if (!connector)
+  {
+    error = "OpenIGTLinkIF did not create the server connector node";
+    return nullptr;
+  }
+  this->Internals->ServerPort = port;
+  this->AddOutgoingNodes();
+  return connector;
+}
+
+//----------------------------------------------------------------------------
+void vtkSlicerNIRTrackerLogic::AddOutgoingNodes()
+{
+  vtkMRMLScene* scene = this->GetMRMLScene();
+  if (!scene || this->Internals->ServerPort < 0)
+  {
+    return;
+  }
+  vtkSmartPointer<vtkCollection> connectors = vtkSmartPointer<vtkCollection>::Take(
+    scene->GetNodesByClassByName("vtkMRMLIGTLConnectorNode", ServerConnectorName()));
+  vtkMRMLNode* connector = connectors && connectors->GetNumberOfItems() > 0
+                             ? vtkMRMLNode::SafeDownCast(connectors->GetItemAsObject(0)) : nullptr;
+  if (!connector)
+  {
+    return;
+  }
+  // "outgoing" is the connector's node reference role for sent nodes (vtkMRMLIGTLConnectorNode
+  // constructor, SetOutgoingNodeReferenceRole); adding a reference makes its device
+  // (OnNodeReferenceAdded), and the node's TransformStatus attribute becomes the message's
+  // TransformStatus metadata (PushNode).
+  std::vector<std::string> names;
+  for (const auto& tool : this->Internals->Tools)
+  {
+    if (this->Internals->IsStreamed(tool.name))
+    {
+      names.push_back(this->GetToolTransformName(tool.name));
+    }
+    if (tool.tip || this->GetToolTipTransformNode(tool.name))
+    {
+      names.push_back(GetToolTipTransformName(tool.name));
+    }
+  }
+  for (const std::string& name : names)
+  {
+    vtkMRMLNode* node = scene->GetFirstNode(name.c_str(), "vtkMRMLLinearTransformNode");
+    if (node && !connector->HasNodeReferenceID("outgoing", node->GetID()))
+    {
+      connector->AddNodeReferenceID("outgoing", node->GetID());
+    }
+  }
 }
 
 //----------------------------------------------------------------------------
@@ -278,7 +699,18 @@ vtkMRMLLinearTransformNode* vtkSlicerNIRTrackerLogic::GetToolTransformNode(const
     return nullptr;
   }
   return vtkMRMLLinearTransformNode::SafeDownCast(
-    this->GetMRMLScene()->GetFirstNodeByName(this->GetToolTransformName(tool).c_str()));
+    this->GetMRMLScene()->GetFirstNode(this->GetToolTransformName(tool).c_str(), "vtkMRMLLinearTransformNode"));
+}
+
+//----------------------------------------------------------------------------
+vtkMRMLLinearTransformNode* vtkSlicerNIRTrackerLogic::GetToolTipTransformNode(const std::string& tool)
+{
+  if (!this->GetMRMLScene())
+  {
+    return nullptr;
+  }
+  return vtkMRMLLinearTransformNode::SafeDownCast(
+    this->GetMRMLScene()->GetFirstNode(GetToolTipTransformName(tool).c_str(), "vtkMRMLLinearTransformNode"));
 }
 
 //----------------------------------------------------------------------------
@@ -290,15 +722,11 @@ vtkMRMLLinearTransformNode* vtkSlicerNIRTrackerLogic::GetOrAddTransformNode(cons
     return nullptr;
   }
   vtkMRMLLinearTransformNode* node =
-    vtkMRMLLinearTransformNode::SafeDownCast(scene->GetFirstNodeByName(name.c_str()));
+    vtkMRMLLinearTransformNode::SafeDownCast(scene->GetFirstNode(name.c_str(), "vtkMRMLLinearTransformNode"));
   if (!node)
   {
     node = vtkMRMLLinearTransformNode::SafeDownCast(
       scene->AddNewNodeByClass("vtkMRMLLinearTransformNode", name));
-    if (node)
-    {
-      node->SetAttribute("TransformValid", "false");
-    }
   }
   return node;
 }

@@ -3,9 +3,29 @@
   NIRTracker: near-infrared stereo optical tracker, Slicer loadable module.
 
   The logic owns a tracking pipeline (nir::Pipeline: capture -> detection -> recognition -> pose, on
-  its own threads), an optional OpenIGTLink server (nir::OpenIGTLinkServer, PLUS conventions), and a
-  lock-guarded latest-pose buffer (nir::LatestPoseBuffer) that the pipeline thread fills. MRML is
-  touched only by UpdateTransformNodes(), which the module calls from a QTimer on the main thread.
+  its own threads) set up by nir::OpenRun (Logic/Session/run_setup.h, the same run setup as
+  `nirtrack`), and a lock-guarded latest-pose buffer (nir::LatestPoseBuffer) that the pipeline thread
+  fills. MRML is touched only on the main thread: UpdateTransformNodes() is called by the module's
+  QTimer.
+
+  Nodes are made as SlicerOpenIGTLink's OpenIGTLinkIF makes them from a PlusServer stream, so that a
+  script or a SlicerIGT module cannot tell them apart (docs/slicer.md):
+    - <Tool>ToTracker (or <Tool>To<Reference>) carries "OpenIGTLink.TransformValid" ("1"/"0"),
+      "OpenIGTLink.TransformStatus" and "TransformStatus" (OK, OUT_OF_VIEW, MISSING). OpenIGTLinkIF
+      copies every metadata element of a TRANSFORM as "OpenIGTLink.<key>" and every key containing
+      "Status" also under its own name (SlicerOpenIGTLink OpenIGTLinkIF/MRML/
+      vtkMRMLIGTLConnectorNode.cxx, vtkInternal::ReceiveEvent, "TRANSFORM" branch and "copy metadata
+      from igtl message to MRML node"); PlusServer's metadata are TransformStatus and TransformValid.
+    - SlicerIGT's Pivot Calibration and Collect Points skip a sample only when
+      "OpenIGTLink.TransformValid" exists and is not "1" (SlicerIGT PivotCalibration/Logic/
+      vtkSlicerPivotCalibrationLogic.cxx ProcessMRMLEvents, CollectPoints/Logic/
+      vtkSlicerCollectPointsLogic.cxx): the attributes are set before the matrix, in one
+      StartModify/EndModify, so the TransformModifiedEvent they react to sees the new validity.
+    - An invalid tool's matrix is not modified and, once its status is written, it fires no event
+      at all: SlicerIGT's Watchdog (Watchdog/MRML/vtkMRMLWatchdogNode.cxx ProcessMRMLEvents) counts
+      any ModifiedEvent/TransformModifiedEvent as an update and so sees the tool go stale.
+    - <Tool>TipTo<Tool> nodes (from tool definitions with a tip and from accepted pivot results) sit
+      under the tool's node and are always valid (status OK), as PlusServer sends them.
 
 ==============================================================================*/
 
@@ -16,6 +36,7 @@
 #include "vtkSlicerModuleLogic.h"
 
 // STD includes
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +44,7 @@
 #include "vtkSlicerNIRTrackerModuleLogicExport.h"
 
 class vtkMRMLLinearTransformNode;
+class vtkMRMLNode;
 
 namespace nir {
 class LatestPoseBuffer;
@@ -37,6 +59,13 @@ public:
   vtkTypeMacro(vtkSlicerNIRTrackerLogic, vtkSlicerModuleLogic);
   void PrintSelf(ostream& os, vtkIndent indent) override;
 
+  /// Node attribute names, as OpenIGTLinkIF writes them (see the file comment).
+  static const char* TransformValidAttributeName() { return "OpenIGTLink.TransformValid"; }
+  static const char* IGTLTransformStatusAttributeName() { return "OpenIGTLink.TransformStatus"; }
+  static const char* TransformStatusAttributeName() { return "TransformStatus"; }
+  /// Name of the OpenIGTLinkIF server connector node the module creates (AddOpenIGTLinkServer).
+  static const char* ServerConnectorName() { return "NIRTrackerServer"; }
+
   /// What to track and where the frames come from: the fields of nir::RunRequest
   /// (Logic/Session/run_setup.h), whose defaults and refusals apply unchanged.
   struct TrackerSettings
@@ -49,39 +78,83 @@ public:
     double ReplayRateHz = 60.0;
     bool Loop = true;
     std::string ReferenceTool;           ///< poses as <Tool>To<Reference>; empty: <Tool>ToTracker
-    int OpenIGTLinkPort = -1;            ///< >= 0: also serve OpenIGTLink on 127.0.0.1 (0: any port)
+    /// >= 0: serve the module's transform nodes through an OpenIGTLinkIF server connector node on
+    /// this port (AddOpenIGTLinkServer); the module itself links no OpenIGTLink library.
+    int OpenIGTLinkPort = -1;
   };
 
-  /// Starts the pipeline (stopping a running one). Returns false and sets \a error (one line) when
-  /// the rig, tools or source cannot be opened. Main thread.
+  /// Starts the pipeline (stopping a running one), creates a <Tool>ToTracker node (status MISSING)
+  /// for every tracked tool and <Tool>TipTo<Tool> for every tool with a tip. Returns false and sets
+  /// \a error (one line) when the rig, tools, source or server cannot be opened. Main thread.
   bool StartTracking(const TrackerSettings& settings, std::string& error);
   void StopTracking();
   bool IsTracking() const;
   /// The pipeline's failure (e.g. a camera lost), empty while it runs.
   std::string GetTrackingError() const;
-  int GetOpenIGTLinkPort() const;  ///< bound port, -1 when not serving
+  /// Port of the OpenIGTLinkIF server connector the last StartTracking asked for, -1 when none.
+  int GetOpenIGTLinkPort() const;
 
   /// Configured tool names, in configuration order.
   std::vector<std::string> GetToolNames() const;
   /// "<Tool>ToTracker" (or "<Tool>To<Reference>").
   std::string GetToolTransformName(const std::string& tool) const;
+  /// "<Tool>TipTo<Tool>".
+  static std::string GetToolTipTransformName(const std::string& tool);
 
   /// Filled by the pipeline thread; read by widgets on the main thread. Never null.
   nir::LatestPoseBuffer* GetPoseBuffer();
 
-  /// Main thread (module timer): copies the newest pose of every tool into its transform node
-  /// (created on first use) and sets the node attribute "TransformValid" to "true" or "false". An
-  /// invalid (not visible, stale, or pipeline failed) tool keeps its last matrix but is marked
-  /// invalid. Returns the number of valid tools.
+  /// Main thread (module timer): writes the newest pose of every tool into its transform node
+  /// (created on first use) with the attributes above. Returns the number of valid tools.
   int UpdateTransformNodes();
   /// The same from a given snapshot (what UpdateTransformNodes reads from the buffer).
   int ApplySnapshot(const nir::PoseSnapshot& snapshot);
 
-  /// Writes a pivot calibration result: "<Tool>TipTo<Tool>" holds the translation tip_in_tool and is
-  /// placed under the tool's transform node, so that its origin follows the tip.
+  /// One row of the module's tool table.
+  struct ToolStatus
+  {
+    std::string Name;
+    std::string Status;          ///< OK, OUT_OF_VIEW or MISSING (as the node's TransformStatus)
+    bool Visible = false;        ///< valid: visible and fresh
+    double FreMm = 0.0;          ///< of the last visible pose
+    double TipErrorMm = 0.0;     ///< predicted tip error of the last visible pose; 0 unknown
+    int MarkersSeen = 0;         ///< markers located in the last report
+    int MarkersTotal = 0;
+    double VisibleRateHz = 0.0;
+    std::string Reason;          ///< why not visible; empty when visible
+  };
+  /// The tool table from a snapshot (or from the buffer).
+  std::vector<ToolStatus> GetToolStatus(const nir::PoseSnapshot& snapshot) const;
+  std::vector<ToolStatus> GetToolStatus() const;
+
+  /// Frame rate and latency of the running pipeline, over the window since the last call.
+  struct RunStatus
+  {
+    double CaptureFps = 0.0, ProcessedFps = 0.0;
+    double LatencyP50Ms = 0.0, LatencyP99Ms = 0.0;  ///< frame available -> pose published
+    unsigned long long FramesDropped = 0;
+  };
+  RunStatus TakeRunStatus();
+
+  /// A pivot result: "<Tool>TipTo<Tool>" holds the translation tip_in_tool (mm) and is placed under
+  /// the tool's transform node, so that its origin follows the tip. Always valid.
   vtkMRMLLinearTransformNode* SetToolTip(const std::string& tool, double x, double y, double z);
+  /// The same from a full rigid tool_from_tip (row-major 4x4; e.g. a tip frame oriented along the
+  /// shaft). Refused (null, \a error set) for a bad tool name, a non-finite or non-rigid matrix.
+  vtkMRMLLinearTransformNode* SetToolTipTransform(const std::string& tool,
+                                                  const std::array<double, 16>& toolFromTipRowMajor,
+                                                  std::string* error = nullptr);
+  /// Writes the tip of <Tool>TipTo<Tool> into the tool's definition file (tip = its translation).
+  bool SaveToolTipToFile(const std::string& tool, std::string& error);
+
+  /// Inside Slicer: an OpenIGTLinkIF server connector node (SlicerOpenIGTLink's
+  /// vtkMRMLIGTLConnectorNode, created from the scene's registered class by its XML tag, never
+  /// linked) on \a port, persistent and active, sending the module's transform nodes (its
+  /// "outgoing" node references). Null with \a error when OpenIGTLinkIF is not loaded.
+  vtkMRMLNode* AddOpenIGTLinkServer(int port, std::string& error);
 
   vtkMRMLLinearTransformNode* GetToolTransformNode(const std::string& tool);
+  vtkMRMLLinearTransformNode* GetToolTipTransformNode(const std::string& tool);
 
 protected:
   vtkSlicerNIRTrackerLogic();
@@ -96,6 +169,7 @@ protected:
 
 private:
   vtkMRMLLinearTransformNode* GetOrAddTransformNode(const std::string& name);
+  void AddOutgoingNodes();
 
   struct Internal;
   std::unique_ptr<Internal> Internals;

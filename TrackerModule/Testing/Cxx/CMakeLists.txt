@@ -1,8 +1,12 @@
 set(KIT qSlicer${MODULE_NAME}Module)
 
 #-----------------------------------------------------------------------------
+# Each test runs the module logic on a real vtkMRMLScene (Slicer's MRML libraries).
 set(KIT_TEST_SRCS
   vtkSlicer${MODULE_NAME}LogicTest1.cxx
+  vtkSlicer${MODULE_NAME}SlicerIGTReadTest.cxx
+  vtkSlicer${MODULE_NAME}TipTest.cxx
+  vtkSlicer${MODULE_NAME}SceneSaveTest.cxx
   )
 
 #-----------------------------------------------------------------------------
@@ -16,3 +20,6 @@ slicerMacroConfigureModuleCxxTestDriver(
 
 #-----------------------------------------------------------------------------
 simple_test(vtkSlicer${MODULE_NAME}LogicTest1)
+simple_test(vtkSlicer${MODULE_NAME}SlicerIGTReadTest)
+simple_test(vtkSlicer${MODULE_NAME}TipTest)
+simple_test(vtkSlicer${MODULE_NAME}SceneSaveTest)

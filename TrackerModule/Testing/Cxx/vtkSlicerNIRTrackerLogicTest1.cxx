@@ -1,15 +1,17 @@
 /*==============================================================================
 
-  NIRTracker: the logic's MRML side. Poses given through the logic's latest-pose buffer must land
-  in <Tool>ToTracker transform nodes with the TransformValid attribute, an invisible or stale tool
-  must be marked invalid without its matrix changing, and a pivot result must become
-  <Tool>TipTo<Tool> under the tool's node.
+  NIRTracker: <Tool>ToTracker nodes carry what OpenIGTLinkIF would make of this tracker's own stream
+  (SlicerOpenIGTLink OpenIGTLinkIF/MRML/vtkMRMLIGTLConnectorNode.cxx: metadata TransformStatus and
+  TransformValid of a TRANSFORM become "TransformStatus", "OpenIGTLink.TransformStatus" and
+  "OpenIGTLink.TransformValid"), with the values nir::TrackerMessages sends (OK / OUT_OF_VIEW /
+  MISSING, "1"/"0"). An invalid tool keeps its last matrix. A pipeline failure makes every tool
+  MISSING. A source that cannot be opened is refused with a reason.
 
 ==============================================================================*/
 
 // NIRTracker includes
 #include "vtkSlicerNIRTrackerLogic.h"
-#include "Tracking/latest_pose_buffer.h"
+#include "nirMRMLTestSupport.h"
 
 // MRML includes
 #include <vtkMRMLLinearTransformNode.h>
@@ -21,34 +23,23 @@
 
 // STD includes
 #include <chrono>
-#include <cmath>
-#include <iostream>
-#include <string>
 #include <thread>
+
+using nirtest::Attribute;
+using nirtest::Frame;
+using nirtest::Near;
 
 namespace
 {
-
-#define CHECK(condition)                                                                      \
-  if (!(condition))                                                                           \
-  {                                                                                           \
-    std::cerr << "Line " << __LINE__ << ": check failed: " #condition << std::endl;           \
-    return EXIT_FAILURE;                                                                      \
-  }
-
-nir::TrackedFrame Frame(bool visible, double x)
+int CheckStatus(vtkMRMLNode* node, const std::string& status, const std::string& valid)
 {
-  nir::TrackedFrame frame;
-  frame.frame = "000001";
-  nir::ToolPose pose;
-  pose.name = "ToolA";
-  pose.visible = visible;
-  pose.tracker_from_tool = Eigen::Translation3d(x, 20.0, 1500.0) *
-                           Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ());
-  frame.tools.push_back(pose);
-  return frame;
+  NIR_CHECK(Attribute(node, "TransformStatus") == status);
+  NIR_CHECK(Attribute(node, "OpenIGTLink.TransformStatus") == status);
+  NIR_CHECK(Attribute(node, "OpenIGTLink.TransformValid") == valid);
+  // Not the attribute an earlier version wrote, which no Slicer module reads.
+  NIR_CHECK(node->GetAttribute("TransformValid") == nullptr);
+  return EXIT_SUCCESS;
 }
-
 } // namespace
 
 int vtkSlicerNIRTrackerLogicTest1(int vtkNotUsed(argc), char* vtkNotUsed(argv)[])
@@ -58,52 +49,80 @@ int vtkSlicerNIRTrackerLogicTest1(int vtkNotUsed(argc), char* vtkNotUsed(argv)[]
   logic->SetMRMLScene(scene);
 
   nir::LatestPoseBuffer* buffer = logic->GetPoseBuffer();
-  CHECK(buffer != nullptr);
+  NIR_CHECK(buffer != nullptr);
   buffer->ClearError();
 
   // A visible pose, put from another thread as the pipeline does.
   std::thread producer([buffer] { buffer->Put(Frame(true, 10.0)); });
   producer.join();
-  CHECK(logic->UpdateTransformNodes() == 1);
+  NIR_CHECK(logic->UpdateTransformNodes() == 1);
   vtkMRMLLinearTransformNode* node = vtkMRMLLinearTransformNode::SafeDownCast(scene->GetFirstNodeByName("ToolAToTracker"));
-  CHECK(node != nullptr);
-  CHECK(std::string(node->GetAttribute("TransformValid")) == "true");
+  NIR_CHECK(node != nullptr);
+  NIR_CHECK(CheckStatus(node, "OK", "1") == EXIT_SUCCESS);
   vtkNew<vtkMatrix4x4> matrix;
   node->GetMatrixTransformToParent(matrix);
-  CHECK(std::abs(matrix->GetElement(0, 3) - 10.0) < 1e-12);
-  CHECK(std::abs(matrix->GetElement(2, 3) - 1500.0) < 1e-12);
-  CHECK(std::abs(matrix->GetElement(0, 0) - std::cos(0.5)) < 1e-12);
-  CHECK(std::abs(matrix->GetElement(1, 0) - std::sin(0.5)) < 1e-12);
+  NIR_CHECK(Near(matrix->GetElement(0, 3), 10.0, 1e-12));
+  NIR_CHECK(Near(matrix->GetElement(2, 3), 1500.0, 1e-12));
+  NIR_CHECK(Near(matrix->GetElement(0, 0), std::cos(0.5), 1e-12));
+  NIR_CHECK(Near(matrix->GetElement(1, 0), std::sin(0.5), 1e-12));
+  NIR_CHECK(Near(matrix->GetElement(0, 1), -std::sin(0.5), 1e-12));
 
-  // Not visible: invalid, last matrix kept.
-  buffer->Put(Frame(false, 99.0));
-  CHECK(logic->UpdateTransformNodes() == 0);
-  CHECK(std::string(node->GetAttribute("TransformValid")) == "false");
+  // Reported but not visible: OUT_OF_VIEW, "0", last matrix kept (not the frame's).
+  buffer->Put(Frame(false, 99.0, 1.0));
+  NIR_CHECK(logic->UpdateTransformNodes() == 0);
+  NIR_CHECK(CheckStatus(node, "OUT_OF_VIEW", "0") == EXIT_SUCCESS);
   node->GetMatrixTransformToParent(matrix);
-  CHECK(std::abs(matrix->GetElement(0, 3) - 10.0) < 1e-12);
+  NIR_CHECK(Near(matrix->GetElement(0, 3), 10.0, 1e-12));
+  NIR_CHECK(Near(matrix->GetElement(0, 0), std::cos(0.5), 1e-12));
+  // The table says why.
+  std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> rows = logic->GetToolStatus();
+  NIR_CHECK(rows.size() == 1);
+  NIR_CHECK(rows[0].Status == "OUT_OF_VIEW");
+  NIR_CHECK(!rows[0].Visible);
+  NIR_CHECK(rows[0].MarkersSeen == 2);
+  NIR_CHECK(rows[0].Reason.find("2 of 6 markers") != std::string::npos);
 
-  // Visible again, then stale: no frame for longer than the buffer's limit.
+  // Visible again, then no frame for longer than the buffer's limit: MISSING, as `nirtrack serve`
+  // sends every tool when frames stop.
   buffer->Put(Frame(true, 30.0));
-  CHECK(logic->UpdateTransformNodes() == 1);
+  NIR_CHECK(logic->UpdateTransformNodes() == 1);
+  NIR_CHECK(CheckStatus(node, "OK", "1") == EXIT_SUCCESS);
+  rows = logic->GetToolStatus();
+  NIR_CHECK(rows[0].Visible && rows[0].Reason.empty());
+  NIR_CHECK(Near(rows[0].FreMm, 0.12, 1e-12) && Near(rows[0].TipErrorMm, 0.34, 1e-12));
+  NIR_CHECK(rows[0].MarkersSeen == 6);
   std::this_thread::sleep_for(std::chrono::duration<double>(buffer->stale_after_s() + 0.1));
-  CHECK(logic->UpdateTransformNodes() == 0);
-  CHECK(std::string(node->GetAttribute("TransformValid")) == "false");
+  NIR_CHECK(logic->UpdateTransformNodes() == 0);
+  NIR_CHECK(CheckStatus(node, "MISSING", "0") == EXIT_SUCCESS);
+  node->GetMatrixTransformToParent(matrix);
+  NIR_CHECK(Near(matrix->GetElement(0, 3), 30.0, 1e-12));
+  NIR_CHECK(logic->GetToolStatus()[0].Reason.find("no frame for") != std::string::npos);
 
-  // Pivot result.
-  vtkMRMLLinearTransformNode* tip = logic->SetToolTip("ToolA", 0.0, 214.14, -13.77);
-  CHECK(tip != nullptr);
-  CHECK(std::string(tip->GetName()) == "ToolATipToToolA");
-  CHECK(tip->GetParentTransformNode() == node);
-  tip->GetMatrixTransformToParent(matrix);
-  CHECK(std::abs(matrix->GetElement(1, 3) - 214.14) < 1e-12);
+  // A fresh visible pose while the producer has failed (camera lost): MISSING with the reason.
+  buffer->Put(Frame(true, 40.0));
+  buffer->SetError("left camera lost");
+  NIR_CHECK(logic->UpdateTransformNodes() == 0);
+  NIR_CHECK(CheckStatus(node, "MISSING", "0") == EXIT_SUCCESS);
+  node->GetMatrixTransformToParent(matrix);
+  NIR_CHECK(Near(matrix->GetElement(0, 3), 30.0, 1e-12));
+  NIR_CHECK(logic->GetToolStatus()[0].Reason == "left camera lost");
+  buffer->ClearError();
+  NIR_CHECK(logic->UpdateTransformNodes() == 1);
+  node->GetMatrixTransformToParent(matrix);
+  NIR_CHECK(Near(matrix->GetElement(0, 3), 40.0, 1e-12));
+
+  // One node per tool, however many updates.
+  NIR_CHECK(scene->GetNumberOfNodesByClass("vtkMRMLLinearTransformNode") == 1);
 
   // A source that cannot be opened is refused with a reason, and leaves the nodes alone.
   std::string error;
   vtkSlicerNIRTrackerLogic::TrackerSettings missing;
   missing.InputSequence = "/nonexistent/sequence";
-  CHECK(!logic->StartTracking(missing, error));
-  CHECK(!error.empty());
-  CHECK(!logic->IsTracking());
+  NIR_CHECK(!logic->StartTracking(missing, error));
+  NIR_CHECK(!error.empty());
+  NIR_CHECK(!logic->IsTracking());
+  node->GetMatrixTransformToParent(matrix);
+  NIR_CHECK(Near(matrix->GetElement(0, 3), 40.0, 1e-12));
 
   return EXIT_SUCCESS;
 }
