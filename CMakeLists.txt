@@ -95,7 +95,7 @@ endif()
 
 if(Slicer_DIR)
   add_subdirectory(TrackerModule)
-  include(cmake/NirSlicerExtensionPackaging.cmake)  # Aravis, OpenCV, ... into the extension
+  include(NirSlicerExtensionPackaging)  # cmake/: Aravis, OpenCV, ... into the extension package
   include(${Slicer_EXTENSION_GENERATE_CONFIG})
   include(${Slicer_EXTENSION_CPACK})
 elseif(SlicerMRML_DIR)

@@ -23,4 +23,10 @@ struct RunPublishers {
 // Call before pipeline.Start(); the targets must outlive the pipeline's run.
 void ConnectPublishers(Pipeline& pipeline, const RunPublishers& publishers);
 
+// The same for a front end without a server of its own (publishers.server must be null; throws
+// std::invalid_argument otherwise): the Slicer module, which must not load a second OpenIGTLink
+// beside SlicerOpenIGTLink's. Defined in its own file (local_publishers.cc), so that linking it does
+// not pull the server, and with it libOpenIGTLink, into the caller.
+void ConnectLocalPublishers(Pipeline& pipeline, const RunPublishers& publishers);
+
 }  // namespace nir

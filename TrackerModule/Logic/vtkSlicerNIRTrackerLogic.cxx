@@ -217,7 +217,7 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     // server of the module's own: inside Slicer, OpenIGTLinkIF's connector serves the nodes.
     nir::RunPublishers publishers;
     publishers.poses = d.Poses.get();
-    nir::ConnectPublishers(*d.Pipeline, publishers);
+    nir::ConnectLocalPublishers(*d.Pipeline, publishers);
     d.Pipeline->Start();
   }
   catch (const std::exception& e)
