@@ -49,7 +49,11 @@ cmake --build "$build" -j "$(nproc)" --target vtkSlicerNIRTrackerModuleLogic qSl
   || { grep -E -A5 "error|FAILED" "$build/build.log" | head -n 60 >&2; echo "test-slicer: FAILED: build" >&2; exit 1; }
 
 # One OpenIGTLink in Slicer's process: SlicerOpenIGTLink's. The logic must not load another.
-logic_lib=$(find "$build/lib" -name 'libvtkSlicerNIRTrackerModuleLogic.so' | head -n 1)
+logic_lib=$(find "$build/lib" -name 'libvtkSlicerNIRTrackerModuleLogic.so' 2>/dev/null | head -n 1)
+if [[ -z "$logic_lib" ]]; then
+  echo "test-slicer: FAILED: libvtkSlicerNIRTrackerModuleLogic.so not found under $build/lib" >&2
+  exit 1
+fi
 if readelf -d "$logic_lib" | grep -i 'NEEDED.*igtl\|NEEDED.*OpenIGTLink'; then
   echo "test-slicer: FAILED: $logic_lib needs an OpenIGTLink library" >&2
   exit 1
