@@ -10,12 +10,15 @@ project(NIRTracker VERSION 0.1.0 LANGUAGES CXX)
 if(Slicer_DIR)
   # Slicer extension metadata (Slicer's Utilities/Templates/Extensions/Default/CMakeLists.txt).
   set(EXTENSION_NAME NIRTracker)
-  set(EXTENSION_HOMEPAGE "https://github.com/nirtracker/NIRTracker/blob/main/docs/slicer.md")
+  # Where the extension index points users; override with the repository the package is built from.
+  set(NIR_REPOSITORY_URL "https://github.com/nirtracker/NIRTracker" CACHE STRING "public repository of NIRTracker")
+  set(EXTENSION_HOMEPAGE "${NIR_REPOSITORY_URL}/blob/main/docs/slicer.md")
   set(EXTENSION_CATEGORY "IGT")
   set(EXTENSION_CONTRIBUTORS "NIRTracker developers")
   set(EXTENSION_DESCRIPTION "Near-infrared stereo optical tracker for passive-marker tools: two monochrome cameras (Aravis GigE/USB3 Vision), a recorded sequence or a simulator; publishes <Tool>ToTracker and <Tool>TipTo<Tool> transforms with OpenIGTLinkIF's attributes, pivot calibration.")
-  set(EXTENSION_ICONURL "https://raw.githubusercontent.com/nirtracker/NIRTracker/main/TrackerModule/Resources/Icons/NIRTracker.png")
-  set(EXTENSION_SCREENSHOTURLS "https://raw.githubusercontent.com/nirtracker/NIRTracker/main/docs/images/slicer-module.png")
+  set(EXTENSION_ICONURL "${NIR_REPOSITORY_URL}/raw/main/TrackerModule/Resources/Icons/NIRTracker.png")
+  # Figures of the tracker's own output (docs/accuracy.md); no screenshot of the module panel exists yet.
+  set(EXTENSION_SCREENSHOTURLS "${NIR_REPOSITORY_URL}/raw/main/docs/images/accuracy_recognition.png ${NIR_REPOSITORY_URL}/raw/main/docs/images/accuracy_dynamic_error_vs_distance.png")
   # OpenIGTLinkIF (SlicerOpenIGTLink) serves the module's transforms; SlicerIGT's modules use them.
   set(EXTENSION_DEPENDS "SlicerOpenIGTLink SlicerIGT")
   set(EXTENSION_BUILD_SUBDIRECTORY .)
