@@ -179,20 +179,22 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     d.AppliedSequence.clear();
     d.Poses->Reset(names);  // the widgets keep their pointer to the buffer
 
-    // The nodes exist before the first frame: a user (or SlicerIGT) can select them at once.
+    // The nodes exist before the first frame: a user (or SlicerIGT) can select them at once. A node
+    // kept from an earlier run says MISSING too: this run has no frame yet.
     if (this->GetMRMLScene())
     {
       for (const auto& tool : d.Tools)
       {
         if (d.IsStreamed(tool.name))
         {
-          vtkMRMLLinearTransformNode* node = this->GetOrAddTransformNode(this->GetToolTransformName(tool.name));
-          if (node && !node->GetAttribute(TransformStatusAttributeName()))
+          if (vtkMRMLLinearTransformNode* node = this->GetOrAddTransformNode(this->GetToolTransformName(tool.name)))
           {
             SetTransformStatus(node, kStatusMissing);
           }
         }
       }
+      // Tips from the tool files (a pivot result accepted earlier but not saved into its file is
+      // replaced by the file's tip).
       for (const auto& tool : d.Tools)
       {
         if (tool.tip)
