@@ -28,6 +28,7 @@
 #include "Tracking/latest_pose_buffer.h"
 #include "Tracking/metrics.h"
 #include "Tracking/pipeline.h"
+#include "Tracking/tool_status.h"
 
 #include <nlohmann/json.hpp>
 
@@ -42,9 +43,8 @@
 namespace
 {
 // PLUS ToolStatus strings, as nir::TrackerMessages sends them (Streaming/tracker_messages.h).
-const char* const kStatusOk = "OK";
-const char* const kStatusOutOfView = "OUT_OF_VIEW";
-const char* const kStatusMissing = "MISSING";
+const char* const kStatusOk = nir::kToolStatusOk;
+const char* const kStatusMissing = nir::kToolStatusMissing;
 
 /// The attributes OpenIGTLinkIF gives a TRANSFORM whose metadata are TransformStatus=<status> and
 /// TransformValid=<"1"|"0"> (vtkMRMLIGTLConnectorNode.cxx: keys containing "Status" verbatim, every
@@ -317,62 +317,21 @@ int vtkSlicerNIRTrackerLogic::UpdateTransformNodes()
 //----------------------------------------------------------------------------
 std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> vtkSlicerNIRTrackerLogic::GetToolStatus(const nir::PoseSnapshot& snapshot) const
 {
+  // The rules (OK / OUT_OF_VIEW / MISSING and the reasons) live in Logic/Tracking/tool_status.h.
   const Internal& d = *this->Internals;
-  const double staleAfter = d.Poses->stale_after_s();
   std::vector<ToolStatus> rows;
-  for (const nir::ToolPoseStatus& tool : snapshot.tools)
+  for (const nir::ToolTrackingStatus& tool : nir::DescribeToolStatus(snapshot, d.Tools, d.Poses->stale_after_s()))
   {
     ToolStatus row;
-    row.Name = tool.pose.name;
+    row.Name = tool.name;
+    row.Status = tool.status;
     row.Visible = tool.valid;
+    row.FreMm = tool.fre_mm;
+    row.TipErrorMm = tool.tip_error_mm;
+    row.MarkersSeen = tool.markers_seen;
+    row.MarkersTotal = tool.markers_total;
     row.VisibleRateHz = tool.visible_rate_hz;
-    row.MarkersTotal = static_cast<int>(tool.pose.markers.size());
-    for (const auto& marker : tool.pose.markers)
-    {
-      row.MarkersSeen += marker ? 1 : 0;
-    }
-    if (const nir::ToolDefinition* definition = d.FindTool(row.Name))
-    {
-      row.MarkersTotal = static_cast<int>(definition->markers.size());
-    }
-    if (tool.pose.visible)
-    {
-      row.FreMm = tool.pose.fre_mm;
-      row.TipErrorMm = tool.pose.tip_error_mm;
-    }
-    std::ostringstream reason;
-    if (tool.valid)
-    {
-      row.Status = kStatusOk;
-    }
-    else if (snapshot.error)
-    {
-      row.Status = kStatusMissing;
-      reason << *snapshot.error;
-    }
-    else if (tool.reports == 0)
-    {
-      row.Status = kStatusMissing;
-      reason << "no frame yet";
-    }
-    else if (tool.age_s > staleAfter)
-    {
-      row.Status = kStatusMissing;
-      reason.precision(2);
-      reason << std::fixed << "no frame for " << tool.age_s << " s";
-    }
-    else
-    {
-      // Reported and fresh but not visible.
-      row.Status = kStatusOutOfView;
-      const nir::ToolDefinition* definition = d.FindTool(row.Name);
-      reason << row.MarkersSeen << " of " << row.MarkersTotal << " markers located";
-      if (definition)
-      {
-        reason << " (needs " << definition->min_visible_markers << ")";
-      }
-    }
-    row.Reason = reason.str();
+    row.Reason = tool.reason;
     rows.push_back(row);
   }
   return rows;
