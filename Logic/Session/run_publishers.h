@@ -5,7 +5,6 @@
 #pragma once
 
 #include "Geometry/tool_pose.h"
-#include "Sequence/stereo_frame.h"
 #include "Tracking/latest_frame_buffer.h"
 
 namespace nir {
