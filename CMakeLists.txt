@@ -10,8 +10,12 @@ project(NIRTracker VERSION 0.1.0 LANGUAGES CXX)
 if(Slicer_DIR)
   # Slicer extension metadata (Slicer's Utilities/Templates/Extensions/Default/CMakeLists.txt).
   set(EXTENSION_NAME NIRTracker)
-  # Where the extension index points users; override with the repository the package is built from.
-  set(NIR_REPOSITORY_URL "https://github.com/nirtracker/NIRTracker" CACHE STRING "public repository of NIRTracker")
+  # Where the extension index points users: the public repository the package is built from.
+  set(NIR_REPOSITORY_URL "" CACHE STRING "public repository of NIRTracker (its web address)")
+  if(NOT NIR_REPOSITORY_URL)
+    message(FATAL_ERROR "A Slicer extension needs its homepage: give -DNIR_REPOSITORY_URL=<the web address "
+      "of the repository this package is built from>")
+  endif()
   set(EXTENSION_HOMEPAGE "${NIR_REPOSITORY_URL}/blob/main/docs/slicer.md")
   set(EXTENSION_CATEGORY "IGT")
   set(EXTENSION_CONTRIBUTORS "NIRTracker developers")
