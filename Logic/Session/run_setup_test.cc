@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "Sequence/sequence_folder.h"
 #include "Simulation/scene.h"
@@ -18,12 +20,15 @@ namespace fs = std::filesystem;
 const std::string kRig = std::string(NIR_RESOURCES_DIR) + "/Rigs/paper_rig.yml";
 const std::string kTools = std::string(NIR_RESOURCES_DIR) + "/Tools";
 
-// A sequence folder with left/ and right/ but neither rig.yml nor tools/.
+// A sequence folder with one dark image pair in left/ and right/, but neither rig.yml nor tools/.
 std::string BareSequence(const std::string& name) {
   const fs::path folder = fs::path(NIR_TEST_TMP_DIR) / name;
   fs::remove_all(folder);
   fs::create_directories(folder / "left");
   fs::create_directories(folder / "right");
+  const cv::Mat dark(16, 16, CV_8UC1, cv::Scalar(0));
+  cv::imwrite((folder / "left" / "0000.png").string(), dark);
+  cv::imwrite((folder / "right" / "0000.png").string(), dark);
   return folder.string();
 }
 
