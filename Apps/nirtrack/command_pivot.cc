@@ -1,4 +1,7 @@
-// nirtrack pivot: pivot calibration of recorded tool poses (docs/interfaces.md).
+// nirtrack pivot: pivot (and optionally spin) calibration of recorded tool poses
+// (docs/interfaces.md, docs/calibration.md). Outcome codes and error definitions follow SlicerIGT's
+// Pivot Calibration module (PivotCalibration/Logic/vtkSlicerPivotCalibrationLogic.cxx) and IGSIO
+// (IGSIOCalibration/vtkIGSIOPivotCalibrationAlgo.cxx, vtkIGSIOSpinCalibrationAlgo.cxx).
 #include <fmt/format.h>
 
 #include <iostream>
@@ -6,6 +9,8 @@
 
 #include "Calibration/pivot_calibration.h"
 #include "Calibration/pose_file.h"
+#include "Calibration/pose_input_filter.h"
+#include "Calibration/spin_calibration.h"
 #include "command_registry.h"
 
 namespace {
@@ -16,31 +21,123 @@ struct PivotArguments {
   std::string tool;
   bool json = false;
   nir::PivotOptions options;
+  // IGSIO's input filter; 0 keeps every pose (SlicerIGT uses 3 mm and 5 deg).
+  double min_step_mm = 0.0;
+  double min_step_deg = 0.0;
+  std::string spin_input;
+  nir::SpinOptions spin_options;
+  bool flip = false;
 };
+
+std::vector<Eigen::Isometry3d> KeepOnly(const std::vector<Eigen::Isometry3d>& poses,
+                                        const std::vector<bool>& kept,
+                                        std::vector<std::string>* labels) {
+  std::vector<Eigen::Isometry3d> out;
+  std::vector<std::string> out_labels;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    if (!kept[i]) continue;
+    out.push_back(poses[i]);
+    if (labels) out_labels.push_back((*labels)[i]);
+  }
+  if (labels) *labels = std::move(out_labels);
+  return out;
+}
+
+nlohmann::json RowMajor(const Eigen::Isometry3d& transform) {
+  nlohmann::json values = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) values.push_back(transform.matrix()(r, c));
+  return values;
+}
+
+int Refuse(const PivotArguments& args, const std::string& step,
+           const nir::PivotCalibrationError& e) {
+  if (args.json) {
+    std::cout << nlohmann::json{{"outcome", nir::ToString(e.outcome())},
+                                {"step", step},
+                                {"message", e.what()}}
+                     .dump()
+              << "\n";
+  }
+  std::cerr << fmt::format("nirtrack pivot: {} refused ({}): {}\n", step,
+                           nir::ToString(e.outcome()), e.what());
+  return 1;
+}
 
 int RunPivot(const PivotArguments& args) {
   nir::PivotOptions options = args.options;
   options.method = nir::PivotMethodFromString(args.method);
   const nir::LoadedPoses poses = nir::LoadPoses(args.input, args.tool);
-  const nir::PivotResult result = nir::CalibratePivot(poses.tracker_from_tool, options);
+  std::vector<std::string> labels = poses.labels;
+  const std::vector<bool> kept =
+      nir::FilterPoses(poses.tracker_from_tool, {args.min_step_mm, args.min_step_deg});
+  const std::vector<Eigen::Isometry3d> tracker_from_tool =
+      KeepOnly(poses.tracker_from_tool, kept, &labels);
+  const int skipped_close =
+      static_cast<int>(poses.tracker_from_tool.size() - tracker_from_tool.size());
+  nir::PivotResult result;
+  try {
+    result = nir::CalibratePivot(tracker_from_tool, options);
+  } catch (const nir::PivotCalibrationError& e) {
+    return Refuse(args, "pivot", e);
+  }
+  std::optional<nir::SpinResult> spin;
+  int spin_skipped_close = 0;
+  if (!args.spin_input.empty()) {
+    const nir::LoadedPoses spin_poses = nir::LoadPoses(args.spin_input, args.tool);
+    const std::vector<bool> spin_kept =
+        nir::FilterPoses(spin_poses.tracker_from_tool, {0.0, args.min_step_deg});
+    const auto spin_used = KeepOnly(spin_poses.tracker_from_tool, spin_kept, nullptr);
+    spin_skipped_close = static_cast<int>(spin_poses.tracker_from_tool.size() - spin_used.size());
+    try {
+      spin = nir::CalibrateSpin(spin_used, args.spin_options, result.tip_in_tool);
+    } catch (const nir::PivotCalibrationError& e) {
+      return Refuse(args, "spin", e);
+    }
+    if (args.flip) spin->tool_from_tip = nir::FlipShaftDirection(spin->tool_from_tip);
+    spin->shaft_in_tool = spin->tool_from_tip.linear() * Eigen::Vector3d(0.0, 0.0, -1.0);
+  }
+  // tool_from_tip: the spin's orientation when there is one, identity otherwise.
+  Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
+  if (spin) tool_from_tip = spin->tool_from_tip;
+  tool_from_tip.translation() = result.tip_in_tool;
+
   std::vector<std::string> dropped;
   for (std::size_t i = 0; i < result.used.size(); ++i) {
-    if (!result.used[i]) dropped.push_back(poses.labels[i]);
+    if (!result.used[i]) dropped.push_back(labels[i]);
   }
   if (args.json) {
     nlohmann::json out = {
+        {"outcome", nir::ToString(nir::CalibrationOutcome::kSuccess)},
         {"method", nir::ToString(result.method)},
         {"tip", {result.tip_in_tool.x(), result.tip_in_tool.y(), result.tip_in_tool.z()}},
         {"pivot",
          {result.pivot_in_tracker.x(), result.pivot_in_tracker.y(), result.pivot_in_tracker.z()}},
         {"rms_mm", result.rms_mm},
+        {"rms_coordinate_mm", result.rms_coordinate_mm},
+        {"rms_distance_mm", result.rms_distance_mm},
+        {"mean_distance_mm", result.mean_distance_mm},
         {"max_mm", result.max_mm},
         {"poses_given", result.poses_given},
         {"poses_used", result.poses_used},
         {"skipped_not_visible", poses.skipped_not_visible},
+        {"skipped_close", skipped_close},
         {"rotation_range_deg", result.rotation_range_deg},
+        {"orientation_difference_deg", result.orientation_difference_deg},
         {"weakest_spread_deg", result.weakest_spread_deg},
-        {"outliers", dropped}};
+        {"outliers", dropped},
+        {"tool_from_tip", RowMajor(tool_from_tip)}};
+    if (spin) {
+      out["spin"] = {{"shaft", {spin->shaft_in_tool.x(), spin->shaft_in_tool.y(),
+                                spin->shaft_in_tool.z()}},
+                     {"error", spin->error},
+                     {"error_deg", spin->error_deg},
+                     {"poses_used", spin->poses_used},
+                     {"skipped_close", spin_skipped_close},
+                     {"orientation_difference_deg", spin->orientation_difference_deg},
+                     {"flipped_by_auto_orient", spin->flipped_by_auto_orient},
+                     {"flipped_by_request", args.flip}};
+    }
     std::cout << out.dump() << "\n";
     return 0;
   }
@@ -50,20 +147,45 @@ int RunPivot(const PivotArguments& args) {
   std::cout << fmt::format("pivot (tracker) {:.3f} {:.3f} {:.3f} mm\n",
                            result.pivot_in_tracker.x(), result.pivot_in_tracker.y(),
                            result.pivot_in_tracker.z());
-  std::cout << fmt::format("residual        RMS {:.3f} mm, max {:.3f} mm\n", result.rms_mm,
-                           result.max_mm);
+  std::cout << fmt::format("error           RMS over 3N coordinates {:.3f} mm "
+                           "(scikit-surgerycalibration)\n",
+                           result.rms_coordinate_mm);
+  std::cout << fmt::format("                RMS tip-to-pivot distance {:.3f} mm, max {:.3f} mm\n",
+                           result.rms_distance_mm, result.max_mm);
+  std::cout << fmt::format("                mean tip-to-pivot distance {:.3f} mm (SlicerIGT)\n",
+                           result.mean_distance_mm);
   std::cout << fmt::format("poses           {} used of {}", result.poses_used, result.poses_given);
   if (poses.skipped_not_visible > 0) {
     std::cout << fmt::format(" ({} frames skipped: tool not visible)", poses.skipped_not_visible);
   }
+  if (skipped_close > 0) {
+    std::cout << fmt::format(" ({} skipped: within {} mm or {} deg of the last kept)",
+                             skipped_close, args.min_step_mm, args.min_step_deg);
+  }
   std::cout << "\n";
-  std::cout << fmt::format("rotation        range {:.1f} deg, weakest direction {:.1f} deg\n",
-                           result.rotation_range_deg, result.weakest_spread_deg);
+  std::cout << fmt::format(
+      "rotation        range {:.1f} deg, {:.1f} deg from the first pose, weakest direction "
+      "{:.1f} deg\n",
+      result.rotation_range_deg, result.orientation_difference_deg, result.weakest_spread_deg);
   if (!dropped.empty()) {
     std::cout << "outliers       ";
     for (const auto& label : dropped) std::cout << " " << label;
     std::cout << "\n";
   }
+  if (spin) {
+    std::cout << fmt::format("shaft (tool)    {:.5f} {:.5f} {:.5f} (tip frame -Z), spin error "
+                             "{:.5f} ({:.3f} deg), {} poses\n",
+                             spin->shaft_in_tool.x(), spin->shaft_in_tool.y(),
+                             spin->shaft_in_tool.z(), spin->error, spin->error_deg,
+                             spin->poses_used);
+  }
+  std::cout << "tool_from_tip  ";
+  for (int r = 0; r < 3; ++r) {
+    std::cout << fmt::format(" [{:.5f} {:.5f} {:.5f} {:.3f}]", tool_from_tip.matrix()(r, 0),
+                             tool_from_tip.matrix()(r, 1), tool_from_tip.matrix()(r, 2),
+                             tool_from_tip.matrix()(r, 3));
+  }
+  std::cout << "\n";
   return 0;
 }
 
@@ -73,24 +195,45 @@ NIR_REGISTER_COMMAND(pivot, [](CLI::App& app) -> std::function<int()> {
   auto args = std::make_shared<PivotArguments>();
   app.description(
       "Pivot calibration: tip offset (tool frame) and pivot point (tracker frame) from poses of a "
-      "tool rotated about its fixed tip");
+      "tool rotated about its fixed tip; with --spin, the shaft direction from poses of the tool "
+      "spun about its shaft");
   app.add_option("--input", args->input,
                  "Folder of 4x4 text matrices, CSV of 16 row-major values per line, or tracking "
                  "JSON Lines (with --tool)")
       ->required();
-  app.add_option("--method", args->method, "aos | two-step | sphere | ransac")
+  app.add_option("--method", args->method, "aos | two-step | sphere | ransac | 3sigma")
       ->capture_default_str()
-      ->check(CLI::IsMember({"aos", "two-step", "sphere", "ransac"}));
+      ->check(CLI::IsMember({"aos", "two-step", "sphere", "ransac", "3sigma"}));
   app.add_option("--tool", args->tool, "Tool name, for JSON Lines input");
   app.add_option("--min-poses", args->options.min_poses, "Fewest poses accepted")
       ->capture_default_str();
-  app.add_option("--min-rotation", args->options.min_rotation_range_deg,
-                 "Smallest accepted rotation range between two poses, degrees")
+  app.add_option("--min-rotation", args->options.min_orientation_difference_deg,
+                 "Smallest accepted largest rotation of a pose from the first, degrees (IGSIO's "
+                 "NOT_ENOUGH_VARIATION test)")
       ->capture_default_str();
   app.add_option("--ransac-threshold", args->options.ransac_inlier_threshold_mm,
                  "RANSAC inlier distance of a pose's tip to the pivot, mm")
       ->capture_default_str();
   app.add_option("--seed", args->options.ransac_seed, "RANSAC random seed")->capture_default_str();
+  app.add_option("--max-error", args->options.max_error_mm,
+                 "Refuse a mean tip-to-pivot distance above this, mm (negative: no limit)")
+      ->capture_default_str();
+  app.add_option("--min-step-mm", args->min_step_mm,
+                 "Skip a pose that moved less than this from the last kept one, mm (SlicerIGT: 3)")
+      ->capture_default_str();
+  app.add_option("--min-step-deg", args->min_step_deg,
+                 "Skip a pose that turned less than this from the last kept one, degrees "
+                 "(SlicerIGT: 5; also applied to --spin)")
+      ->capture_default_str();
+  app.add_option("--spin", args->spin_input,
+                 "Poses of the tool spun about its shaft (same formats as --input): orients the tip "
+                 "frame along the shaft");
+  app.add_flag("--snap", args->spin_options.snap_rotation,
+               "Snap the shaft to the nearest tool axis");
+  app.add_option("--max-spin-error", args->spin_options.max_error,
+                 "Refuse a spin error above this (negative: no limit; SlicerIGT's target: 0.01)")
+      ->capture_default_str();
+  app.add_flag("--flip", args->flip, "Reverse the shaft direction found by the spin");
   app.add_flag("--json", args->json, "Print one JSON object");
   return [args] { return RunPivot(*args); };
 });

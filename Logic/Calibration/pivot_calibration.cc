@@ -1,6 +1,9 @@
 // Pivot calibration: Z. Yaniv, "Which pivot calibration?", SPIE Medical Imaging 2015 (algebraic one
 // step, algebraic two step, sphere fitting); RANSAC after Fischler & Bolles 1981; linear sphere fit
-// after I. Kasa 1976. See pivot_calibration.h.
+// after I. Kasa 1976; iterative 3-sigma equation removal, the orientation-spread test and the mean
+// error as IGSIO's IGSIOCalibration/vtkIGSIOPivotCalibrationAlgo.cxx and
+// vtkIGSIOAbstractStylusCalibrationAlgo.cxx; the 3N-coordinate RMS as scikit-surgerycalibration's
+// sksurgerycalibration/algorithms/pivot.py. See pivot_calibration.h.
 #include "Calibration/pivot_calibration.h"
 
 #include <Eigen/Dense>
@@ -10,6 +13,8 @@
 #include <numeric>
 #include <random>
 #include <sstream>
+
+#include "Calibration/pose_input_filter.h"
 
 namespace nir {
 namespace {
@@ -46,6 +51,60 @@ bool SolveAlgebraicOneStep(const std::vector<Eigen::Isometry3d>& poses, Solution
   const Eigen::VectorXd x = qr.solve(b);
   solution->tip_in_tool = x.head<3>();
   solution->pivot_in_tracker = x.tail<3>();
+  return true;
+}
+
+// The aos system's rows (3 per pose) and IGSIO's iterative removal of equations whose residual lies
+// outlier_sigma standard deviations or more from the mean residual (igsioMath::LSQRMinimize and
+// RemoveOutliersFromLSQR; population standard deviation, as there). IGSIO stops when 8 or fewer
+// equations remain (MINIMUM_NUMBER_OF_CALIBRATION_EQUATIONS) and fails. One deviation: IGSIO, on
+// exactly consistent data (standard deviation 0), would drop every equation; here a spread below
+// 1e-9 mm counts as no outlier. Returns the pose mask (a pose with any equation dropped is an
+// outlier) and the solution of the equations kept; false if too few equations remain.
+bool SolveIterativeThreeSigma(const std::vector<Eigen::Isometry3d>& poses, double sigma,
+                              Solution* solution, std::vector<bool>* pose_used) {
+  const int n = static_cast<int>(poses.size());
+  Eigen::MatrixXd a_all(3 * n, 6);
+  Eigen::VectorXd b_all(3 * n);
+  for (int i = 0; i < n; ++i) {
+    a_all.block<3, 3>(3 * i, 0) = poses[i].linear();
+    a_all.block<3, 3>(3 * i, 3) = -Eigen::Matrix3d::Identity();
+    b_all.segment<3>(3 * i) = -poses[i].translation();
+  }
+  std::vector<int> rows(3 * n);
+  std::iota(rows.begin(), rows.end(), 0);
+  constexpr std::size_t kMinimumEquations = 8;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(6);
+  while (rows.size() > kMinimumEquations) {
+    const int m = static_cast<int>(rows.size());
+    Eigen::MatrixXd a(m, 6);
+    Eigen::VectorXd b(m);
+    for (int r = 0; r < m; ++r) {
+      a.row(r) = a_all.row(rows[r]);
+      b(r) = b_all(rows[r]);
+    }
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+    qr.setThreshold(1e-9);
+    if (qr.rank() < 6) return false;
+    x = qr.solve(b);
+    const Eigen::VectorXd difference = a * x - b;
+    const double mean = difference.mean();
+    const double stdev = std::sqrt((difference.array() - mean).square().sum() / m);
+    if (stdev < 1e-9) break;
+    std::vector<int> kept;
+    for (int r = 0; r < m; ++r) {
+      if (std::abs(difference(r) - mean) < sigma * stdev) kept.push_back(rows[r]);
+    }
+    if (kept.size() == rows.size()) break;
+    rows = std::move(kept);
+    if (rows.size() <= kMinimumEquations) return false;
+  }
+  solution->tip_in_tool = x.head<3>();
+  solution->pivot_in_tracker = x.tail<3>();
+  std::vector<int> equations_kept(n, 0);
+  for (int r : rows) ++equations_kept[r / 3];
+  pose_used->assign(n, false);
+  for (int i = 0; i < n; ++i) (*pose_used)[i] = equations_kept[i] == 3;
   return true;
 }
 
@@ -106,39 +165,43 @@ double Residual(const Eigen::Isometry3d& pose, const Solution& solution) {
 void CheckPoses(const std::vector<Eigen::Isometry3d>& poses) {
   for (std::size_t i = 0; i < poses.size(); ++i) {
     if (!poses[i].matrix().allFinite()) {
-      throw PivotCalibrationError("pose " + std::to_string(i) + " has non-finite values");
+      throw PivotCalibrationError(CalibrationOutcome::kInvalidInput,
+                                  "pose " + std::to_string(i) + " has non-finite values");
     }
     const double off = (poses[i].linear().transpose() * poses[i].linear() -
                         Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
     if (off > 1e-3 || poses[i].linear().determinant() < 0.0) {
       std::ostringstream message;
       message << "pose " << i << " is not a rotation (max |R^T R - I| = " << off << ")";
-      throw PivotCalibrationError(message.str());
+      throw PivotCalibrationError(CalibrationOutcome::kInvalidInput, message.str());
     }
   }
 }
 
 void CheckQuality(const std::vector<Eigen::Isometry3d>& poses, const PivotOptions& options,
-                  const std::string& which, double* range_deg, double* weakest_deg) {
+                  const std::string& which, PivotResult* result) {
   if (static_cast<int>(poses.size()) < options.min_poses) {
-    throw PivotCalibrationError(which + ": " + std::to_string(poses.size()) +
-                                " poses, at least " + std::to_string(options.min_poses) +
-                                " needed");
+    throw PivotCalibrationError(CalibrationOutcome::kNotEnoughPoints,
+                                which + ": " + std::to_string(poses.size()) + " poses, at least " +
+                                    std::to_string(options.min_poses) + " needed");
   }
-  *range_deg = RotationRangeDeg(poses);
-  *weakest_deg = WeakestRotationSpreadDeg(poses);
+  result->rotation_range_deg = RotationRangeDeg(poses);
+  result->orientation_difference_deg = MaxOrientationDifferenceFromFirstDeg(poses);
+  result->weakest_spread_deg = WeakestRotationSpreadDeg(poses);
   std::ostringstream message;
   message.precision(3);
-  if (*range_deg < options.min_rotation_range_deg) {
-    message << which << ": rotation range " << *range_deg << " deg, at least "
-            << options.min_rotation_range_deg << " deg needed: pivot the tool further";
-    throw PivotCalibrationError(message.str());
+  if (result->orientation_difference_deg < options.min_orientation_difference_deg) {
+    message << which << ": not enough variation: the largest rotation from the first pose is "
+            << result->orientation_difference_deg << " deg, at least "
+            << options.min_orientation_difference_deg << " deg needed: pivot the tool further";
+    throw PivotCalibrationError(CalibrationOutcome::kNotEnoughVariation, message.str());
   }
-  if (*weakest_deg < options.min_weakest_spread_deg) {
-    message << which << ": the poses rotate about (nearly) one axis (spread " << *weakest_deg
-            << " deg in the weakest direction, at least " << options.min_weakest_spread_deg
+  if (result->weakest_spread_deg < options.min_weakest_spread_deg) {
+    message << which << ": not enough variation: the poses rotate about (nearly) one axis (spread "
+            << result->weakest_spread_deg << " deg in the weakest direction, at least "
+            << options.min_weakest_spread_deg
             << " needed): the tip is undetermined along that axis; pivot in two directions";
-    throw PivotCalibrationError(message.str());
+    throw PivotCalibrationError(CalibrationOutcome::kNotEnoughVariation, message.str());
   }
 }
 
@@ -149,8 +212,9 @@ Solution Solve(const std::vector<Eigen::Isometry3d>& poses, PivotMethod method) 
   switch (method) {
     case PivotMethod::kAlgebraicOneStep:
     case PivotMethod::kRansac:
+    case PivotMethod::kIterativeThreeSigma:  // the outlier-free poses, solved once more
       if (!SolveAlgebraicOneStep(poses, &solution)) {
-        throw PivotCalibrationError("pivot system is rank deficient");
+        throw PivotCalibrationError(CalibrationOutcome::kFailed, "pivot system is rank deficient");
       }
       break;
     case PivotMethod::kAlgebraicTwoStep:
@@ -163,7 +227,7 @@ Solution Solve(const std::vector<Eigen::Isometry3d>& poses, PivotMethod method) 
       break;
   }
   if (!solution.tip_in_tool.allFinite() || !solution.pivot_in_tracker.allFinite()) {
-    throw PivotCalibrationError("pivot solution is not finite");
+    throw PivotCalibrationError(CalibrationOutcome::kFailed, "pivot solution is not finite");
   }
   return solution;
 }
@@ -229,17 +293,19 @@ const char* ToString(PivotMethod method) {
     case PivotMethod::kAlgebraicTwoStep: return "two-step";
     case PivotMethod::kSphereFit: return "sphere";
     case PivotMethod::kRansac: return "ransac";
+    case PivotMethod::kIterativeThreeSigma: return "3sigma";
   }
   return "?";
 }
 
 PivotMethod PivotMethodFromString(const std::string& name) {
   for (PivotMethod method : {PivotMethod::kAlgebraicOneStep, PivotMethod::kAlgebraicTwoStep,
-                             PivotMethod::kSphereFit, PivotMethod::kRansac}) {
+                             PivotMethod::kSphereFit, PivotMethod::kRansac,
+                             PivotMethod::kIterativeThreeSigma}) {
     if (name == ToString(method)) return method;
   }
   throw std::invalid_argument("unknown pivot method '" + name +
-                              "' (expected aos, two-step, sphere or ransac)");
+                              "' (expected aos, two-step, sphere, ransac or 3sigma)");
 }
 
 double RotationRangeDeg(const std::vector<Eigen::Isometry3d>& tracker_from_tool) {
@@ -253,6 +319,15 @@ double RotationRangeDeg(const std::vector<Eigen::Isometry3d>& tracker_from_tool)
     }
   }
   return 2.0 * std::acos(std::clamp(smallest_dot, 0.0, 1.0)) * kRadToDeg;
+}
+
+double MaxOrientationDifferenceFromFirstDeg(
+    const std::vector<Eigen::Isometry3d>& tracker_from_tool) {
+  double largest = 0.0;
+  for (const auto& pose : tracker_from_tool) {
+    largest = std::max(largest, OrientationDifferenceDeg(tracker_from_tool.front(), pose));
+  }
+  return largest;
 }
 
 double WeakestRotationSpreadDeg(const std::vector<Eigen::Isometry3d>& tracker_from_tool) {
@@ -280,40 +355,71 @@ PivotResult CalibratePivot(const std::vector<Eigen::Isometry3d>& tracker_from_to
   PivotResult result;
   result.method = options.method;
   result.poses_given = static_cast<int>(tracker_from_tool.size());
-  CheckQuality(tracker_from_tool, options, "input", &result.rotation_range_deg,
-               &result.weakest_spread_deg);
+  CheckQuality(tracker_from_tool, options, "input", &result);
 
   result.used.assign(tracker_from_tool.size(), true);
+  Solution three_sigma;
+  const bool robust = options.method == PivotMethod::kRansac ||
+                      options.method == PivotMethod::kIterativeThreeSigma;
   if (options.method == PivotMethod::kRansac) {
     result.used = RansacInliers(tracker_from_tool, options);
+  } else if (options.method == PivotMethod::kIterativeThreeSigma) {
+    if (!SolveIterativeThreeSigma(tracker_from_tool, options.outlier_sigma, &three_sigma,
+                                  &result.used)) {
+      throw PivotCalibrationError(CalibrationOutcome::kNotEnoughPoints,
+                                  "3-sigma outlier removal left 8 or fewer equations");
+    }
+  }
+  if (robust) {
     const int inliers = static_cast<int>(std::count(result.used.begin(), result.used.end(), true));
     if (inliers < options.min_poses) {
       std::ostringstream message;
-      message << "RANSAC found " << inliers << " poses within "
-              << options.ransac_inlier_threshold_mm << " mm of a common pivot, at least "
-              << options.min_poses << " needed";
-      throw PivotCalibrationError(message.str());
+      if (options.method == PivotMethod::kRansac) {
+        message << "RANSAC found " << inliers << " poses within "
+                << options.ransac_inlier_threshold_mm << " mm of a common pivot";
+      } else {
+        message << "3-sigma outlier removal kept " << inliers << " poses";
+      }
+      message << ", at least " << options.min_poses << " needed";
+      throw PivotCalibrationError(CalibrationOutcome::kNotEnoughPoints, message.str());
     }
   }
   const std::vector<Eigen::Isometry3d> used = Select(tracker_from_tool, result.used);
-  if (options.method == PivotMethod::kRansac) {
-    CheckQuality(used, options, "RANSAC inliers", &result.rotation_range_deg,
-                 &result.weakest_spread_deg);
+  if (robust) CheckQuality(used, options, "inliers", &result);
+  // 3sigma: IGSIO keeps the equations, not the poses, of a partly dropped pose; solving on whole
+  // inlier poses differs from that by the few single coordinates of otherwise good poses.
+  const Solution solution = options.method == PivotMethod::kIterativeThreeSigma
+                                ? three_sigma
+                                : Solve(used, options.method);
+  if (!solution.tip_in_tool.allFinite() || !solution.pivot_in_tracker.allFinite()) {
+    throw PivotCalibrationError(CalibrationOutcome::kFailed, "pivot solution is not finite");
   }
-  const Solution solution = Solve(used, options.method);
   result.tip_in_tool = solution.tip_in_tool;
   result.pivot_in_tracker = solution.pivot_in_tracker;
   result.poses_used = static_cast<int>(used.size());
   double sum_squares = 0.0;
+  double sum = 0.0;
   for (std::size_t i = 0; i < tracker_from_tool.size(); ++i) {
     const double r = Residual(tracker_from_tool[i], solution);
     result.residuals_mm.push_back(r);
     if (result.used[i]) {
       sum_squares += r * r;
+      sum += r;
       result.max_mm = std::max(result.max_mm, r);
     }
   }
-  result.rms_mm = std::sqrt(sum_squares / static_cast<double>(used.size()));
+  const double count = static_cast<double>(used.size());
+  result.rms_distance_mm = std::sqrt(sum_squares / count);
+  result.rms_mm = result.rms_distance_mm;
+  result.rms_coordinate_mm = std::sqrt(sum_squares / (3.0 * count));
+  result.mean_distance_mm = sum / count;
+  if (options.max_error_mm >= 0.0 && result.mean_distance_mm > options.max_error_mm) {
+    std::ostringstream message;
+    message.precision(3);
+    message << "error too high: mean tip distance to the pivot " << result.mean_distance_mm
+            << " mm, at most " << options.max_error_mm << " mm accepted";
+    throw PivotCalibrationError(CalibrationOutcome::kHighError, message.str());
+  }
   return result;
 }
 

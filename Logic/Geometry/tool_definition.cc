@@ -114,6 +114,19 @@ ToolDefinition ParseToolDefinition(const json& j, const std::string& source) {
     throw ToolFileError(source, "'name' \"" + tool.name + "\" is longer than 7 characters: \"" + tool.name +
                                     "TipTo" + tool.name + "\" would exceed OpenIGTLink's 20-character device name");
   }
+  if (j.contains("tip_orientation") && !j["tip_orientation"].is_null()) {
+    const json& rows = j["tip_orientation"];
+    if (!tool.tip) throw ToolFileError(source, "'tip_orientation' needs a 'tip'");
+    if (!rows.is_array() || rows.size() != 3) {
+      throw ToolFileError(source, "'tip_orientation' must be a 3x3 rotation [[r00,r01,r02],[...],[...]]");
+    }
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 3; ++i) r.row(i) = ReadPoint(rows[i], source, "tip_orientation").transpose();
+    if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || r.determinant() < 0.0) {
+      throw ToolFileError(source, "'tip_orientation' is not a rotation (orthonormal, determinant +1, within 1e-6)");
+    }
+    tool.tip_orientation = r;
+  }
   if (j.contains("facing") && !j["facing"].is_null()) {
     Eigen::Vector3d f = ReadPoint(j["facing"], source, "facing");
     if (f.norm() < 1e-9) throw ToolFileError(source, "'facing' must not be the zero vector");
@@ -153,6 +166,13 @@ json ToolDefinitionToJson(const ToolDefinition& tool) {
   j["markers"] = json::array();
   for (const auto& m : tool.markers) j["markers"].push_back({m.x(), m.y(), m.z()});
   if (tool.tip) j["tip"] = {tool.tip->x(), tool.tip->y(), tool.tip->z()};
+  if (tool.tip && tool.tip_orientation) {
+    j["tip_orientation"] = json::array();
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Matrix3d& r = *tool.tip_orientation;
+      j["tip_orientation"].push_back({r(i, 0), r(i, 1), r(i, 2)});
+    }
+  }
   j["marker_diameter"] = tool.marker_diameter_mm;
   if (tool.facing) j["facing"] = {tool.facing->x(), tool.facing->y(), tool.facing->z()};
   const int count = static_cast<int>(tool.markers.size());

@@ -16,6 +16,10 @@ struct ToolDefinition {
   std::string name;
   std::vector<Eigen::Vector3d> markers;   // tool frame, mm, in definition order
   std::optional<Eigen::Vector3d> tip;     // tool frame, mm
+  // Extension key "tip_orientation" (needs "tip"): the rotation of the tip frame in the tool frame,
+  // so that <Tool>TipTo<Tool> = [tip_orientation | tip]; its -Z runs along the shaft from the tip
+  // toward the markers (spin calibration, Calibration/spin_calibration.h). Absent: identity.
+  std::optional<Eigen::Matrix3d> tip_orientation;
   double marker_diameter_mm = 11.5;
   std::optional<Eigen::Vector3d> facing;  // unit vector (tool frame): side the markers are seen from
   // Fewest markers that may identify the tool (extension key "min_visible_markers"); defaults to

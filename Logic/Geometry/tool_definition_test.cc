@@ -75,6 +75,20 @@ TEST(ToolDefinition, RoundTripsThroughJson) {
   EXPECT_TRUE(back.facing.has_value());
 }
 
+TEST(ToolDefinition, TipOrientationRoundTripsAndIsOptional) {
+  ToolDefinition tool = PaperTool('A');
+  EXPECT_FALSE(ParseToolDefinition(ToolDefinitionToJson(tool), "x").tip_orientation.has_value());
+  EXPECT_FALSE(ToolDefinitionToJson(tool).contains("tip_orientation"));
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, -2, 3).normalized()).toRotationMatrix();
+  tool.tip_orientation = r;
+  const nlohmann::json j = ToolDefinitionToJson(tool);
+  EXPECT_DOUBLE_EQ(j["tip_orientation"][0][1].get<double>(), r(0, 1));  // row-major
+  const ToolDefinition back = ParseToolDefinition(j, "x");
+  ASSERT_TRUE(back.tip_orientation.has_value());
+  EXPECT_EQ(*back.tip_orientation, r);
+}
+
 TEST(ToolDefinition, NamesFollowPlusRules) {
   EXPECT_TRUE(IsValidToolName("ToolA"));
   EXPECT_TRUE(IsValidToolName("Stylus"));
@@ -103,6 +117,13 @@ TEST(ToolDefinition, RejectsMalformedDefinitions) {
   ExpectRejected(R"({"name": "Probe", "markers": [[0,0,0],[50,"x",0],[0,50,0]]})", "markers[1]");
   ExpectRejected(R"({"name": "Probe", "tip": [1,2], )" + markers + "}", "'tip'");
   ExpectRejected(R"({"name": "Probe", "facing": [0,0,0], )" + markers + "}", "'facing'");
+  ExpectRejected(R"({"name": "Probe", "tip_orientation": [[1,0,0],[0,1,0],[0,0,1]], )" + markers + "}",
+                 "needs a 'tip'");
+  ExpectRejected(R"({"name": "Probe", "tip": [0,0,100], "tip_orientation": [[1,0,0],[0,1,0]], )" + markers + "}",
+                 "'tip_orientation'");
+  ExpectRejected(R"({"name": "Probe", "tip": [0,0,100], "tip_orientation": [[1,0,0],[0,1,0],[0,0,-1]], )" +
+                     markers + "}",
+                 "not a rotation");
   ExpectRejected(R"({"name": "Probe", "marker_diameter": -1, )" + markers + "}", "'marker_diameter'");
   ExpectRejected(R"({"name": "Probe", "min_visible_markers": 2, )" + markers + "}", "'min_visible_markers'");
   ExpectRejected(R"({"name": "Probe", "min_visible_markers": 9, )" + markers + "}", "'min_visible_markers'");

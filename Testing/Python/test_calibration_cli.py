@@ -88,7 +88,7 @@ def test_pivot_outliers_and_refusals(nirtrack, scratch):
     small = scratch / "small.csv"
     write_csv(small, pivoting_poses(50, 0.05, seed=4, max_angle=0.1))
     refused = run(nirtrack, "pivot", "--input", small)
-    assert refused.returncode != 0 and "rotation range" in refused.stderr
+    assert refused.returncode != 0 and "not enough variation" in refused.stderr
     few = scratch / "few.csv"
     write_csv(few, pivoting_poses(4, 0.05, seed=5))
     refused = run(nirtrack, "pivot", "--input", few)
