@@ -85,7 +85,7 @@ def test_aos_and_rms_equal_scikit_surgery(nirtrack, scratch, sigma, outliers):
     assert abs(ours["mean_distance_mm"] - np.mean(distances)) / np.mean(distances) < 1e-6
     assert ours["rms_mm"] == ours["rms_distance_mm"]
     if not outliers:
-        # Tip error ~0.3 sigma (pivot_calibration_test.cc's estimate); bound 1 sigma.
+        # Bound 1 sigma (pivot_calibration_test.cc bounds by 4 least-squares standard errors).
         assert np.linalg.norm(tip - TIP) < sigma + 0.02
     else:
         # IGSIO's iterative 3-sigma removal drops the slipped poses that aos cannot.
