@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "Sequence/tracking_jsonl.h"
@@ -18,23 +20,77 @@ namespace {
 
 constexpr const char* kTimestampsHeader = "name,left_timestamp_s,right_timestamp_s";
 
-bool IsImageFile(const fs::path& path) {
+std::string LowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext == ".png" || ext == ".tif" || ext == ".tiff";
+  return ext;
 }
 
-// name (stem) -> file path, for one side. Two files with the same stem are an error.
-std::map<std::string, std::string> ListImages(const fs::path& dir) {
+bool IsImageFile(const fs::path& path) {
+  const auto& accepted = AcceptedImageExtensions();
+  return std::find(accepted.begin(), accepted.end(), LowerExtension(path)) != accepted.end();
+}
+
+bool StartsWithNoCase(const std::string& text, const std::string& prefix) {
+  if (text.size() < prefix.size()) return false;
+  for (std::size_t i = 0; i < prefix.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(text[i])) != prefix[i]) return false;
+  return true;
+}
+
+// The pairing name of an image: its stem, or what follows a leading side word ("left01" -> "01",
+// "right_01" -> "01"), so that OpenCV's stereo samples (left01.jpg, right01.jpg) pair.
+std::string PairName(const std::string& stem, const std::string& side) {
+  if (!StartsWithNoCase(stem, side)) return stem;
+  std::string rest = stem.substr(side.size());
+  if (!rest.empty() && (rest[0] == '_' || rest[0] == '-' || rest[0] == '.')) rest.erase(0, 1);
+  return rest.empty() ? stem : rest;
+}
+
+std::string AcceptedList() {
+  std::string text;
+  for (const auto& ext : AcceptedImageExtensions()) text += (text.empty() ? "" : " ") + ext;
+  return text;
+}
+
+// pairing name -> file path, for one side (side: "left" or "right"). In a flat folder (no left/ and
+// right/) only files whose name starts with the side word are taken. Two files with the same pairing
+// name are an error; a folder with files but no accepted image says what it found.
+std::map<std::string, std::string> ListImages(const fs::path& dir, const std::string& side, bool flat) {
   if (!fs::is_directory(dir)) throw SequenceError(dir.string() + ": missing folder");
   std::map<std::string, std::string> images;
+  std::map<std::string, int> other_kinds;
+  int other_files = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file() || !IsImageFile(entry.path())) continue;
+    if (!entry.is_regular_file()) continue;
     const std::string stem = entry.path().stem().string();
-    if (!images.emplace(stem, entry.path().string()).second)
-      throw SequenceError(dir.string() + ": two images named '" + stem + "' (different extensions)");
+    if (flat && !StartsWithNoCase(stem, side)) continue;
+    if (!stem.empty() && stem[0] == '.') continue;  // hidden files
+    if (!IsImageFile(entry.path())) {
+      ++other_files;
+      ++other_kinds[LowerExtension(entry.path()).empty() ? "(no extension)" : LowerExtension(entry.path())];
+      continue;
+    }
+    const std::string name = PairName(stem, side);
+    if (!images.emplace(name, entry.path().string()).second)
+      throw SequenceError(dir.string() + ": two images named '" + name + "' (different extensions)");
+  }
+  if (images.empty() && other_files > 0) {
+    std::string found;
+    for (const auto& [ext, count] : other_kinds)
+      found += (found.empty() ? "" : ", ") + ext + ": " + std::to_string(count);
+    throw SequenceError((flat ? (dir / (side + "*")).string() : dir.string()) + ": no image of a kind this reader accepts; found " +
+                        std::to_string(other_files) + " file" + (other_files == 1 ? "" : "s") + " (" + found +
+                        "); accepted: " + AcceptedList());
   }
   return images;
+}
+
+bool HasSideImages(const fs::path& root, const std::string& side) {
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(root, error))
+    if (entry.is_regular_file() && StartsWithNoCase(entry.path().stem().string(), side)) return true;
+  return false;
 }
 
 std::string Trim(std::string s) {
@@ -56,14 +112,26 @@ bool ParseDouble(const std::string& text, double* value) {
   return used == t.size() && std::isfinite(*value);
 }
 
-cv::Mat ReadMono(const std::string& path) {
-  cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+cv::Mat ReadMono(const std::string& path, std::atomic<bool>* colour_notice_given) {
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw SequenceError(path + ": cannot read image (" + e.what() + ")");
+  }
   if (image.empty()) throw SequenceError(path + ": cannot read image");
-  if (image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U))
-    throw SequenceError(path + ": not a mono 8- or 16-bit image (channels " +
-                        std::to_string(image.channels()) + ", depth " + std::to_string(image.depth()) +
-                        ")");
-  return image;
+  if (image.depth() != CV_8U && image.depth() != CV_16U)
+    throw SequenceError(path + ": not an 8- or 16-bit image (depth " + std::to_string(image.depth()) + ")");
+  if (image.channels() == 1) return image;
+  if (image.channels() != 3 && image.channels() != 4)
+    throw SequenceError(path + ": " + std::to_string(image.channels()) +
+                        " channels; expected mono, or colour (3 or 4 channels)");
+  cv::Mat grey;
+  cv::cvtColor(image, grey, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+  if (!colour_notice_given->exchange(true))
+    std::cerr << "notice: " << path << ": colour image converted to grey (and every other colour image of "
+              << "this sequence)\n";
+  return grey;
 }
 
 }  // namespace
@@ -71,8 +139,11 @@ cv::Mat ReadMono(const std::string& path) {
 SequenceReader::SequenceReader(const std::string& folder) : folder_(folder) {
   const fs::path root(folder);
   if (!fs::is_directory(root)) throw SequenceError(folder + ": not a sequence folder (missing)");
-  const auto left = ListImages(root / "left");
-  const auto right = ListImages(root / "right");
+  // left/ and right/, or a flat folder of left*/right* images (OpenCV's samples/data layout).
+  const bool flat = !fs::exists(root / "left") && !fs::exists(root / "right") && HasSideImages(root, "left") &&
+                    HasSideImages(root, "right");
+  const auto left = ListImages(flat ? root : root / "left", "left", flat);
+  const auto right = ListImages(flat ? root : root / "right", "right", flat);
   for (const auto& [name, path] : left)
     if (!right.count(name))
       throw SequenceError(path + ": no partner image '" + name + ".*' in " + (root / "right").string());
@@ -109,6 +180,7 @@ SequenceReader::SequenceReader(const std::string& folder) : folder_(folder) {
       throw SequenceError(where + "right_timestamp_s is not a number");
     std::string name = fields[0];
     if (!index_of.count(name)) name = fs::path(name).stem().string();  // "0007.png" is accepted too
+    if (!index_of.count(name)) name = PairName(name, "left");         // "left07" too
     auto it = index_of.find(name);
     if (it == index_of.end())
       throw SequenceError(where + "frame '" + fields[0] + "' is not in left/ and right/");
@@ -123,8 +195,8 @@ StereoFrame SequenceReader::Read(std::size_t i) const {
   StereoFrame frame;
   frame.name = names_[i];
   frame.index = static_cast<std::int64_t>(i);
-  frame.left = ReadMono(left_files_[i]);
-  frame.right = ReadMono(right_files_[i]);
+  frame.left = ReadMono(left_files_[i], colour_notice_given_.get());
+  frame.right = ReadMono(right_files_[i], colour_notice_given_.get());
   if (frame.left.size() != frame.right.size() || frame.left.type() != frame.right.type())
     throw SequenceError(right_files_[i] + ": size or depth differs from " + left_files_[i] + " (" +
                         std::to_string(frame.right.cols) + "x" + std::to_string(frame.right.rows) +
@@ -167,6 +239,14 @@ std::vector<TrackedFrame> SequenceReader::LoadTruth() const {
   } catch (const std::runtime_error& e) {
     throw SequenceError(e.what());
   }
+}
+
+const std::vector<std::string>& AcceptedImageExtensions() {
+  // What OpenCV's imgcodecs decodes (cv::imread documentation), less the float-only HDR/EXR/PFM kinds.
+  static const std::vector<std::string> accepted = {".png", ".tif", ".tiff", ".jpg", ".jpeg", ".jpe", ".bmp", ".dib",
+                                                    ".pgm", ".pbm", ".ppm", ".pnm", ".pxm", ".webp", ".jp2",
+                                                    ".sr", ".ras"};
+  return accepted;
 }
 
 struct SequenceWriter::Files {

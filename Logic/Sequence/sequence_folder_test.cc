@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "Sequence/tracking_jsonl.h"
@@ -139,7 +141,7 @@ TEST(SequenceFolder, RejectsBadTimestampLineWithLineNumber) {
   EXPECT_EQ(reader.Read(0).timestamp_right, 0.0);
 }
 
-TEST(SequenceFolder, RejectsColourAndMismatchedImages) {
+TEST(SequenceFolder, ConvertsColourAndRejectsMismatchedImages) {
   const std::string folder = FreshFolder("colour");
   fs::create_directories(fs::path(folder) / "left");
   fs::create_directories(fs::path(folder) / "right");
@@ -148,12 +150,96 @@ TEST(SequenceFolder, RejectsColourAndMismatchedImages) {
   cv::imwrite((fs::path(folder) / "left" / "y.png").string(), cv::Mat(8, 8, CV_8UC1, cv::Scalar(9)));
   cv::imwrite((fs::path(folder) / "right" / "y.png").string(), cv::Mat(9, 8, CV_8UC1, cv::Scalar(9)));
   SequenceReader reader(folder);
-  EXPECT_THROW(reader.Read(0), SequenceError);
+  const StereoFrame colour = reader.Read(0);  // colour converted to grey (a notice on stderr)
+  EXPECT_EQ(colour.left.type(), CV_8UC1);
+  EXPECT_EQ(cv::norm(colour.left, cv::Mat(8, 8, CV_8UC1, cv::Scalar(9)), cv::NORM_INF), 0.0);
   try {
     reader.Read(1);
     FAIL();
   } catch (const SequenceError& e) {
     EXPECT_NE(std::string(e.what()).find("differs"), std::string::npos) << e.what();
+  }
+}
+
+void MakeSides(const std::string& folder) {
+  fs::create_directories(fs::path(folder) / "left");
+  fs::create_directories(fs::path(folder) / "right");
+}
+
+TEST(SequenceFolder, ReadsJpegBmpAndColourJpeg) {
+  const std::string folder = FreshFolder("kinds");
+  MakeSides(folder);
+  const cv::Mat grey = Pattern(CV_8UC1, 3);
+  for (const char* side : {"left", "right"}) {
+    cv::imwrite((fs::path(folder) / side / "a.bmp").string(), grey);
+    cv::imwrite((fs::path(folder) / side / "b.jpg").string(), grey, {cv::IMWRITE_JPEG_QUALITY, 100});
+    // Pure red (BGR 0, 0, 255): grey 0.299 * 255 = 76 (cv::COLOR_BGR2GRAY, ITU-R BT.601).
+    cv::imwrite((fs::path(folder) / side / "c.jpeg").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(0, 0, 255)),
+                {cv::IMWRITE_JPEG_QUALITY, 100});
+  }
+  SequenceReader reader(folder);
+  ASSERT_EQ(reader.frame_names(), (std::vector<std::string>{"a", "b", "c"}));
+  ExpectSameImage(reader.Read(0).left, grey);  // BMP is lossless
+  const StereoFrame jpeg = reader.Read(1);
+  EXPECT_EQ(jpeg.left.type(), CV_8UC1);
+  EXPECT_LT(cv::norm(jpeg.left, grey, cv::NORM_L1) / grey.total(), 8.0);  // JPEG at quality 100: close
+  const StereoFrame red = reader.Read(2);
+  ASSERT_EQ(red.right.type(), CV_8UC1);
+  EXPECT_NEAR(cv::mean(red.right)[0], 76.0, 2.0);
+}
+
+TEST(SequenceFolder, PairsOpenCvStereoSamplesByNumber) {
+  // OpenCV's samples/data layout: one folder, left01.jpg ... right14.jpg (no pair 10).
+  SequenceReader flat(std::string(NIR_TEST_DATA_DIR) + "/opencv-stereo");
+  ASSERT_EQ(flat.size(), 13u);
+  EXPECT_EQ(flat.frame_names().front(), "01");
+  EXPECT_EQ(flat.frame_names().back(), "14");
+  EXPECT_EQ(std::count(flat.frame_names().begin(), flat.frame_names().end(), "10"), 0);
+  const StereoFrame frame = flat.Read(0);
+  EXPECT_EQ(frame.left.size(), cv::Size(640, 480));
+  EXPECT_EQ(frame.left.type(), CV_8UC1);
+  // The same files sorted into left/ and right/, keeping their names.
+  const std::string folder = FreshFolder("sides_named");
+  MakeSides(folder);
+  for (const char* n : {"01", "02"}) {
+    for (const char* side : {"left", "right"})
+      fs::copy_file(std::string(NIR_TEST_DATA_DIR) + "/opencv-stereo/" + side + n + ".jpg",
+                    fs::path(folder) / side / (std::string(side) + n + ".jpg"));
+  }
+  SequenceReader sides(folder);
+  EXPECT_EQ(sides.frame_names(), (std::vector<std::string>{"01", "02"}));
+  EXPECT_EQ(cv::norm(sides.Read(1).right, flat.Read(1).right, cv::NORM_INF), 0.0);
+}
+
+TEST(SequenceFolder, UnsupportedKindSaysWhatItFoundAndWhatIsAccepted) {
+  const std::string folder = FreshFolder("unsupported");
+  MakeSides(folder);
+  for (const char* name : {"a.gif", "b.gif", "notes.txt"}) {
+    WriteText(fs::path(folder) / "left" / name, "x");
+    WriteText(fs::path(folder) / "right" / name, "x");
+  }
+  try {
+    SequenceReader reader(folder);
+    FAIL();
+  } catch (const SequenceError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("found 3 files (.gif: 2, .txt: 1); accepted: .png .tif .tiff .jpg .jpeg"),
+              std::string::npos)
+        << message;
+    EXPECT_NE(message.find(".bmp"), std::string::npos);
+    EXPECT_EQ(message.find('\n'), std::string::npos);
+  }
+  // A JPEG that is not one: the file is named.
+  const std::string broken = FreshFolder("broken_jpeg");
+  MakeSides(broken);
+  WriteText(fs::path(broken) / "left" / "0001.jpg", "not a jpeg");
+  WriteText(fs::path(broken) / "right" / "0001.jpg", "not a jpeg");
+  SequenceReader reader(broken);
+  try {
+    reader.Read(0);
+    FAIL();
+  } catch (const SequenceError& e) {
+    EXPECT_NE(std::string(e.what()).find("0001.jpg: cannot read image"), std::string::npos) << e.what();
   }
 }
 
