@@ -31,6 +31,6 @@ venv="$here/.venv"
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c "import pyigtl, numpy, pytest" 2>/dev/null; then
+if ! "$venv/bin/python" -c "import pyigtl, numpy, pytest, PIL" 2>/dev/null; then
   "$venv/bin/pip" install -q --disable-pip-version-check -r "$here/Testing/Python/requirements.txt"
 fi

@@ -12,6 +12,7 @@
 #include "Calibration/stereo_calibration.h"
 #include "Geometry/triangulation.h"
 #include "Sequence/sequence_folder.h"
+#include "Sequence/sequence_messages.h"
 #include "command_registry.h"
 
 namespace {
@@ -107,7 +108,7 @@ int RunCalibrate(const CalibrateArguments& args) {
   const nir::CornerDetector detector =
       args.detector == "sb" ? nir::CornerDetector::kSectorBased : nir::CornerDetector::kClassic;
   const nir::SequenceReader sequence(args.input);
-  if (sequence.size() == 0) throw std::runtime_error(args.input + ": sequence has no frames");
+  if (sequence.size() == 0) throw std::runtime_error(nir::NoFramesMessage(args.input));
   auto logger = ProgressLogger();
   const auto progress = [&](const std::string& message) { logger->info("{}", message); };
   const std::vector<nir::StereoBoardView> views =

@@ -75,13 +75,14 @@ NIR_REGISTER_COMMAND(pivot, [](CLI::App& app) -> std::function<int()> {
       "Pivot calibration: tip offset (tool frame) and pivot point (tracker frame) from poses of a "
       "tool rotated about its fixed tip");
   app.add_option("--input", args->input,
-                 "Folder of 4x4 text matrices, CSV of 16 row-major values per line, or tracking "
-                 "JSON Lines (with --tool)")
+                 "Folder of 4x4 text matrices, CSV of 16 row-major values per line, tracking "
+                 "JSON Lines (with --tool), or a PLUS sequence .igs.mha / .seq.mha (--tool NAME: "
+                 "NAMEToTracker, or a transform name)")
       ->required();
   app.add_option("--method", args->method, "aos | two-step | sphere | ransac")
       ->capture_default_str()
       ->check(CLI::IsMember({"aos", "two-step", "sphere", "ransac"}));
-  app.add_option("--tool", args->tool, "Tool name, for JSON Lines input");
+  app.add_option("--tool", args->tool, "Tool name, for JSON Lines or PLUS sequence input");
   app.add_option("--min-poses", args->options.min_poses, "Fewest poses accepted")
       ->capture_default_str();
   app.add_option("--min-rotation", args->options.min_rotation_range_deg,

@@ -1,12 +1,20 @@
 // nirtrack tools --check F...: validates tool definitions and reports which tools a tracker can tell
 // apart (docs/interfaces.md). Exit 0 when every file is valid and every tool is identifiable (by its
 // geometry, or by its facing side); 1 on an invalid file; 3 when some tools cannot be told apart.
+// nirtrack tools --import F --out tool.json [--name N] [F...]: converts an NDI .rom or Atracsys geometry
+// .ini into a tool definition, then checks it together with the other tools given (as --check does).
+// --check also reads .rom and .ini files directly.
 #include <fmt/format.h>
 
+#include <cctype>
 #include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
+
+#include "Geometry/atracsys_geometry.h"
+#include "Geometry/ndi_rom.h"
 #include "Geometry/tool_symmetry.h"
 #include "command_registry.h"
 
@@ -15,6 +23,9 @@ namespace {
 struct ToolsArguments {
   std::vector<std::string> paths;
   bool check = false;
+  std::string import;
+  std::string out;
+  std::string name;
   double tolerance_mm = 0.5;
   bool json = false;
 };
@@ -30,9 +41,67 @@ nlohmann::json CoincidenceJson(const nir::RigidCoincidence& c) {
           {"facing_distinguishes", c.facing_distinguishes}};
 }
 
+std::string Extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+// A tool from another vendor's file: NDI .rom or Atracsys .ini. name: empty for the file's own (NDI:
+// the part number; Atracsys: the file name, letters and digits).
+nir::ToolDefinition ImportTool(const std::string& path, const std::string& name) {
+  const std::string ext = Extension(path);
+  if (ext == ".rom") return nir::NdiRomToTool(nir::LoadNdiRom(path), name, path);
+  if (ext == ".ini") {
+    std::string tool_name = name;
+    if (tool_name.empty()) {
+      for (char c : std::filesystem::path(path).stem().string())
+        if (std::isalnum(static_cast<unsigned char>(c))) tool_name += c;
+      if (tool_name.size() > 11) tool_name.resize(11);
+    }
+    return nir::AtracsysGeometryToTool(nir::LoadAtracsysGeometry(path), tool_name, path);
+  }
+  throw nir::ToolFileError(path, "not a tool file this program imports (NDI .rom, Atracsys .ini)");
+}
+
+std::vector<nir::ToolDefinition> LoadAnyTools(const std::vector<std::string>& paths) {
+  std::vector<std::string> json_paths;
+  std::vector<nir::ToolDefinition> tools;
+  for (const auto& path : paths) {
+    const std::string ext = Extension(path);
+    if (ext == ".rom" || ext == ".ini") {
+      tools.push_back(ImportTool(path, ""));
+      tools.back().source_path = path;
+    } else {
+      for (auto& tool : nir::LoadToolDefinitions({path})) tools.push_back(tool);
+    }
+  }
+  for (std::size_t a = 0; a < tools.size(); ++a)
+    for (std::size_t b = a + 1; b < tools.size(); ++b)
+      if (tools[a].name == tools[b].name)
+        throw nir::ToolFileError(tools[b].source_path, "tool name \"" + tools[b].name + "\" is used twice");
+  return tools;
+}
+
 int RunTools(const ToolsArguments& args) {
-  if (!args.check) throw std::invalid_argument("nothing to do: use --check F...");
-  const std::vector<nir::ToolDefinition> tools = nir::LoadToolDefinitions(args.paths);
+  if (!args.check && args.import.empty()) throw std::invalid_argument("nothing to do: use --check F... or --import F --out tool.json");
+  if (args.check && args.paths.empty()) throw std::invalid_argument("--check needs tool files or folders");
+  std::vector<nir::ToolDefinition> tools;
+  if (!args.import.empty()) {
+    if (args.out.empty()) throw std::invalid_argument("--import needs --out tool.json");
+    nir::ToolDefinition imported = ImportTool(args.import, args.name);
+    nir::SaveToolDefinition(imported, args.out);
+    imported.source_path = args.out;
+    // What was written reads back as a tool definition of this project.
+    tools.push_back(nir::LoadToolDefinition(args.out));
+    std::cerr << fmt::format("imported {} -> {} ({} markers{}{}, at least {} visible)\n", args.import, args.out,
+                             imported.markers.size(), imported.tip ? ", tip" : "", imported.facing ? ", facing side" : "",
+                             imported.min_visible_markers);
+  }
+  for (auto& tool : LoadAnyTools(args.paths)) tools.push_back(tool);
+  for (std::size_t b = 1; b < tools.size(); ++b)
+    if (tools[b].name == tools[0].name && !args.import.empty())
+      throw nir::ToolFileError(tools[b].source_path, "tool name \"" + tools[b].name + "\" is used twice (give --name)");
   const nir::ToolSetReport report = nir::CheckToolSet(tools, args.tolerance_mm);
   bool ambiguous = false;
   for (const auto& c : report.coincidences) ambiguous = ambiguous || !c.facing_distinguishes;
@@ -97,8 +166,12 @@ int RunTools(const ToolsArguments& args) {
 NIR_REGISTER_COMMAND(tools, [](CLI::App& app) -> std::function<int()> {
   auto args = std::make_shared<ToolsArguments>();
   app.description("Validate tool definitions and report tools a rigid motion maps onto each other");
-  app.add_flag("--check", args->check, "Check the given tool files or folders");
-  app.add_option("paths", args->paths, "Tool definition files or folders")->required();
+  app.add_flag("--check", args->check, "Check the given tool files or folders (.json; .rom and .ini imported)");
+  app.add_option("--import", args->import, "Import an NDI .rom or Atracsys geometry .ini file (then checked)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--out", args->out, "With --import: the tool definition (.json) to write");
+  app.add_option("--name", args->name, "With --import: the tool's name (default: NDI part number, .ini file name)");
+  app.add_option("paths", args->paths, "Tool definition files or folders (checked, with the imported tool)");
   app.add_option("--tolerance", args->tolerance_mm, "Largest marker misfit (mm) for two tools to coincide")
       ->check(CLI::PositiveNumber);
   app.add_flag("--json", args->json, "Print the report as JSON");

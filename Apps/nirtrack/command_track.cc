@@ -1,6 +1,7 @@
-// nirtrack track --rig F --tools F_OR_DIR... --input SEQ [--out results.jsonl] (docs/interfaces.md):
-// tracks a recorded sequence folder frame by frame (detection, recognition, pose: Tracking's
-// FrameProcessor) into the tracking JSON Lines, every configured tool on every line. Without --rig or
+// nirtrack track --rig F --tools F_OR_DIR... --input SEQ [--out results.jsonl | run.igs.mha]
+// (docs/interfaces.md): tracks a recorded sequence folder frame by frame (detection, recognition, pose:
+// Tracking's FrameProcessor) into the tracking JSON Lines, every configured tool on every line, or into a
+// PLUS sequence metafile when --out ends in .mha (.igs.mha, .seq.mha), written frame by frame. Without --rig or
 // --tools the sequence's own rig.yml and tools/ are used (simulated sequences carry them).
 #include <fmt/format.h>
 
@@ -11,6 +12,7 @@
 
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
+#include "Sequence/plus_sequence_file.h"
 #include "Sequence/sequence_folder.h"
 #include "Sequence/tracking_jsonl.h"
 #include "Tracking/frame_processor.h"
@@ -41,8 +43,12 @@ int RunTrack(const TrackArguments& args) {
       args.detector, args.recognizer, args.pose_method, args.max_tip_error, args.marker_allowance, args.reference);
   nir::FrameProcessor processor(rig, tools, options);
 
+  const bool plus = !args.out.empty() && nir::IsPlusSequencePath(args.out);
+  std::unique_ptr<nir::PlusSequenceWriter> plus_writer;
+  if (plus) plus_writer = std::make_unique<nir::PlusSequenceWriter>(args.out, nir::PlusSequenceTools(tools),
+                                                                    args.reference.empty() ? "Tracker" : args.reference);
   std::ofstream file;
-  if (!args.out.empty()) {
+  if (!args.out.empty() && !plus) {
     file.open(args.out);
     if (!file) throw std::runtime_error(fmt::format("cannot write {}", args.out));
   }
@@ -62,8 +68,12 @@ int RunTrack(const TrackArguments& args) {
     recognize_ms += processed.timings.recognize_ms;
     pose_ms += processed.timings.pose_ms;
     total_ms += processed.timings.total_ms;
-    lines << nir::TrackedFrameToJsonLine(processed.tracked) << "\n";
+    if (plus_writer)
+      plus_writer->Append(processed.tracked);
+    else
+      lines << nir::TrackedFrameToJsonLine(processed.tracked) << "\n";
   }
+  if (plus_writer) plus_writer->Close();
   lines.flush();
   if (!lines) throw std::runtime_error(fmt::format("error writing {}", args.out.empty() ? "standard output" : args.out));
 
@@ -100,7 +110,9 @@ NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--input", args->input, "Sequence folder (left/, right/)")->required();
   app.add_option("--rig", args->rig, "Stereo rig file (default: SEQ/rig.yml)");
   app.add_option("--tools", args->tools, "Tool definition files or folders of *.json (default: SEQ/tools/)");
-  app.add_option("--out", args->out, "Write the JSON Lines here (default: standard output)");
+  app.add_option("--out", args->out,
+                 "Write the JSON Lines here (default: standard output); a name ending in .mha (run.igs.mha, "
+                 "run.seq.mha) writes a PLUS sequence metafile instead");
   app.add_option("--detector", args->detector, "Marker detector: default or paper")
       ->check(CLI::IsMember({"default", "paper"}));
   app.add_option("--recognizer", args->recognizer, "Recognizer: default or paper")

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "Sequence/plus_sequence_file.h"
 #include "Sequence/tracking_jsonl.h"
 
 namespace nir {
@@ -96,6 +97,42 @@ LoadedPoses LoadPoses(const std::string& path, const std::string& tool_name) {
       loaded.labels.push_back(file.filename().string());
     }
     if (files.empty()) throw PoseFileError(path + ": folder holds no matrix files");
+    return loaded;
+  }
+  if (IsPlusSequencePath(path)) {
+    // PLUS sequence metafile: the tool's transform per frame; frames whose status is not OK skipped.
+    try {
+      const PlusSequence sequence = ReadPlusSequence(path);
+      std::string tool = tool_name;
+      if (tool.empty()) {
+        std::vector<std::string> candidates;
+        for (const auto& name : sequence.transform_names)
+          if (name.size() > 9 && name.compare(name.size() - 9, 9, "ToTracker") == 0) candidates.push_back(name);
+        if (candidates.size() != 1) {
+          std::string listed;
+          for (const auto& name : sequence.transform_names) listed += (listed.empty() ? "" : ", ") + name;
+          throw PoseFileError(path + ": choose the transform with --tool (the file has: " + listed + ")");
+        }
+        tool = candidates.front();
+      }
+      const std::string transform = PlusTransformNameForTool(tool);
+      if (std::find(sequence.transform_names.begin(), sequence.transform_names.end(), transform) ==
+          sequence.transform_names.end())
+        throw PoseFileError(path + ": no " + transform + "Transform field");
+      for (const PlusFrame& frame : sequence.frames) {
+        const auto pose = PlusTransform(sequence, frame, transform);
+        if (!pose) {
+          ++loaded.skipped_not_visible;
+          continue;
+        }
+        loaded.tracker_from_tool.push_back(*pose);
+        auto name = frame.fields.find("FrameName");
+        loaded.labels.push_back(name != frame.fields.end() ? name->second : "frame " + std::to_string(frame.number));
+      }
+    } catch (const PlusSequenceError& e) {
+      throw PoseFileError(e.what());
+    }
+    if (loaded.tracker_from_tool.empty()) throw PoseFileError(path + ": no frame where the tool is visible");
     return loaded;
   }
   const std::string extension = fs::path(path).extension().string();

@@ -1,6 +1,7 @@
 // Recorded tool poses for pivot calibration (docs/interfaces.md, `nirtrack pivot`): a folder of 4x4
-// text matrices (one per file), a CSV with 16 row-major values per line, or a JSON Lines tracking
-// output (one tool chosen by name; frames where it is not visible are skipped).
+// text matrices (one per file), a CSV with 16 row-major values per line, a JSON Lines tracking
+// output, or a PLUS sequence metafile (.igs.mha / .seq.mha; one tool chosen by name; frames where it is
+// not visible, or its status is not OK, are skipped).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -27,7 +28,8 @@ struct LoadedPoses {
 Eigen::Isometry3d ParsePoseMatrix(const std::string& text, const std::string& where);
 
 // path: a directory (every regular file inside, sorted by name, is one matrix), a .jsonl/.json file
-// (tool_name required), or any other file read as CSV (blank lines and lines starting with '#'
+// (tool_name required), a .mha/.mhd PLUS sequence (tool_name: "Stylus" for StylusToTracker, or a
+// transform name; may be empty when the file has one <Tool>ToTracker transform), or any other file read as CSV (blank lines and lines starting with '#'
 // skipped; a first line that is not numeric is taken as a header). Throws PoseFileError naming the
 // file and line.
 LoadedPoses LoadPoses(const std::string& path, const std::string& tool_name = "");

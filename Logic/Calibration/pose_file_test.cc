@@ -81,5 +81,46 @@ TEST(PoseFile, ReadsFolderCsvAndJsonLines) {
   EXPECT_THROW(LoadPoses((dir / "missing.csv").string()), PoseFileError);
 }
 
+TEST(PoseFile, ReadsPlusSequences) {
+  const fs::path dir = TempDir("plus");
+  // Two tools; Stylus MISSING in frame 1 (with a matrix that must not be used).
+  WriteText(dir / "poses.igs.mha",
+            "ObjectType = Image\nNDims = 3\nDimSize = 0 0 3\n"
+            "Seq_Frame0000_StylusToTrackerTransform = 0 -1 0 1 1 0 0 2 0 0 1 3 0 0 0 1\n"
+            "Seq_Frame0000_StylusToTrackerTransformStatus = OK\n"
+            "Seq_Frame0000_RefToTrackerTransform = 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n"
+            "Seq_Frame0000_RefToTrackerTransformStatus = OK\nSeq_Frame0000_Timestamp = 0\n"
+            "Seq_Frame0001_StylusToTrackerTransform = 1 0 0 99 0 1 0 0 0 0 1 0 0 0 0 1\n"
+            "Seq_Frame0001_StylusToTrackerTransformStatus = MISSING\nSeq_Frame0001_Timestamp = 0.1\n"
+            "Seq_Frame0002_StylusToTrackerTransform = 1 0 0 4 0 1 0 5 0 0 1 6 0 0 0 1\n"
+            "Seq_Frame0002_StylusToTrackerTransformStatus = OK\nSeq_Frame0002_FrameName = last\n"
+            "Seq_Frame0002_Timestamp = 0.2\nElementDataFile = LOCAL\n");
+  const LoadedPoses poses = LoadPoses((dir / "poses.igs.mha").string(), "Stylus");
+  ASSERT_EQ(poses.tracker_from_tool.size(), 2u);
+  EXPECT_EQ(poses.skipped_not_visible, 1);
+  EXPECT_TRUE((poses.tracker_from_tool[0] * Eigen::Vector3d(1, 0, 0)).isApprox(Eigen::Vector3d(1, 3, 3)));
+  EXPECT_TRUE(poses.tracker_from_tool[1].translation().isApprox(Eigen::Vector3d(4, 5, 6)));
+  EXPECT_EQ(poses.labels, (std::vector<std::string>{"frame 0", "last"}));
+  // The full transform name works too; without a name, two <Tool>ToTracker transforms are ambiguous.
+  EXPECT_EQ(LoadPoses((dir / "poses.igs.mha").string(), "StylusToTracker").tracker_from_tool.size(), 2u);
+  try {
+    LoadPoses((dir / "poses.igs.mha").string());
+    FAIL();
+  } catch (const PoseFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("choose the transform with --tool (the file has: StylusToTracker, "
+                                         "RefToTracker)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(LoadPoses((dir / "poses.igs.mha").string(), "Probe"), PoseFileError);
+  WriteText(dir / "cut.seq.mha", "ObjectType = Image\nSeq_Frame0000_StylusToTrackerTransform = 1 0");
+  try {
+    LoadPoses((dir / "cut.seq.mha").string(), "Stylus");
+    FAIL();
+  } catch (const PoseFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("ElementDataFile: missing"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace nir

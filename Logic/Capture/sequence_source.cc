@@ -4,11 +4,13 @@
 #include <cmath>
 #include <thread>
 
+#include "Sequence/sequence_messages.h"
+
 namespace nir {
 
 SequenceSource::SequenceSource(const std::string& folder, SequenceSourceOptions options)
     : reader_(folder), options_(options) {
-  if (reader_.size() == 0) throw SourceError(folder + ": sequence has no frames");
+  if (reader_.size() == 0) throw SourceError(NoFramesMessage(folder));
   if (!(options_.rate_hz >= 0.0) || !std::isfinite(options_.rate_hz))
     throw SourceError("replay rate must be >= 0 Hz");
 }

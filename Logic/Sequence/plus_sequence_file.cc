@@ -356,8 +356,11 @@ std::vector<PlusSequenceTool> PlusSequenceToolsOf(const std::vector<TrackedFrame
   return result;
 }
 
-PlusSequenceWriter::PlusSequenceWriter(const std::string& path, std::vector<PlusSequenceTool> tools)
-    : path_(path), tools_(std::move(tools)) {
+PlusSequenceWriter::PlusSequenceWriter(const std::string& path, std::vector<PlusSequenceTool> tools,
+                                       const std::string& reference)
+    : path_(path), tools_(std::move(tools)), to_reference_("To" + reference) {
+  if (!IsValidToolName(reference) && reference != "Tracker")
+    throw PlusSequenceError(path + ": reference '" + reference + "' is not a PLUS frame name");
   std::set<std::string> names;
   for (const auto& tool : tools_) {
     if (!IsValidToolName(tool.name))
@@ -366,9 +369,9 @@ PlusSequenceWriter::PlusSequenceWriter(const std::string& path, std::vector<Plus
   }
   std::string frame_fields = "FrameNumber Timestamp FrameName";
   for (const auto& tool : tools_) {
-    frame_fields += " " + tool.name + "ToTrackerTransform " + tool.name + "ToTrackerTransformStatus";
+    frame_fields += " " + tool.name + to_reference_ + "Transform " + tool.name + to_reference_ + "TransformStatus";
     if (tool.has_tip)
-      frame_fields += " " + tool.name + "TipToTrackerTransform " + tool.name + "TipToTrackerTransformStatus " +
+      frame_fields += " " + tool.name + "Tip" + to_reference_ + "Transform " + tool.name + "Tip" + to_reference_ + "TransformStatus " +
                       tool.name + "TipError";
     frame_fields += " " + tool.name + "Fre " + tool.name + "Markers";
   }
@@ -382,7 +385,7 @@ PlusSequenceWriter::PlusSequenceWriter(const std::string& path, std::vector<Plus
       "ElementType = MET_UCHAR\nKinds = domain domain list\n";
   header += tools_.empty() ? std::string("CustomFieldNames = \n")
                            : "CustomFieldNames = DefaultFrameTransformName\nDefaultFrameTransformName = " +
-                                 tools_.front().name + "ToTrackerTransform\n";
+                                 tools_.front().name + to_reference_ + "Transform\n";
   header += "CustomFrameFieldNames = " + frame_fields + "\n";
   header += "DimSize = 0 0 ";
   dimsize_value_offset_ = static_cast<std::int64_t>(header.size());
@@ -422,8 +425,8 @@ void PlusSequenceWriter::Append(const TrackedFrame& frame) {
     const ToolPose* pose = it == frame.tools.end() ? nullptr : &*it;
     const bool visible = pose && pose->visible && pose->tracker_from_tool.matrix().allFinite();
     const std::string base = prefix + tool.name;
-    block += base + "ToTrackerTransform = " + (visible ? MatrixText(pose->tracker_from_tool.matrix()) : identity) + "\n";
-    block += base + "ToTrackerTransformStatus = " + (visible ? "OK" : "MISSING") + "\n";
+    block += base + to_reference_ + "Transform = " + (visible ? MatrixText(pose->tracker_from_tool.matrix()) : identity) + "\n";
+    block += base + to_reference_ + "TransformStatus = " + (visible ? "OK" : "MISSING") + "\n";
     if (tool.has_tip) {
       const bool tip = visible && pose->tip && pose->tip->allFinite();
       Eigen::Matrix4d tip_matrix = Eigen::Matrix4d::Identity();
@@ -431,8 +434,8 @@ void PlusSequenceWriter::Append(const TrackedFrame& frame) {
         tip_matrix = pose->tracker_from_tool.matrix();
         tip_matrix.topRightCorner<3, 1>() = *pose->tip;
       }
-      block += base + "TipToTrackerTransform = " + MatrixText(tip_matrix) + "\n";
-      block += base + "TipToTrackerTransformStatus = " + (tip ? "OK" : "MISSING") + "\n";
+      block += base + "Tip" + to_reference_ + "Transform = " + MatrixText(tip_matrix) + "\n";
+      block += base + "Tip" + to_reference_ + "TransformStatus = " + (tip ? "OK" : "MISSING") + "\n";
       if (tip && pose->tip_error_mm > 0.0) block += base + "TipError = " + Number(pose->tip_error_mm) + "\n";
     }
     if (visible) block += base + "Fre = " + Number(pose->fre_mm) + "\n";

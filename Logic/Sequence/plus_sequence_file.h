@@ -102,7 +102,10 @@ std::vector<PlusSequenceTool> PlusSequenceTools(const std::vector<ToolDefinition
 class PlusSequenceWriter {
  public:
   // Throws PlusSequenceError when the file cannot be created or a tool name is not a valid PLUS name.
-  PlusSequenceWriter(const std::string& path, std::vector<PlusSequenceTool> tools);
+  // reference: the frame the poses are in ("Tracker": StylusToTracker; "Ref" for poses relative to a
+  // reference tool: StylusToRef).
+  PlusSequenceWriter(const std::string& path, std::vector<PlusSequenceTool> tools,
+                     const std::string& reference = "Tracker");
   ~PlusSequenceWriter();  // closes; never throws
   PlusSequenceWriter(const PlusSequenceWriter&) = delete;
   PlusSequenceWriter& operator=(const PlusSequenceWriter&) = delete;
@@ -120,6 +123,7 @@ class PlusSequenceWriter {
  private:
   std::string path_;
   std::vector<PlusSequenceTool> tools_;
+  std::string to_reference_;  // "ToTracker"
   int fd_ = -1;
   std::int64_t dimsize_value_offset_ = 0;  // where the padded frame count of DimSize starts
   std::int64_t data_end_ = 0;              // end of the last frame's lines (start of ElementDataFile)

@@ -336,6 +336,20 @@ TEST(PlusSequenceFile, ToolNamesAndPaths) {
   EXPECT_TRUE(IsPlusSequencePath("RUN.SEQ.MHA"));
   EXPECT_FALSE(IsPlusSequencePath("run.jsonl"));
   EXPECT_THROW(PlusSequenceWriter(TempPath("bad_name.igs.mha"), {{"ToolToRef", false}}), PlusSequenceError);
+  // Poses relative to a reference tool: StylusToRef, read back by that transform's name.
+  const std::vector<TrackedFrame> frames = RandomFrames(2);
+  const std::string path = TempPath("to_ref.igs.mha");
+  {
+    PlusSequenceWriter writer(path, {{"Stylus", true}}, "Ref");
+    for (const auto& frame : frames) writer.Append(frame);
+  }  // the destructor closes
+  const PlusSequence sequence = ReadPlusSequence(path);
+  EXPECT_EQ(sequence.transform_names, (std::vector<std::string>{"StylusToRef", "StylusTipToRef"}));
+  const std::vector<TrackedFrame> read = PlusSequenceToTrackedFrames(sequence, {"StylusToRef"});
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].tools[0].name, "Stylus");
+  EXPECT_EQ(read[0].tools[0].tracker_from_tool.matrix(), frames[0].tools[0].tracker_from_tool.matrix());
+  EXPECT_EQ(*read[0].tools[0].tip, *frames[0].tools[0].tip);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "Sequence/tracking_jsonl.h"
+#include "Sequence/sequence_messages.h"
 
 namespace nir {
 namespace fs = std::filesystem;
@@ -247,6 +248,10 @@ const std::vector<std::string>& AcceptedImageExtensions() {
                                                     ".pgm", ".pbm", ".ppm", ".pnm", ".pxm", ".webp", ".jp2",
                                                     ".sr", ".ras"};
   return accepted;
+}
+
+std::string NoFramesMessage(const std::string& folder) {
+  return folder + ": sequence has no frames (no image in left/ and right/; accepted: " + AcceptedList() + ")";
 }
 
 struct SequenceWriter::Files {

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "Sequence/tracking_jsonl.h"
+#include "Sequence/sequence_messages.h"
 
 namespace nir {
 namespace {
@@ -229,6 +230,11 @@ TEST(SequenceFolder, UnsupportedKindSaysWhatItFoundAndWhatIsAccepted) {
     EXPECT_NE(message.find(".bmp"), std::string::npos);
     EXPECT_EQ(message.find('\n'), std::string::npos);
   }
+  const std::string empty = FreshFolder("empty_sides");
+  MakeSides(empty);
+  EXPECT_EQ(SequenceReader(empty).size(), 0u);
+  EXPECT_NE(NoFramesMessage(empty).find("sequence has no frames (no image in left/ and right/; accepted: .png"),
+            std::string::npos);
   // A JPEG that is not one: the file is named.
   const std::string broken = FreshFolder("broken_jpeg");
   MakeSides(broken);
