@@ -1,8 +1,11 @@
 // nirtrack serve [--simulate | --input SEQ | --cameras LEFT_ID,RIGHT_ID] [--rig F] [--tools F...]
-//                [--host 127.0.0.1] [--port 18944] [--rate 60] [--config serve.json] [--reference TOOL] ...
+//                [--host 127.0.0.1] [--port 18944] [--rate 60] [--config serve.json] [--reference TOOL]
+//                [--send-invalid] [--max-clients 32] [--recordings DIR] ...
 // The live tracker (docs/interfaces.md, docs/streaming.md): frames from the source go through the
 // threaded pipeline (Tracking/pipeline.h) and every tracked frame is published over OpenIGTLink
-// (Streaming/openigtlink_server.h) until SIGINT or SIGTERM. Prints "listening on HOST:PORT" on
+// (Streaming/openigtlink_server.h) until SIGINT or SIGTERM. Frame timestamps are UTC seconds of the
+// capture time. With --recordings, StartRecording / StopRecording commands record into that folder
+// (Streaming/live_recorder.h). Prints "listening on HOST:PORT" on
 // standard output once bound (so --port 0 can be used by scripts), metrics on standard error.
 #include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -20,6 +23,7 @@
 #include "Geometry/tool_definition.h"
 #include "Session/run_publishers.h"
 #include "Session/run_setup.h"
+#include "Streaming/live_recorder.h"
 #include "Streaming/openigtlink_server.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/pipeline.h"
@@ -78,17 +82,27 @@ int RunServe(ServeArguments& args) {
   server_options.client_queue_frames = config.client_queue;
   server_options.keepalive_s = config.keepalive;
   server_options.stale_after_s = config.stale_after;
+  server_options.send_invalid = config.send_invalid;
+  server_options.max_clients = config.max_clients;
   nir::OpenIGTLinkServer server(setup.tools, reference, server_options);
+  std::unique_ptr<nir::LiveRecorder> recorder;
+  if (!config.recordings.empty()) {
+    recorder = std::make_unique<nir::LiveRecorder>(config.recordings, setup.rig, setup.tools);
+    server.SetRecorder(recorder.get());
+  }
 
   const std::vector<std::string> tool_names = setup.tool_names();
   nir::PipelineOptions pipeline_options;
   pipeline_options.max_frames = config.max_frames;
+  pipeline_options.utc_capture_timestamps = true;  // the stream's and the recordings' time
   const std::string source_description = setup.source->Describe();
   nir::Pipeline pipeline(std::move(setup.source), nir::MakeFrameFunction(processor), tool_names, pipeline_options);
   nir::PipelineMetrics& metrics = pipeline.metrics();
   nir::RunPublishers publishers;
   publishers.server = &server;
   nir::ConnectPublishers(pipeline, publishers);
+  if (recorder)
+    pipeline.AddPublisher([rec = recorder.get()](const nir::PublishedFrame& p) { rec->Offer(p.stereo, p.tracked); });
 
   g_signal = 0;
   std::signal(SIGINT, OnSignal);
@@ -133,6 +147,10 @@ int RunServe(ServeArguments& args) {
   }
   if (g_signal != 0) spdlog::info("signal {}: shutting down", g_signal.load());
   pipeline.Stop();
+  if (recorder && recorder->recording()) {
+    const nir::RecordingSummary summary = recorder->Stop();  // what was recorded is kept
+    spdlog::info("recording {} closed at exit: {} frames", summary.folder, summary.frames_written);
+  }
   const nir::ServerStats stats = server.stats();
   server.Stop();
   std::signal(SIGINT, SIG_DFL);
@@ -146,6 +164,8 @@ int RunServe(ServeArguments& args) {
     j["server"] = {{"clients_accepted", stats.clients_accepted},
                    {"clients_rejected_garbage", stats.clients_rejected_garbage},
                    {"clients_rejected_stalled", stats.clients_rejected_stalled},
+                   {"clients_refused", stats.clients_refused},
+                   {"commands_answered", stats.commands_answered},
                    {"frames_published", stats.frames_published},
                    {"frames_queued", stats.frames_queued},
                    {"frames_written", stats.frames_written},
@@ -215,8 +235,17 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
        &nir::ServeConfig::client_queue);
   Bind(*args, app.add_option("--keepalive", c.keepalive, "Seconds without data before a STATUS keep-alive"),
        &nir::ServeConfig::keepalive);
-  Bind(*args, app.add_option("--stale-after", c.stale_after, "Seconds without a frame before header-v2 clients get every tool MISSING"),
+  Bind(*args, app.add_option("--stale-after", c.stale_after, "With --send-invalid: seconds without a frame before header-v2 clients get every tool MISSING"),
        &nir::ServeConfig::stale_after);
+  Bind(*args, app.add_flag("--send-invalid", c.send_invalid,
+                           "Also send tools that are not valid, as the identity with TransformValid 0 (header-v2 "
+                           "clients; PlusServer SendValidTransformsOnly=FALSE). Default: no TRANSFORM for them"),
+       &nir::ServeConfig::send_invalid);
+  Bind(*args, app.add_option("--max-clients", c.max_clients, "Clients served at once; one more is refused (default 32)"),
+       &nir::ServeConfig::max_clients);
+  Bind(*args, app.add_option("--recordings", c.recordings,
+                             "Folder where StartRecording writes sequence folders (default: recording disabled)"),
+       &nir::ServeConfig::recordings);
   Bind(*args, app.add_option("--seed", c.seed, "Seed of the simulated scene"), &nir::ServeConfig::seed);
   Bind(*args, app.add_flag("--json", c.json, "At exit, print the metrics as one JSON object on stdout"), &nir::ServeConfig::json);
   app.add_option("--config", args->config_file, "JSON file holding any of these options (keys as flags, '-' as '_'); flags override it");

@@ -59,8 +59,9 @@ MessageHeader ParseHeader(const std::uint8_t* bytes) {
 }
 
 std::string CheckHeader(const MessageHeader& header, std::uint64_t max_body_size) {
-  if (header.version != 1 && header.version != 2)
-    return "header version " + std::to_string(header.version) + " (expected 1 or 2)";
+  if (header.version < 1 || header.version > kMaxAcceptedHeaderVersion)
+    return "header version " + std::to_string(header.version) + " (expected 1 to " +
+           std::to_string(kMaxAcceptedHeaderVersion) + ")";
   std::uint8_t raw[32] = {};
   std::memcpy(raw, header.type.data(), std::min<std::size_t>(header.type.size(), 12));
   std::memcpy(raw + 12, header.device_name.data(), std::min<std::size_t>(header.device_name.size(), 20));
@@ -70,7 +71,7 @@ std::string CheckHeader(const MessageHeader& header, std::uint64_t max_body_size
   if (header.body_size > max_body_size)
     return "body of " + std::to_string(header.body_size) + " bytes (limit " +
            std::to_string(max_body_size) + ")";
-  if (header.version == 2 && header.body_size < kExtendedHeaderSize)
+  if (header.version >= 2 && header.body_size < kExtendedHeaderSize)
     return "header version 2 with a body smaller than the extended header";
   return "";
 }
@@ -113,6 +114,53 @@ std::string Encode(igtl::MessageBase& packed, int header_version, const Metadata
   SetU64(out, kBodySizeOffset, body_size);
   SetU64(out, kCrcOffset,
          Crc64(reinterpret_cast<const std::uint8_t*>(out.data()) + kHeaderSize, body_size));
+  return out;
+}
+
+std::string EncodeContent(const std::string& type, const std::string& device_name, double timestamp,
+                          const std::string& content, int header_version, const Metadata& metadata,
+                          std::uint32_t message_id) {
+  if (header_version != 1 && header_version != 2)
+    throw ProtocolError("unsupported header version " + std::to_string(header_version));
+  if (header_version == 1 && !metadata.empty()) throw ProtocolError("metadata needs header version 2");
+  std::string body;
+  if (header_version == 2) {
+    std::string metadata_header, metadata_body;
+    PutU16(metadata_header, static_cast<std::uint16_t>(metadata.size()));
+    for (const auto& [key, value] : metadata) {
+      PutU16(metadata_header, static_cast<std::uint16_t>(key.size()));
+      PutU16(metadata_header, kIanaUsAscii);
+      PutU32(metadata_header, static_cast<std::uint32_t>(value.size()));
+      metadata_body += key;
+      metadata_body += value;
+    }
+    PutU16(body, static_cast<std::uint16_t>(kExtendedHeaderSize));
+    PutU16(body, static_cast<std::uint16_t>(metadata_header.size()));
+    PutU32(body, static_cast<std::uint32_t>(metadata_body.size()));
+    PutU32(body, message_id);
+    body += content;
+    body += metadata_header;
+    body += metadata_body;
+  } else {
+    body = content;
+  }
+  std::string out;
+  out.reserve(kHeaderSize + body.size());
+  PutU16(out, static_cast<std::uint16_t>(header_version));
+  std::string fixed_type = type.substr(0, 12), fixed_device = device_name.substr(0, 20);
+  fixed_type.resize(12, '\0');
+  fixed_device.resize(20, '\0');
+  out += fixed_type;
+  out += fixed_device;
+  // OpenIGTLink time stamp: seconds since 1970 (32 bits) and fraction of a second (32 bits), as
+  // igtl::TimeStamp::GetTimeStampUint64 writes it.
+  const double t = timestamp < 0 ? 0.0 : timestamp;
+  const auto seconds = static_cast<std::uint64_t>(t);
+  const auto fraction = static_cast<std::uint64_t>((t - static_cast<double>(seconds)) * 4294967296.0);
+  PutU64(out, (seconds << 32) | (fraction & 0xffffffffULL));
+  PutU64(out, body.size());
+  PutU64(out, Crc64(reinterpret_cast<const std::uint8_t*>(body.data()), body.size()));
+  out += body;
   return out;
 }
 

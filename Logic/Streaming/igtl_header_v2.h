@@ -46,9 +46,14 @@ class ProtocolError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Header versions accepted from a peer. Versions above 2 are read with the version-2 layout (extended
+// header and metadata) and answered at version 2, as PlusServer caps a client's version at its own
+// (PlusLib src/PlusServer/vtkPlusOpenIGTLinkServer.cxx, DataReceiverThread).
+constexpr std::uint16_t kMaxAcceptedHeaderVersion = 16;
+
 // Reads the 58 header bytes; no validation.
 MessageHeader ParseHeader(const std::uint8_t* bytes);
-// Empty when the header could come from a well-behaved peer: version 1 or 2, a type of printable
+// Empty when the header could come from a well-behaved peer: version 1..16, a type of printable
 // ASCII padded with NULs, a printable device name, a body no larger than max_body_size. Otherwise a
 // short reason (used to disconnect a client that sends garbage).
 std::string CheckHeader(const MessageHeader& header, std::uint64_t max_body_size);
@@ -61,13 +66,20 @@ std::uint64_t Crc64(const std::uint8_t* data, std::size_t size);
 std::string Encode(igtl::MessageBase& packed, int header_version, const Metadata& metadata = {},
                    std::uint32_t message_id = 0);
 
+// The wire bytes of a message whose content is already encoded (types libopenigtlink 1.11 lacks, such
+// as RTS_COMMAND): header with `type`, `device_name` and `timestamp` (UTC seconds), then the body of
+// `header_version` 1 or 2.
+std::string EncodeContent(const std::string& type, const std::string& device_name, double timestamp,
+                          const std::string& content, int header_version, const Metadata& metadata = {},
+                          std::uint32_t message_id = 0);
+
 struct ParsedBody {
   const std::uint8_t* content = nullptr;
   std::size_t content_size = 0;
   Metadata metadata;
   std::uint32_t message_id = 0;
 };
-// Splits a received body according to its header version. Throws ProtocolError when the extended
+// Splits a received body according to its header version (2 and above: extended header and metadata). Throws ProtocolError when the extended
 // header or metadata sizes do not fit the body.
 ParsedBody ParseBody(int header_version, const std::uint8_t* body, std::size_t size);
 

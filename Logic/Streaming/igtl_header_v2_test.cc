@@ -123,6 +123,31 @@ TEST(IgtlHeaderV2, RejectsInconsistentBodiesAndGarbageHeaders) {
   MessageHeader huge = ParseHeader(raw);
   huge.body_size = 1ULL << 40;
   EXPECT_NE(CheckHeader(huge, 1 << 20), "");
+  // A newer header version is not garbage: PlusServer caps it and keeps the client.
+  MessageHeader v3 = ParseHeader(raw);
+  v3.version = 3;
+  EXPECT_EQ(CheckHeader(v3, 1 << 20), "");
+  v3.version = 0;
+  EXPECT_NE(CheckHeader(v3, 1 << 20), "");
+  v3.version = 17;
+  EXPECT_NE(CheckHeader(v3, 1 << 20), "");
+}
+
+TEST(IgtlHeaderV2, EncodeContentWritesUtcTimeAndTheSameLayout) {
+  const std::string bytes = EncodeContent("RTS_COMMAND", "Dev", 1700000000.25, "abc", 2, {{"K", "V"}}, 9);
+  const MessageHeader header = ParseHeader(reinterpret_cast<const std::uint8_t*>(bytes.data()));
+  EXPECT_EQ(header.version, 2);
+  EXPECT_EQ(header.type, "RTS_COMMAND");
+  EXPECT_EQ(header.device_name, "Dev");
+  EXPECT_EQ(header.timestamp, (1700000000ULL << 32) | 0x40000000ULL);  // .25 s = 2^30 / 2^32
+  ASSERT_EQ(header.body_size, bytes.size() - 58);
+  const auto* body = reinterpret_cast<const std::uint8_t*>(bytes.data()) + 58;
+  EXPECT_EQ(Crc64(body, header.body_size), header.crc);
+  const ParsedBody parsed = ParseBody(2, body, header.body_size);
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(parsed.content), parsed.content_size), "abc");
+  EXPECT_EQ(parsed.metadata, (Metadata{{"K", "V"}}));
+  EXPECT_EQ(parsed.message_id, 9u);
+  EXPECT_EQ(EncodeContent("STRING", "D", 0, "xy", 1).size(), 58u + 2u);
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // OpenIGTLink server over POSIX sockets (libopenigtlink 1.11's ServerSocket binds every interface and
 // cannot report a bound port of 0, so the sockets are our own; every message is packed by the
-// library, header v2 added by igtl_header_v2). Behaviour modelled on PlusServer
-// (PlusLib vtkPlusOpenIGTLinkServer): per-client header version, keep-alive, TDATA on request.
+// library, header v2 added by igtl_header_v2). Behaviour follows PlusServer (PlusLib
+// src/PlusServer/vtkPlusOpenIGTLinkServer.cxx): per-client header version, keep-alive, TDATA on
+// request, valid transforms only, commands answered (vtkPlusCommandProcessor.cxx and Commands/).
 #include "Streaming/openigtlink_server.h"
 
 #include <arpa/inet.h>
@@ -22,11 +23,18 @@
 #include <cerrno>
 #include <cstring>
 #include <deque>
+#include <map>
+#include <sstream>
 
 #include "Streaming/igtl_header_v2.h"
+#include "Streaming/live_recorder.h"
 
 namespace nir {
 namespace {
+
+double UtcNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 std::int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(SteadyClock::now().time_since_epoch()).count();
@@ -93,6 +101,7 @@ struct OpenIGTLinkServer::Client {
   std::string write_error;
   SteadyClock::time_point last_progress = SteadyClock::now();
   std::uint64_t missing_sent_for_seq = ~0ULL;
+  SteadyClock::time_point last_tips{};  // guarded by the server's clients_mutex_ (Publish)
   std::thread thread;
   // Receive state (client thread only).
   std::string inbox;
@@ -197,8 +206,7 @@ void OpenIGTLinkServer::AcceptLoop() {
     const int fd = ::accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC | SOCK_NONBLOCK);
     if (fd < 0) continue;
     if (client_count() >= options_.max_clients) {
-      spdlog::warn("OpenIGTLink: refusing {}: {} clients already connected", PeerName(peer), options_.max_clients);
-      ::close(fd);
+      RefuseClient(fd, PeerName(peer));
       continue;
     }
     const int yes = 1;
@@ -212,16 +220,35 @@ void OpenIGTLinkServer::AcceptLoop() {
     {
       std::lock_guard<std::mutex> lock(clients_mutex_);
       client->id = next_client_id_++;
-      // Tips are sent on connect, before any frame.
+      // Tips are sent on connect, before any frame, then again at least every tip_interval_s.
       const std::string tips = messages_.TipTransforms(1);
       if (!tips.empty())
         client->queue.push_back({std::make_shared<const std::string>(tips), false, 0, {}});
+      client->last_tips = SteadyClock::now();
       clients_.push_back(std::move(client));
     }
     ++accepted_;
     spdlog::info("OpenIGTLink: client {} connected from {}", raw->id, raw->peer);
     raw->thread = std::thread([this, raw] { ClientLoop(*raw); });
   }
+}
+
+void OpenIGTLinkServer::RefuseClient(int fd, const std::string& peer) {
+  ++refused_;
+  const std::string why = "NIRTracker serves at most " + std::to_string(options_.max_clients) +
+                          " clients (--max-clients); this connection is closed";
+  spdlog::warn("OpenIGTLink: refusing {}: {} clients already connected", peer, options_.max_clients);
+  // A header-v1 STATUS BUSY fits any socket buffer; the socket is non-blocking, so a client that
+  // reads nothing cannot hold the accept thread.
+  const std::string status = TrackerMessages::Status(6 /* igtl::StatusMessage::STATUS_BUSY */, why, 1, "TooManyClients");
+  [[maybe_unused]] ssize_t n = ::send(fd, status.data(), status.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  ::shutdown(fd, SHUT_WR);
+  // Closing with unread bytes (Slicer greets at once) would reset the connection and could discard
+  // the STATUS before the client reads it: take what has arrived first.
+  char sink[4096];
+  while (::recv(fd, sink, sizeof(sink), MSG_DONTWAIT) > 0) {
+  }
+  ::close(fd);
 }
 
 void OpenIGTLinkServer::Enqueue(Client& client, std::shared_ptr<const std::string> bytes,
@@ -264,24 +291,38 @@ void OpenIGTLinkServer::Publish(const TrackedFrame& frame, std::int64_t frame_in
   last_frame_timestamp_ = frame.timestamp;
   last_publish_ns_ = NowNs();
   const std::uint64_t seq = ++publish_seq_;
+  const auto now = SteadyClock::now();
+  {
+    std::lock_guard<std::mutex> lock(latest_mutex_);
+    latest_frame_ = frame;
+    latest_published_ = now;
+  }
   std::shared_ptr<const std::string> by_version[3];
   std::shared_ptr<const std::string> tdata_by_version[3];
+  std::string tips_by_version[3];
+  const auto tip_interval = std::chrono::duration<double>(options_.tip_interval_s);
   std::lock_guard<std::mutex> lock(clients_mutex_);
   for (auto& c : clients_) {
     if (c->finished) continue;
     const int v = c->header_version.load();
     if (!by_version[v])
       by_version[v] = std::make_shared<const std::string>(
-          messages_.FrameTransforms(frame, v, static_cast<std::uint32_t>(seq)));
+          messages_.FrameTransforms(frame, v, static_cast<std::uint32_t>(seq), options_.send_invalid));
     std::shared_ptr<const std::string> bytes = by_version[v];
     if (c->tdata_requested) {
-      const auto now = SteadyClock::now();
       if (now - c->last_tdata >= std::chrono::milliseconds(c->tdata_resolution_ms.load())) {
         c->last_tdata = now;
         if (!tdata_by_version[v])
-          tdata_by_version[v] = std::make_shared<const std::string>(messages_.TrackingData(frame, v));
+          tdata_by_version[v] =
+              std::make_shared<const std::string>(messages_.TrackingData(frame, v, options_.send_invalid));
         bytes = std::make_shared<const std::string>(*bytes + *tdata_by_version[v]);
       }
+    }
+    // PlusServer sends every configured transform every frame; tips at least every tip_interval_s.
+    if (!messages_.tip_names().empty() && now - c->last_tips >= tip_interval) {
+      c->last_tips = now;
+      if (tips_by_version[v].empty()) tips_by_version[v] = messages_.TipTransforms(v);
+      bytes = std::make_shared<const std::string>(*bytes + tips_by_version[v]);
     }
     if (bytes->empty()) continue;  // v1 client, nothing visible
     Enqueue(*c, std::move(bytes), true, frame_index, available);
@@ -310,6 +351,8 @@ ServerStats OpenIGTLinkServer::stats() const {
   s.clients_accepted = accepted_;
   s.clients_rejected_garbage = garbage_;
   s.clients_rejected_stalled = stalled_;
+  s.clients_refused = refused_;
+  s.commands_answered = commands_;
   s.frames_published = published_;
   s.frames_queued = queued_;
   s.frames_written = written_;
@@ -366,6 +409,30 @@ bool OpenIGTLinkServer::HandleIncoming(Client& client, std::string& reason) {
         text = status_text_;
       }
       Enqueue(client, std::make_shared<const std::string>(TrackerMessages::Status(1, text, v)), false, 0, {});
+    } else if (header.type == "COMMAND" ||
+               (header.type == "STRING" && IsCommandDeviceName(header.device_name))) {
+      std::string reply, why;
+      std::optional<PlusCommand> command;
+      if (header.type == "COMMAND") {
+        command = ParseCommandMessage(parsed.content, parsed.content_size, header.device_name, why);
+      } else if (auto text = ParseStringContent(parsed.content, parsed.content_size)) {
+        command = ParseStringCommand(header.device_name, *text);
+        if (!command) reply = MalformedCommandReply(v, UtcNow());
+      } else {
+        why = "STRING content does not fit its length";
+      }
+      if (command) {
+        const CommandResult result = Execute(*command, v);
+        spdlog::info("OpenIGTLink: client {} command {} ({}): {} {}", client.id, command->name.empty() ? "?" : command->name,
+                     command->id, result.success ? "SUCCESS" : "FAIL", result.success ? result.message : result.error);
+        reply = CommandReply(*command, result, v, UtcNow());
+      } else if (reply.empty()) {
+        spdlog::warn("OpenIGTLink: client {} sent a malformed {} ({}); ignored", client.id, header.type, why);
+      }
+      if (!reply.empty()) {
+        ++commands_;
+        Enqueue(client, std::make_shared<const std::string>(std::move(reply)), false, 0, {});
+      }
     }
     // Anything else that is well-formed (STATUS, GET_CAPABIL, ...) is accepted and ignored.
   }
@@ -416,9 +483,10 @@ void OpenIGTLinkServer::ClientLoop(Client& client) {
   char buffer[4096];
 
   while (!stopping_) {
-    // Frames stopped arriving: v2 clients are told that no tool is valid any more.
+    // Frames stopped arriving: with send_invalid, v2 clients are told that no tool is valid any more
+    // (by default nothing is sent for an invalid tool, so silence says it).
     const std::uint64_t seq = publish_seq_;
-    if (client.header_version >= 2 && client.missing_sent_for_seq != seq &&
+    if (options_.send_invalid && client.header_version >= 2 && client.missing_sent_for_seq != seq &&
         NowNs() - last_publish_ns_.load() > stale_ns) {
       client.missing_sent_for_seq = seq;
       const std::string missing = messages_.MissingTransforms(last_frame_timestamp_, 2);
@@ -496,6 +564,158 @@ void OpenIGTLinkServer::ClientLoop(Client& client) {
   ::shutdown(client.fd, SHUT_RDWR);
   ::close(client.fd);
   client.fd = -1;
+}
+
+// ---- Commands (PlusLib src/PlusServer/vtkPlusCommandProcessor.cxx and src/PlusServer/Commands/) ----
+
+namespace {
+
+std::string Attribute(const PlusCommand& command, const std::string& key) {
+  auto it = command.attributes.find(key);
+  return it == command.attributes.end() ? "" : it->second;
+}
+
+CommandResult Fail(const std::string& message, const std::string& error) {
+  CommandResult r;
+  r.success = false;
+  r.message = message;
+  r.error = error;
+  return r;
+}
+
+CommandResult Succeed(const std::string& message, std::map<std::string, std::string> parameters = {}) {
+  CommandResult r;
+  r.success = true;
+  r.message = message;
+  r.parameters = std::move(parameters);
+  return r;
+}
+
+// vtkPlusGetTransformCommand::Execute: 16 values, row by row, as an ostream writes doubles.
+std::string MatrixText(const Eigen::Isometry3d& m) {
+  std::ostringstream out;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      out << m.matrix()(i, j);
+      if (i * j < 9) out << " ";
+    }
+  return out.str();
+}
+
+}  // namespace
+
+CommandResult OpenIGTLinkServer::Execute(const PlusCommand& command, int header_version) {
+  const std::string& name = command.name;
+  std::vector<std::string> devices = {kTrackerDeviceName};
+  if (recorder_) devices.push_back(kCaptureDeviceId);
+  // vtkPlusRequestIdsCommand::Execute.
+  if (name == "RequestChannelIds" || name == "RequestDeviceIds") {
+    std::vector<std::string> ids;
+    if (name == "RequestChannelIds") {
+      ids = {kTrackerChannelId};
+    } else {
+      const std::string type = Attribute(command, "DeviceType");
+      if (type.empty()) ids = devices;
+      else if (type == "VirtualCapture") ids = recorder_ ? std::vector<std::string>{kCaptureDeviceId} : std::vector<std::string>{};
+      else if (type == kTrackerDeviceName) ids = {kTrackerDeviceName};
+      else return Fail("Command failed, see error message.", "Unknown device type requested.");
+    }
+    std::string joined;
+    std::map<std::string, std::string> parameters;
+    for (const auto& id : ids) {
+      joined += (joined.empty() ? "" : ",") + id;
+      parameters[id] = id;
+    }
+    const std::string message =
+        header_version <= 2 ? joined
+                            : "Found: " + std::to_string(ids.size()) + " parameter" + (ids.size() > 1 ? "s." : ".");
+    return Succeed(message, parameters);
+  }
+  if (name == "RequestDeviceChannelIds") {
+    const std::string id = Attribute(command, "DeviceId");
+    if (id == kTrackerDeviceName) return Succeed(std::string(kTrackerChannelId) + ",");
+    if (recorder_ && id == kCaptureDeviceId) return Succeed("");  // a VirtualCapture has no output channel
+    return Fail("Command failed, see error message.", "Device with id: " + id + " not found.");
+  }
+  if (name == "GetTransform") return GetTransform(command);
+  if (name == "StartRecording" || name == "StopRecording") return Recording(command);
+  // vtkPlusCommandProcessor::QueueCommand, command not created.
+  return Fail("Error attempting to process command.", "Unknown command type requested.");
+}
+
+CommandResult OpenIGTLinkServer::GetTransform(const PlusCommand& command) {
+  const std::string transform = Attribute(command, "TransformName");
+  const std::string base = "GetTransform (" + (transform.empty() ? std::string("undefined") : transform) + ")";
+  const char* failed = "Command failed. See error message.";
+  Eigen::Isometry3d value;
+  bool persistent = false;
+  if (auto tip = messages_.TipTransform(transform)) {
+    value = *tip;
+    persistent = true;  // a tool definition's tip, as PLUS's persistent calibration transforms
+  } else if (auto tool = messages_.ToolOfTransform(transform)) {
+    std::optional<TrackedFrame> frame;
+    SteadyClock::time_point published;
+    {
+      std::lock_guard<std::mutex> lock(latest_mutex_);
+      frame = latest_frame_;
+      published = latest_published_;
+    }
+    // Never a stale or invalid pose as a value: PLUS would return the matrix whatever its status.
+    TransformStatus status = TransformStatus::kMissing;
+    if (frame && SteadyClock::now() - published <= std::chrono::duration<double>(options_.stale_after_s))
+      status = messages_.StatusOf(*frame, *tool);
+    if (status != TransformStatus::kOk)
+      return Fail(failed, base + " Failed. Transform is not valid (" + ToString(status) + ").");
+    for (const auto& pose : frame->tools)
+      if (pose.name == *tool) value = pose.tracker_from_tool;
+  } else {
+    return Fail(failed, base + " Failed. Transform not found.");
+  }
+  const std::string values = MatrixText(value);
+  const std::string persistent_text = persistent ? "true" : "false";
+  if (!command.respond_with_command_message)
+    return Succeed(base + "<name=\"" + transform + "\" value=\"" + values + "\" persistent=\"" + persistent_text +
+                   "\" date=\"\" error=\"0\"/>");
+  return Succeed(base + " Command successful.",
+                 {{transform, values}, {"persistent", persistent_text}, {"date", ""}, {"error", "0"}});
+}
+
+CommandResult OpenIGTLinkServer::Recording(const PlusCommand& command) {
+  // vtkPlusStartStopRecordingCommand::Execute; the one capture device records the tracker's channel.
+  const std::string& name = command.name;
+  const char* failed = "Command failed. See error message.";
+  const std::string device = Attribute(command, "CaptureDeviceId");
+  const std::string channel = Attribute(command, "ChannelId");
+  const bool found = recorder_ && (device.empty() || device == kCaptureDeviceId) &&
+                     (!device.empty() || channel.empty() || channel == kTrackerChannelId);
+  if (!found)
+    return Fail(failed, "VirtualCapture has not been found (" +
+                            (!device.empty() ? device : !channel.empty() ? channel : std::string("auto-detect")) +
+                            "), " + name + (recorder_ ? "" : " (nirtrack serve runs without --recordings)"));
+  const std::string base = std::string("VirtualCapture (") + kCaptureDeviceId + ") " + name + " ";
+  const std::string file = Attribute(command, "OutputFilename");
+  if (name == "StartRecording") {
+    if (recorder_->recording()) return Fail(failed, base + "Recording to file is already in progress.");
+    try {
+      recorder_->Start(file);
+    } catch (const RecordingError& e) {
+      return Fail(failed, base + "Failed to open file " + (file.empty() ? "(undefined)" : file) + ". " + e.what());
+    }
+    return Succeed(base + "successful.");
+  }
+  if (!recorder_->recording() || recorder_->frames_accepted() == 0)
+    return Fail(failed, base + "No frames to record.");
+  RecordingSummary summary;
+  try {
+    summary = recorder_->Stop();
+  } catch (const RecordingError& e) {
+    return Fail(failed, base + "Failed to finalize file: " + e.what());
+  }
+  if (!summary.error.empty())
+    return Fail(failed, base + "Failed to finalize file: " + summary.folder + " (" + summary.error + ")");
+  return Succeed(base + "Recording " + std::to_string(summary.frames_written) + " frames successful to file " +
+                     summary.folder,
+                 {{"FramesDropped", std::to_string(summary.frames_dropped)}});
 }
 
 }  // namespace nir

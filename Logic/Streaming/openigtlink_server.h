@@ -3,9 +3,24 @@
 // and receives every frame's TRANSFORMs (tracker_messages.h); TDATA after STT_TDATA until STP_TDATA;
 // STATUS as keep-alive when nothing else was sent for a while and as the reply to GET_STATUS.
 //
-// Header version per client, as PlusServer does it: a client starts at header v1 and is answered with
-// the highest header version it has itself sent (capped at max_header_version), so pyigtl (which
-// sends v1 unless told otherwise) and PLUS/Slicer clients that send v2 messages both get what they read.
+// Header version per client, as PlusServer does it (PlusLib src/PlusServer/vtkPlusOpenIGTLinkServer.cxx,
+// DataReceiverThread): a client starts at header v1 and is answered with the highest header version it
+// has itself sent, capped at max_header_version (a v3 client is served at v2 and kept), so pyigtl
+// (which sends v1 unless told otherwise) and PLUS/Slicer clients that greet with a v2 STATUS both get
+// what they read.
+//
+// Invalid tools: no TRANSFORM (PlusServer's default SendValidTransformsOnly); send_invalid gives its
+// other mode (tracker_messages.h). Tips (<Tool>TipTo<Tool>) on connect, on a header upgrade and at
+// least every tip_interval_s, so a Slicer node deleted by the user comes back.
+//
+// Commands (plus_commands.h): COMMAND and STRING CMD_<uid> are answered as PlusServer answers them:
+// RequestChannelIds, RequestDeviceIds, RequestDeviceChannelIds, GetTransform (the latest frame's pose,
+// FAIL when the tool is not valid), StartRecording / StopRecording (with a LiveRecorder), FAIL
+// "Unknown command type requested." for anything else. One device "NIRTracker" with one output
+// channel "TrackerStream", and "CaptureDevice" (a VirtualCapture) when recording is enabled.
+//
+// At most max_clients clients: one more gets a STATUS (code BUSY, error name "TooManyClients") saying
+// so and is closed; the others are served on.
 //
 // Threads: one accept thread and one thread per client. Publish() never blocks on a client: it
 // appends to each client's bounded queue (oldest frame dropped and counted when full), so a slow,
@@ -27,6 +42,7 @@
 
 #include "Geometry/tool_definition.h"
 #include "Geometry/tool_pose.h"
+#include "Streaming/plus_commands.h"
 #include "Streaming/tracker_messages.h"
 
 namespace nir {
@@ -45,8 +61,14 @@ struct ServerOptions {
   double stall_timeout_s = 10.0;      // a client that takes no bytes this long while data waits is dropped
   std::uint64_t max_body_bytes = 1 << 20;  // larger incoming messages count as garbage
   int max_header_version = 2;
-  std::size_t max_clients = 64;
+  std::size_t max_clients = 32;       // one more is refused (STATUS BUSY) and closed
+  bool send_invalid = false;          // PlusServer SendValidTransformsOnly = !send_invalid
+  double tip_interval_s = 1.0;        // tips re-sent to each client at least this often
 };
+
+class LiveRecorder;
+constexpr const char* kTrackerChannelId = "TrackerStream";
+constexpr const char* kCaptureDeviceId = "CaptureDevice";
 
 using SteadyClock = std::chrono::steady_clock;
 
@@ -63,6 +85,8 @@ struct ServerStats {
   std::uint64_t clients_accepted = 0;
   std::uint64_t clients_rejected_garbage = 0;
   std::uint64_t clients_rejected_stalled = 0;
+  std::uint64_t clients_refused = 0;  // over max_clients
+  std::uint64_t commands_answered = 0;
   std::uint64_t frames_published = 0;
   std::uint64_t frames_queued = 0;    // summed over clients
   std::uint64_t frames_written = 0;   // summed over clients
@@ -94,6 +118,8 @@ class OpenIGTLinkServer {
   void SetStatusText(const std::string& text);
   // Called from client threads; keep it short. Set before Start().
   void SetFrameWrittenObserver(std::function<void(const FrameWritten&)> observer);
+  // Enables StartRecording / StopRecording. Set before Start(); must outlive the server's run.
+  void SetRecorder(LiveRecorder* recorder) { recorder_ = recorder; }
 
   ServerStats stats() const;
   std::size_t client_count() const;
@@ -108,6 +134,10 @@ class OpenIGTLinkServer {
   void Enqueue(Client& client, std::shared_ptr<const std::string> bytes, bool is_frame,
                std::int64_t frame_index, SteadyClock::time_point available);
   void ReapFinishedClients();
+  void RefuseClient(int fd, const std::string& peer);
+  CommandResult Execute(const PlusCommand& command, int header_version);
+  CommandResult GetTransform(const PlusCommand& command);
+  CommandResult Recording(const PlusCommand& command);
 
   TrackerMessages messages_;
   ServerOptions options_;
@@ -125,9 +155,13 @@ class OpenIGTLinkServer {
   std::atomic<std::uint64_t> publish_seq_{0};
   std::atomic<std::int64_t> last_publish_ns_{0};
   std::atomic<double> last_frame_timestamp_{0.0};
+  LiveRecorder* recorder_ = nullptr;
+  mutable std::mutex latest_mutex_;
+  std::optional<TrackedFrame> latest_frame_;  // for GetTransform
+  SteadyClock::time_point latest_published_{};
   // Totals (clients that left included).
   std::atomic<std::uint64_t> accepted_{0}, garbage_{0}, stalled_{0}, published_{0}, queued_{0},
-      written_{0}, dropped_{0}, bytes_{0};
+      written_{0}, dropped_{0}, bytes_{0}, refused_{0}, commands_{0};
 };
 
 }  // namespace nir

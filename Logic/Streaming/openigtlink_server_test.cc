@@ -2,6 +2,8 @@
 // library's message classes), plus raw sockets for garbage and stalled clients.
 #include "Streaming/openigtlink_server.h"
 
+#include "Streaming/igtl_header_v2.h"
+
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <igtlClientSocket.h>
@@ -14,7 +16,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <map>
+#include <poll.h>
 #include <thread>
 
 namespace nir {
@@ -363,6 +367,219 @@ TEST(OpenIGTLinkServer, RejectsDeviceNamesOverTwentyCharacters) {
   tools[0].name = "ToolAlpha12";
   EXPECT_THROW(OpenIGTLinkServer(tools, std::string("ToolAlpha12")), std::invalid_argument);  // 25 chars
   EXPECT_THROW(OpenIGTLinkServer(tools, std::string("Nope")), std::invalid_argument);
+}
+
+// A raw-socket client that greets like Slicer's OpenIGTLinkIF (vtkMRMLIGTLConnectorNode.cxx: a STATUS
+// with metadata, so header v2) and decodes every message with igtl_header_v2.
+struct V2Message {
+  igtl2::MessageHeader header;
+  std::string content;
+  igtl2::Metadata metadata;
+};
+
+class RawClient {
+ public:
+  explicit RawClient(int port) : fd_(RawConnect(port)) {}
+  ~RawClient() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  void Send(const std::string& bytes) { ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL); }
+  void Greet(int version) {
+    auto status = igtl::StatusMessage::New();
+    status->SetDeviceName("");
+    status->SetCode(1);
+    status->Pack();
+    std::string bytes = igtl2::Encode(*status, 2, {{"dummy", "dummy"}});
+    bytes[1] = static_cast<char>(version);  // a v3 header has the v2 layout (version field aside)
+    ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+  }
+  // Next message, or nullopt on timeout / close.
+  std::optional<V2Message> Next(std::chrono::milliseconds timeout = 2000ms) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (true) {
+      if (inbox_.size() >= igtl2::kHeaderSize) {
+        V2Message m;
+        m.header = igtl2::ParseHeader(reinterpret_cast<const std::uint8_t*>(inbox_.data()));
+        if (inbox_.size() >= igtl2::kHeaderSize + m.header.body_size) {
+          const auto* body = reinterpret_cast<const std::uint8_t*>(inbox_.data()) + igtl2::kHeaderSize;
+          EXPECT_EQ(igtl2::Crc64(body, m.header.body_size), m.header.crc);
+          const igtl2::ParsedBody parsed = igtl2::ParseBody(m.header.version, body, m.header.body_size);
+          m.content.assign(reinterpret_cast<const char*>(parsed.content), parsed.content_size);
+          m.metadata = parsed.metadata;
+          inbox_.erase(0, igtl2::kHeaderSize + m.header.body_size);
+          return m;
+        }
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
+      char buf[65536];
+      const ssize_t n = ::recv(fd_, buf, sizeof(buf), 0);
+      if (n <= 0) {
+        closed_ = true;
+        return std::nullopt;
+      }
+      inbox_.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  // Every message that arrives within `window` (keep-alives keep coming, so a fixed window).
+  std::vector<V2Message> Drain(std::chrono::milliseconds window = 500ms) {
+    std::vector<V2Message> all;
+    const auto end = std::chrono::steady_clock::now() + window;
+    while (true) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+      if (left.count() <= 0) break;
+      auto m = Next(left);
+      if (!m) break;
+      all.push_back(*m);
+    }
+    return all;
+  }
+  bool closed() const { return closed_; }
+
+ private:
+  int fd_;
+  std::string inbox_;
+  bool closed_ = false;
+};
+
+TEST(OpenIGTLinkServer, InvalidToolsGetNoTransformByDefaultOnEveryHeaderVersion) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  RawClient v2(server.port());
+  v2.Greet(2);
+  WaitForClients(server, 1);
+  std::this_thread::sleep_for(200ms);  // the greeting is read before the frame
+  server.Publish(Frame(5, true, false), 0, SteadyClock::now());
+  int tool_a = 0;
+  for (const auto& m : v2.Drain()) {
+    if (m.header.type != "TRANSFORM") continue;
+    EXPECT_NE(m.header.device_name, "ToolBToTracker") << "an invalid tool was sent";
+    if (m.header.device_name == "ToolAToTracker") {
+      ++tool_a;
+      EXPECT_EQ(m.header.version, 2);
+      EXPECT_EQ(m.metadata, (igtl2::Metadata{{"TransformStatus", "OK"}, {"TransformValid", "1"}}));
+    }
+  }
+  EXPECT_EQ(tool_a, 1);
+}
+
+TEST(OpenIGTLinkServer, SendInvalidGivesIdentityWithTransformValidZero) {
+  ServerOptions options = TestOptions();
+  options.send_invalid = true;
+  OpenIGTLinkServer server(TestTools(), std::nullopt, options);
+  server.Start();
+  RawClient v2(server.port());
+  v2.Greet(2);
+  LibraryClient v1(server.port());
+  WaitForClients(server, 2);
+  std::this_thread::sleep_for(200ms);
+  server.Publish(Frame(5, true, false), 0, SteadyClock::now());
+  bool seen_b = false;
+  for (const auto& m : v2.Drain()) {
+    if (m.header.type != "TRANSFORM" || m.header.device_name != "ToolBToTracker") continue;
+    // MISSING before the first frame (no current frame yet), then OUT_OF_VIEW in the frame.
+    if (m.metadata == igtl2::Metadata{{"TransformStatus", "OUT_OF_VIEW"}, {"TransformValid", "0"}}) seen_b = true;
+    else EXPECT_EQ(m.metadata, (igtl2::Metadata{{"TransformStatus", "MISSING"}, {"TransformValid", "0"}}));
+    // TRANSFORM content: 12 big-endian floats (rotation columns, then translation): the identity.
+    const float expected[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+    ASSERT_EQ(m.content.size(), 48u);
+    for (int i = 0; i < 12; ++i) {
+      std::uint32_t bits = 0;
+      for (int b = 0; b < 4; ++b) bits = (bits << 8) | static_cast<std::uint8_t>(m.content[4 * i + b]);
+      float value;
+      std::memcpy(&value, &bits, 4);
+      EXPECT_EQ(value, expected[i]);
+    }
+  }
+  EXPECT_TRUE(seen_b);
+  // A header-v1 client cannot read validity: it never gets the invalid tool, even in this mode.
+  const auto end = std::chrono::steady_clock::now() + 500ms;
+  while (std::chrono::steady_clock::now() < end) {
+    auto m = v1.Next(200ms);
+    if (!m) break;
+    EXPECT_NE(m->device, "ToolBToTracker");
+  }
+}
+
+TEST(OpenIGTLinkServer, HeaderV3ClientIsServedAtV2AndKept) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  RawClient v3(server.port());
+  v3.Greet(3);
+  WaitForClients(server, 1);
+  std::this_thread::sleep_for(200ms);
+  server.Publish(Frame(1, true, true), 0, SteadyClock::now());
+  const auto messages = v3.Drain();
+  EXPECT_FALSE(v3.closed());
+  EXPECT_EQ(server.client_count(), 1u);
+  EXPECT_EQ(server.stats().clients_rejected_garbage, 0u);
+  int frames = 0;
+  for (const auto& m : messages)
+    if (m.header.type == "TRANSFORM" && m.header.device_name == "ToolAToTracker") {
+      EXPECT_EQ(m.header.version, 2);
+      ++frames;
+    }
+  EXPECT_EQ(frames, 1);
+}
+
+TEST(OpenIGTLinkServer, TrackingDataIsNamedAndDescribedAsPlusServerDoes) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  server.Start();
+  RawClient v2(server.port());
+  WaitForClients(server, 1);
+  auto start = igtl::StartTrackingDataMessage::New();
+  start->SetDeviceName("Client");
+  start->SetResolution(0);
+  start->SetCoordinateName("");
+  start->Pack();
+  v2.Send(igtl2::Encode(*start, 2, {{"dummy", "dummy"}}));
+  std::optional<V2Message> rts;
+  while ((rts = v2.Next()) && rts->header.type != "RTS_TDATA") {
+  }
+  ASSERT_TRUE(rts);
+  server.Publish(Frame(2, true, false), 0, SteadyClock::now());
+  std::optional<V2Message> td;
+  for (const auto& m : v2.Drain())
+    if (m.header.type == "TDATA") td = m;
+  ASSERT_TRUE(td);
+  // vtkPlusIgtlMessageCommon::PackTrackingDataMessage: named by its element count, <Name>Index and
+  // <Name>Status per element; the invalid tool's status is there too.
+  EXPECT_EQ(td->header.device_name, "TDATA_1Elem");
+  EXPECT_EQ(td->metadata, (igtl2::Metadata{{"ToolAToTrackerIndex", "0"},
+                                           {"ToolAToTrackerStatus", "OK"},
+                                           {"ToolBToTrackerStatus", "OUT_OF_VIEW"}}));
+  // One element (igtl_tdata.h: 70 bytes each): ToolA.
+  ASSERT_EQ(td->content.size(), 70u);
+  EXPECT_EQ(std::string(td->content.c_str()), "ToolAToTracker");
+}
+
+TEST(OpenIGTLinkServer, AClientOverTheLimitIsToldWhyAndClosedOthersAreServed) {
+  ServerOptions options = TestOptions();
+  options.max_clients = 2;
+  OpenIGTLinkServer server(TestTools(), std::nullopt, options);
+  server.Start();
+  LibraryClient first(server.port());
+  LibraryClient second(server.port());
+  WaitForClients(server, 2);
+  RawClient third(server.port());
+  auto refusal = third.Next(2000ms);
+  ASSERT_TRUE(refusal);
+  EXPECT_EQ(refusal->header.type, "STATUS");
+  // STATUS content: CODE uint16 | SUBCODE int64 | ERROR_NAME char[20] | STATUS_STRING.
+  ASSERT_GT(refusal->content.size(), 30u);
+  EXPECT_EQ(static_cast<std::uint8_t>(refusal->content[1]), 6);  // STATUS_BUSY
+  EXPECT_EQ(std::string(refusal->content.c_str() + 10), "TooManyClients");
+  EXPECT_NE(refusal->content.find("at most 2 clients"), std::string::npos);
+  EXPECT_FALSE(third.Next(1000ms));
+  EXPECT_TRUE(third.closed());
+  EXPECT_EQ(server.stats().clients_refused, 1u);
+  EXPECT_EQ(server.client_count(), 2u);
+  server.Publish(Frame(1, true, true), 0, SteadyClock::now());
+  auto m = first.NextOfType("TRANSFORM");
+  ASSERT_TRUE(m);
+  EXPECT_TRUE(second.NextOfType("TRANSFORM"));
 }
 
 }  // namespace

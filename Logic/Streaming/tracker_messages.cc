@@ -7,6 +7,7 @@
 #include <igtlTrackingDataMessage.h>
 #include <igtlTransformMessage.h>
 
+#include <map>
 #include <stdexcept>
 
 #include "Streaming/igtl_header_v2.h"
@@ -82,17 +83,42 @@ TrackerMessages::TrackerMessages(const std::vector<ToolDefinition>& tools,
   }
 }
 
+static const ToolPose* FindPose(const TrackedFrame& frame, const std::string& tool) {
+  for (const auto& p : frame.tools)
+    if (p.name == tool) return &p;
+  return nullptr;
+}
+
+TransformStatus TrackerMessages::StatusOf(const TrackedFrame& frame, const std::string& tool) const {
+  const ToolPose* pose = FindPose(frame, tool);
+  return !pose ? TransformStatus::kMissing : pose->visible ? TransformStatus::kOk : TransformStatus::kOutOfView;
+}
+
+std::optional<std::string> TrackerMessages::ToolOfTransform(const std::string& device) const {
+  for (const auto& s : streamed_)
+    if (s.device_name == device) return s.tool;
+  return std::nullopt;
+}
+
+std::optional<Eigen::Isometry3d> TrackerMessages::TipTransform(const std::string& device) const {
+  for (std::size_t i = 0; i < tips_.size(); ++i) {
+    if (tip_names_[i] != device) continue;
+    Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
+    tool_from_tip.translation() = *tips_[i].tip;
+    return tool_from_tip;
+  }
+  return std::nullopt;
+}
+
 std::string TrackerMessages::FrameTransforms(const TrackedFrame& frame, int header_version,
-                                             std::uint32_t message_id) const {
+                                             std::uint32_t message_id, bool send_invalid) const {
   std::string out;
   for (const auto& s : streamed_) {
-    const ToolPose* pose = nullptr;
-    for (const auto& p : frame.tools)
-      if (p.name == s.tool) pose = &p;
-    const TransformStatus status = !pose ? TransformStatus::kMissing
-                                   : pose->visible ? TransformStatus::kOk
-                                                   : TransformStatus::kOutOfView;
-    if (status != TransformStatus::kOk && header_version < 2) continue;
+    const ToolPose* pose = FindPose(frame, s.tool);
+    const TransformStatus status = StatusOf(frame, s.tool);
+    // PlusServer's SendValidTransformsOnly: nothing for an invalid tool; a v1 client could not tell
+    // an identity sent for an invalid tool from a pose.
+    if (status != TransformStatus::kOk && (!send_invalid || header_version < 2)) continue;
     // A pose that is not valid is never sent with its (meaningless or stale) matrix.
     const Eigen::Isometry3d matrix =
         status == TransformStatus::kOk ? pose->tracker_from_tool : Eigen::Isometry3d::Identity();
@@ -123,41 +149,54 @@ std::string TrackerMessages::TipTransforms(int header_version) const {
   return out;
 }
 
-std::string TrackerMessages::TrackingData(const TrackedFrame& frame, int header_version) const {
+std::string TrackerMessages::TrackingData(const TrackedFrame& frame, int header_version, bool send_invalid) const {
   auto msg = igtl::TrackingDataMessage::New();
-  msg->SetDeviceName(kTrackerDeviceName);
   auto ts = Stamp(frame.timestamp);
   msg->SetTimeStamp(ts);
+  std::map<std::string, std::string> metadata;  // key order, as igtl's MetaDataMap
+  int index = 0;
   for (const auto& s : streamed_) {
-    for (const auto& p : frame.tools) {
-      if (p.name != s.tool || !p.visible) continue;
-      auto element = igtl::TrackingDataElement::New();
-      element->SetName(s.device_name.c_str());
-      element->SetType(igtl::TrackingDataElement::TYPE_6D);
-      igtl::Matrix4x4 m;
-      ToIgtlMatrix(p.tracker_from_tool, m);
-      element->SetMatrix(m);
-      msg->AddTrackingDataElement(element);
-    }
+    const TransformStatus status = StatusOf(frame, s.tool);
+    metadata[s.device_name + "Status"] = ToString(status);
+    if (status != TransformStatus::kOk && !send_invalid) continue;
+    auto element = igtl::TrackingDataElement::New();
+    element->SetName(s.device_name.c_str());
+    element->SetType(igtl::TrackingDataElement::TYPE_6D);
+    igtl::Matrix4x4 m;
+    ToIgtlMatrix(status == TransformStatus::kOk ? FindPose(frame, s.tool)->tracker_from_tool
+                                                : Eigen::Isometry3d::Identity(), m);
+    element->SetMatrix(m);
+    msg->AddTrackingDataElement(element);
+    metadata[s.device_name + "Index"] = std::to_string(index++);
   }
+  // vtkPlusIgtlMessageCommon::PackTrackingDataMessage names the message by its element count.
+  msg->SetDeviceName(("TDATA_" + std::to_string(index) + "Elem").c_str());
   msg->Pack();
-  return igtl2::Encode(*msg, header_version >= 2 ? 2 : 1);
+  if (header_version < 2) return igtl2::Encode(*msg, 1);
+  return igtl2::Encode(*msg, 2, igtl2::Metadata(metadata.begin(), metadata.end()));
 }
 
 std::string TrackerMessages::TrackingDataReply(int status, int header_version) {
   auto msg = igtl::RTSTrackingDataMessage::New();
   msg->SetDeviceName(kTrackerDeviceName);
   msg->SetStatus(static_cast<igtlUint8>(status));
+  auto now = igtl::TimeStamp::New();
+  now->GetTime();
+  msg->SetTimeStamp(now);
   msg->Pack();
   return igtl2::Encode(*msg, header_version >= 2 ? 2 : 1);
 }
 
-std::string TrackerMessages::Status(int code, const std::string& status_string, int header_version) {
+std::string TrackerMessages::Status(int code, const std::string& status_string, int header_version,
+                                    const std::string& error_name) {
   auto msg = igtl::StatusMessage::New();
   msg->SetDeviceName(kTrackerDeviceName);
   msg->SetCode(code);
   msg->SetSubCode(0);
-  msg->SetErrorName("");
+  msg->SetErrorName(error_name.substr(0, 19).c_str());
+  auto now = igtl::TimeStamp::New();
+  now->GetTime();
+  msg->SetTimeStamp(now);
   msg->SetStatusString(status_string.c_str());
   msg->Pack();
   return igtl2::Encode(*msg, header_version >= 2 ? 2 : 1);

@@ -1,13 +1,21 @@
 // The OpenIGTLink messages of a tracker, as PlusServer sends them (PLUS conventions,
-// plustoolkit.github.io "Coordinate systems" and vtkPlusOpenIGTLinkServer):
+// plustoolkit.github.io "Coordinate systems"; PlusLib src/PlusOpenIGTLink/vtkPlusIgtlMessageFactory.cxx
+// PackTransformMessage / PackTrackingDataMessage and vtkPlusIgtlMessageCommon.cxx, which they call):
 //  - one TRANSFORM per tool per frame named <Tool>ToTracker, or <Tool>To<Reference> when poses are
 //    expressed relative to a reference tool (the reference tool itself is then not sent: it would be
 //    the identity);
-//  - <Tool>TipTo<Tool> (tip offset in the tool frame) for tools with a tip, sent on connect;
-//  - header-v2 clients get every tool with metadata TransformValid ("1"/"0", as PlusServer's
-//    SetMetaDataElement(bool) writes it) and TransformStatus (OK, MISSING, OUT_OF_VIEW); header-v1
-//    clients only get visible tools;
-//  - TDATA (OpenIGTLink trackingdata.md) holds the visible tools only.
+//  - <Tool>TipTo<Tool> (tip offset in the tool frame) for tools with a tip;
+//  - a tool that is not valid in a frame gets no TRANSFORM at all (PlusServer's default,
+//    SendValidTransformsOnly true, whatever the header version). With send_invalid (PlusServer's
+//    SendValidTransformsOnly false) header-v2 clients get it as the identity with TransformValid 0;
+//    header-v1 clients, who cannot read validity, never get an invalid tool;
+//  - header-v2 TRANSFORMs carry metadata TransformStatus (OK, MISSING, OUT_OF_VIEW) and
+//    TransformValid ("1"/"0", as SetMetaDataElement(bool) writes it), in key order (igtl's MetaDataMap
+//    is a std::map);
+//  - TDATA named TDATA_<n>Elem with one element per valid tool (every tool with send_invalid) and, for
+//    header v2, metadata <Name>Index (element position) and <Name>Status. Unlike PlusServer, the
+//    status of every configured tool is in the metadata, also of tools left out of the elements.
+//  - Timestamps are the frame's (UTC seconds of its capture time, Tracking/pipeline.h).
 #pragma once
 
 #include <cstdint>
@@ -38,21 +46,29 @@ class TrackerMessages {
   const std::vector<std::string>& transform_names() const { return transform_names_; }
   const std::vector<std::string>& tip_names() const { return tip_names_; }
 
-  // One TRANSFORM per streamed tool, concatenated. A tool absent from `frame` is MISSING, a tool
-  // present but not visible is OUT_OF_VIEW. Header v1: only visible tools (may be empty).
-  std::string FrameTransforms(const TrackedFrame& frame, int header_version,
-                              std::uint32_t message_id = 0) const;
+  // One TRANSFORM per valid streamed tool, concatenated (may be empty). A tool absent from `frame`
+  // is MISSING, a tool present but not visible is OUT_OF_VIEW. With send_invalid, header-v2 clients
+  // also get the tools that are not valid (identity, TransformValid 0).
+  std::string FrameTransforms(const TrackedFrame& frame, int header_version, std::uint32_t message_id = 0,
+                              bool send_invalid = false) const;
+  // The status of one streamed tool in `frame`.
+  TransformStatus StatusOf(const TrackedFrame& frame, const std::string& tool) const;
   // Every streamed tool as not valid, status MISSING (identity matrix): sent to v2 clients when
   // frames stop arriving, so that no stale pose stays valid. Empty for header v1.
   std::string MissingTransforms(double timestamp, int header_version) const;
   // <Tool>TipTo<Tool> of every tool with a tip; empty if none.
   std::string TipTransforms(int header_version) const;
-  // One TDATA message with the visible tools (possibly none).
-  std::string TrackingData(const TrackedFrame& frame, int header_version) const;
+  // One TDATA message with the valid tools (possibly none); every tool with send_invalid.
+  std::string TrackingData(const TrackedFrame& frame, int header_version, bool send_invalid = false) const;
+  // Streamed device name -> tool name, for GetTransform; nullopt if `device` is not streamed.
+  std::optional<std::string> ToolOfTransform(const std::string& device) const;
+  // Tip device name -> tool_from_tip; nullopt if `device` is not a tip transform.
+  std::optional<Eigen::Isometry3d> TipTransform(const std::string& device) const;
   // RTS_TDATA answer to STT_TDATA / STP_TDATA (status 0 success, 1 error).
   static std::string TrackingDataReply(int status, int header_version);
   // STATUS (keep-alive and GET_STATUS reply); code per igtl::StatusMessage (1 = OK).
-  static std::string Status(int code, const std::string& status_string, int header_version);
+  static std::string Status(int code, const std::string& status_string, int header_version,
+                            const std::string& error_name = "");
 
  private:
   struct Streamed {

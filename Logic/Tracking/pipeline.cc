@@ -12,6 +12,18 @@ double MsBetween(SteadyTime a, SteadyTime b) {
 }
 }  // namespace
 
+std::chrono::nanoseconds SystemMinusSteady() {
+  const auto steady = std::chrono::steady_clock::now();
+  const auto system = std::chrono::system_clock::now();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(system.time_since_epoch()) -
+         std::chrono::duration_cast<std::chrono::nanoseconds>(steady.time_since_epoch());
+}
+
+double UtcSeconds(SteadyTime t, std::chrono::nanoseconds system_minus_steady) {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()) + system_minus_steady;
+  return std::chrono::duration<double>(ns).count();
+}
+
 FrameFunction MakeFrameFunction(std::shared_ptr<FrameProcessor> processor) {
   return [processor](const StereoFrame& frame) {
     ProcessedFrame processed = processor->Process(frame);
@@ -37,6 +49,7 @@ void Pipeline::AddPublisher(Publisher publisher) { publishers_.push_back(std::mo
 
 void Pipeline::Start() {
   if (capture_thread_.joinable()) return;
+  system_minus_steady_ = SystemMinusSteady();
   capture_thread_ = std::thread([this] { CaptureLoop(); });
   process_thread_ = std::thread([this] { ProcessLoop(); });
 }
@@ -110,7 +123,9 @@ void Pipeline::ProcessLoop() {
     std::vector<bool> visible;
     for (const auto& tool : result.tracked.tools) visible.push_back(tool.visible);
     metrics_.RecordProcessed(visible);
-    const PublishedFrame published{result.tracked, captured->frame.index, captured->available};
+    if (options_.utc_capture_timestamps)
+      result.tracked.timestamp = UtcSeconds(captured->available, system_minus_steady_);
+    const PublishedFrame published{result.tracked, captured->frame.index, captured->available, captured->frame};
     for (const auto& publish : publishers_) publish(published);
     metrics_.RecordLatency(Stage::kAvailableToPublished, MsBetween(captured->available, std::chrono::steady_clock::now()));
   }

@@ -3,7 +3,10 @@
 // function (detection -> recognition -> pose, FrameProcessor::Process) and hands the TrackedFrame to
 // the publishers (the OpenIGTLink server, ...), which must not block. When processing falls behind,
 // old frames are replaced in the buffer and counted, never queued into latency. Timestamps are the
-// source's.
+// source's, or with PipelineOptions::utc_capture_timestamps the frame's capture time in UTC seconds:
+// the steady-clock time the frame left its source, converted with one steady->system clock offset
+// taken at Start() (so frame times never jump when the wall clock is set; PlusServer likewise sends
+// UTC, vtkPlusOpenIGTLinkServer::SendTrackedFrame).
 #pragma once
 
 #include <atomic>
@@ -49,12 +52,18 @@ struct PublishedFrame {
   const TrackedFrame& tracked;
   std::int64_t index;     // the source's frame index
   SteadyTime available;   // when the frame left its source
+  const StereoFrame& stereo;  // the images the frame was tracked from (for recording)
 };
 using Publisher = std::function<void(const PublishedFrame&)>;
 
 struct PipelineOptions {
   std::int64_t max_frames = 0;  // stop the source after this many frames; 0: no limit
+  bool utc_capture_timestamps = false;  // TrackedFrame::timestamp = UTC seconds of `available`
 };
+
+// UTC seconds of a steady-clock time, given system_clock - steady_clock measured once.
+double UtcSeconds(SteadyTime t, std::chrono::nanoseconds system_minus_steady);
+std::chrono::nanoseconds SystemMinusSteady();
 
 class Pipeline {
  public:
@@ -91,6 +100,7 @@ class Pipeline {
   LatestFrameBuffer<CapturedFrame> buffer_;
   PipelineMetrics metrics_;
   std::string source_description_;
+  std::chrono::nanoseconds system_minus_steady_{0};
   std::atomic<bool> stop_{false};
   std::atomic<bool> finished_{false};
   std::thread capture_thread_, process_thread_;

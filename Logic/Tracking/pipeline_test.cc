@@ -71,6 +71,36 @@ TEST(Pipeline, SlowProcessingDropsOldFramesButAlwaysServesTheNewest) {
   EXPECT_FALSE(pipeline.error());
 }
 
+TEST(Pipeline, UtcCaptureTimestampsAreTheHostClockWhenTheFrameLeftItsSource) {
+  PipelineOptions options;
+  options.utc_capture_timestamps = true;
+  Pipeline pipeline(std::make_unique<CountingSource>(20), MakeFrameFunction(Track), {"ToolA"}, options);
+  std::vector<double> utc, expected;
+  std::vector<std::string> names;
+  const auto offset = SystemMinusSteady();
+  pipeline.AddPublisher([&](const PublishedFrame& p) {
+    utc.push_back(p.tracked.timestamp);
+    expected.push_back(UtcSeconds(p.available, offset));
+    names.push_back(p.stereo.name);
+    EXPECT_EQ(p.stereo.left.rows, 4);
+  });
+  const double before = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  pipeline.Start();
+  ASSERT_TRUE(pipeline.WaitFinished(std::chrono::seconds(20)));
+  pipeline.Stop();
+  const double after = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  ASSERT_EQ(utc.size(), 20u);
+  for (std::size_t i = 0; i < utc.size(); ++i) {
+    EXPECT_GE(utc[i], before - 1e-3);
+    EXPECT_LE(utc[i], after + 1e-3);
+    EXPECT_NEAR(utc[i], expected[i], 1e-3);  // one offset, measured again here
+    if (i > 0) {
+      EXPECT_GT(utc[i], utc[i - 1]);
+    }
+    EXPECT_EQ(names[i], std::to_string(i));
+  }
+}
+
 TEST(Pipeline, FastProcessingDropsNothingAndRecordsStages) {
   Pipeline pipeline(std::make_unique<CountingSource>(50), MakeFrameFunction(Track), {"ToolA"});
   int n = 0;

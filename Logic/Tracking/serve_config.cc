@@ -35,7 +35,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   static const std::set<std::string> known = {
       "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer",
       "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
-      "metrics_interval", "client_queue", "keepalive", "stale_after", "seed", "json"};
+      "metrics_interval", "client_queue", "keepalive", "stale_after", "send_invalid", "max_clients", "recordings", "seed", "json"};
   for (const auto& item : j.items())
     if (!known.count(item.key())) throw ServeConfigError(Where(source, item.key()) + " is not a serve option");
   ServeConfig c;
@@ -70,6 +70,9 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "client_queue", c.client_queue, source);
   Read(j, "keepalive", c.keepalive, source);
   Read(j, "stale_after", c.stale_after, source);
+  Read(j, "send_invalid", c.send_invalid, source);
+  Read(j, "max_clients", c.max_clients, source);
+  Read(j, "recordings", c.recordings, source);
   Read(j, "seed", c.seed, source);
   Read(j, "json", c.json, source);
   ValidateServeConfig(c, source);
@@ -96,7 +99,8 @@ nlohmann::json ServeConfigToJson(const ServeConfig& c) {
           {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"exit_at_end", c.exit_at_end},
           {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},
           {"metrics_interval", c.metrics_interval}, {"client_queue", c.client_queue},
-          {"keepalive", c.keepalive}, {"stale_after", c.stale_after}, {"seed", c.seed}, {"json", c.json}};
+          {"keepalive", c.keepalive}, {"stale_after", c.stale_after}, {"send_invalid", c.send_invalid},
+          {"max_clients", c.max_clients}, {"recordings", c.recordings}, {"seed", c.seed}, {"json", c.json}};
 }
 
 void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
@@ -122,6 +126,8 @@ void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
   if (c.client_queue < 1) throw ServeConfigError(Where(source, "client_queue") + " must be >= 1");
   if (!(c.keepalive > 0)) throw ServeConfigError(Where(source, "keepalive") + " must be > 0");
   if (!(c.stale_after > 0)) throw ServeConfigError(Where(source, "stale_after") + " must be > 0");
+  if (c.max_clients < 1 || c.max_clients > 1000)
+    throw ServeConfigError(Where(source, "max_clients") + " must be 1..1000");
 }
 
 }  // namespace nir

@@ -44,7 +44,10 @@ struct ServeConfig {
   double metrics_interval = 5.0;     // seconds between metrics lines (0: only on exit)
   std::size_t client_queue = 16;     // frames per client before the oldest is dropped
   double keepalive = 0.5;            // seconds without data before a STATUS keep-alive
-  double stale_after = 0.25;         // seconds without a frame before v2 clients get MISSING
+  double stale_after = 0.25;         // seconds without a frame before v2 clients get MISSING (send_invalid)
+  bool send_invalid = false;         // PlusServer SendValidTransformsOnly false: invalid tools as identity + metadata
+  std::size_t max_clients = 32;      // one more client is refused and closed
+  std::string recordings;            // folder StartRecording writes into (empty: recording disabled)
   std::uint64_t seed = 1;            // simulated scene
   bool json = false;                 // final metrics as one JSON object on stdout
 

@@ -15,6 +15,9 @@ TEST(ServeConfig, DefaultsAreTheREADMECommand) {
   EXPECT_EQ(c.host, "127.0.0.1");
   EXPECT_EQ(c.port, 18944);
   EXPECT_EQ(c.rate, 60.0);
+  EXPECT_FALSE(c.send_invalid);  // PlusServer's default: valid transforms only
+  EXPECT_EQ(c.max_clients, 32u);
+  EXPECT_EQ(c.recordings, "");   // recording off unless a folder is given
 }
 
 TEST(ServeConfig, RoundTripsEveryKey) {
@@ -29,10 +32,16 @@ TEST(ServeConfig, RoundTripsEveryKey) {
   c.client_queue = 4;
   c.max_tip_error = 0.8;
   c.marker_allowance = 0.1;
+  c.send_invalid = true;
+  c.max_clients = 3;
+  c.recordings = "/data/recordings";
   const nlohmann::json j = ServeConfigToJson(c);
   const ServeConfig back = ServeConfigFromJson(j);
   EXPECT_EQ(ServeConfigToJson(back), j);
   EXPECT_EQ(back.source_name(), "input");
+  EXPECT_TRUE(back.send_invalid);
+  EXPECT_EQ(back.max_clients, 3u);
+  EXPECT_EQ(back.recordings, "/data/recordings");
 }
 
 TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
@@ -50,6 +59,8 @@ TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
   EXPECT_NE(message({{"port", 70000}}).find("\"port\""), std::string::npos);
   EXPECT_NE(message({{"max_tip_error", -1}}).find("\"max_tip_error\""), std::string::npos);
   EXPECT_NE(message({{"marker_allowance", -0.1}}).find("\"marker_allowance\""), std::string::npos);
+  EXPECT_NE(message({{"max_clients", 0}}).find("\"max_clients\""), std::string::npos);
+  EXPECT_NE(message({{"send_invalid", "yes"}}).find("\"send_invalid\" has the wrong type"), std::string::npos);
   EXPECT_NE(message({{"input", "s"}, {"simulate", true}}).find("at most one source"), std::string::npos);
   EXPECT_NE(message({{"cameras", "onlyone"}}).find("LEFT_ID,RIGHT_ID"), std::string::npos);
   const ServeConfig cams = ServeConfigFromJson({{"cameras", "L1,R2"}});

@@ -94,9 +94,13 @@ class StreamReader:
         self.sock = socket.create_connection((host, port), timeout=10)
         self.buffer = b""
         self.closed = False
+        self.log = None  # a list: every message next() returns is appended
 
     def send(self, message):
         self.sock.sendall(message.pack())
+
+    def send_raw(self, data):
+        self.sock.sendall(data)
 
     def _fill(self, timeout):
         ready, _, _ = select.select([self.sock], [], [], timeout)
@@ -127,8 +131,11 @@ class StreamReader:
                     self.buffer = self.buffer[total:]
                     message = pyigtl.MessageBase.create_message(header["message_type"])
                     if message is None:
-                        return (header["message_type"], header, body)
-                    message.unpack(header, body)
+                        message = (header["message_type"], header, body)
+                    else:
+                        message.unpack(header, body)
+                    if self.log is not None:
+                        self.log.append(message)
                     return message
             remaining = deadline - time.time()
             if self.closed or remaining <= 0 or not self._fill(remaining):
@@ -160,3 +167,99 @@ def v2_hello(device_name="TestClient"):
 
 def transforms(messages):
     return [m for m in messages if isinstance(m, pyigtl.TransformMessage)]
+
+
+# ---- Raw OpenIGTLink messages for types pyigtl does not know (STATUS, COMMAND, RTS_COMMAND) ----
+
+def pack_raw(message_type, device_name, content, header_version=2, metadata=None, message_id=0, timestamp=None):
+    """One message as OpenIGTLink's header.md lays it out; the CRC is pyigtl's."""
+    metadata = metadata or {}
+    body = content
+    if header_version >= 2:
+        meta_header = struct.pack("> H", len(metadata))
+        meta_body = b""
+        for key, value in metadata.items():
+            k, v = key.encode(), value.encode()
+            meta_header += struct.pack("> H H I", len(k), 3, len(v))
+            meta_body += k + v
+        body = struct.pack("> H H I I", 12, len(meta_header), len(meta_body), message_id) + content + meta_header + meta_body
+    t = time.time() if timestamp is None else timestamp
+    seconds = int(t)
+    fraction = int((t - seconds) * 2**32) & 0xFFFFFFFF
+    header = struct.pack("> H 12s 20s I I Q Q", header_version, message_type.encode(), device_name.encode(),
+                         seconds, fraction, len(body), pyigtl.messages.CRC64(body))
+    return header + body
+
+
+def slicer_hello(version=2):
+    """What OpenIGTLinkIF sends on connect (vtkMRMLIGTLConnectorNode.cxx, ConnectedEvent): a STATUS with
+    an empty device name and metadata dummy=dummy, so header v2."""
+    content = struct.pack("> H Q 20s", 1, 0, b"") + b"\0"
+    return pack_raw("STATUS", "", content, header_version=version, metadata={"dummy": "dummy"})
+
+
+def split_body(header, body):
+    """(content, metadata as an ordered dict, message_id) of a raw message."""
+    if header["header_version"] < 2:
+        return body, {}, 0
+    ext, meta_header_size, meta_size, message_id = struct.unpack("> H H I I", body[:12])
+    content = body[ext:len(body) - meta_header_size - meta_size]
+    meta_header = body[len(body) - meta_header_size - meta_size:len(body) - meta_size]
+    meta_body = body[len(body) - meta_size:]
+    metadata = {}
+    if meta_header_size:
+        count = struct.unpack("> H", meta_header[:2])[0]
+        used = 0
+        for i in range(count):
+            key_size, _, value_size = struct.unpack("> H H I", meta_header[2 + 8 * i:10 + 8 * i])
+            key = meta_body[used:used + key_size].decode()
+            used += key_size
+            metadata[key] = meta_body[used:used + value_size].decode()
+            used += value_size
+    return content, metadata, message_id
+
+
+def command_message(command_id, name, xml, device_name="SlicerClient"):
+    """A COMMAND (OpenIGTLink command.md) as Slicer's OpenIGTLinkIF / Plus Remote send it."""
+    text = xml.encode()
+    content = struct.pack("> I 128s H I", command_id, name.encode(), 3, len(text)) + text
+    return pack_raw("COMMAND", device_name, content, header_version=2, message_id=command_id)
+
+
+def old_command_message(uid, xml, header_version=2):
+    """The older PLUS form: a STRING named CMD_<uid> holding the command XML."""
+    text = xml.encode()
+    return pack_raw("STRING", f"CMD_{uid}", struct.pack("> H H", 3, len(text)) + text, header_version=header_version)
+
+
+def parse_rts_command(message):
+    """A raw RTS_COMMAND tuple from StreamReader.next -> dict."""
+    kind, header, body = message
+    assert kind == "RTS_COMMAND"
+    content, metadata, message_id = split_body(header, body)
+    command_id, name, _, length = struct.unpack("> I 128s H I", content[:138])
+    return {"device": header["device_name"], "id": command_id, "name": name.rstrip(b"\0").decode(),
+            "xml": content[138:138 + length].decode(), "metadata": metadata, "message_id": message_id,
+            "version": header["header_version"], "timestamp": header["timestamp"]}
+
+
+def next_matching(reader, predicate, timeout=10.0):
+    """The first message for which predicate(message) is true, or None."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        m = reader.next(max(0.05, deadline - time.time()))
+        if m is None:
+            if reader.closed:
+                return None
+            continue
+        if predicate(m):
+            return m
+    return None
+
+
+def is_type(kind, device=None):
+    def check(m):
+        t = m[0] if isinstance(m, tuple) else m._message_type
+        d = m[1]["device_name"] if isinstance(m, tuple) else m.device_name
+        return t == kind and (device is None or d == device)
+    return check

@@ -1,6 +1,8 @@
 """What `nirtrack serve` sends equals what `nirtrack track` computes on the same frames: a sequence
 rendered by `nirtrack simulate` is tracked offline and replayed through the server to a header-v1 and a
-header-v2 client (pyigtl's parser), frame by frame, matched by the source timestamps."""
+header-v2 client (pyigtl's parser), frame by frame. The stream's timestamps are UTC capture times, so
+frames are matched by the header-v2 MESSAGE_ID (the n-th published frame) and, for the v1 client, by
+the timestamp the v2 client saw with that id."""
 import json
 import time
 
@@ -27,11 +29,15 @@ def sequence(nirtrack, tmp_path_factory):
     return seq, frames, tools
 
 
-def by_timestamp(messages):
-    table = {}
-    for m in transforms(messages):
-        table.setdefault(round(m.timestamp, 5), {})[m.device_name] = m
-    return table
+def frames_by_id(v2_messages):
+    """message_id -> {device: message}, and timestamp -> message_id."""
+    table, ids = {}, {}
+    for m in transforms(v2_messages):
+        if "TipTo" in m.device_name:
+            continue
+        table.setdefault(m.message_id, {})[m.device_name] = m
+        ids[m.timestamp] = m.message_id
+    return table, ids
 
 
 def test_every_tool_of_every_frame_equals_nirtrack_track(nirtrack, sequence):
@@ -57,18 +63,23 @@ def test_every_tool_of_every_frame_equals_nirtrack_track(nirtrack, sequence):
         else:
             assert not tips
 
-    v1_frames = by_timestamp(v1_messages)
-    v2_frames = by_timestamp(v2_messages)
+    v2_frames, id_of_time = frames_by_id(v2_messages)
+    v1_frames = {}
+    for m in transforms(v1_messages):
+        if "TipTo" not in m.device_name:
+            assert m.timestamp in id_of_time, "the v1 client got a frame the v2 client did not"
+            v1_frames.setdefault(id_of_time[m.timestamp], {})[m.device_name] = m
+    # UTC seconds of the capture (host clock), not the sequence's own times.
+    assert all(abs(t - time.time()) < 600 for t in id_of_time)
     compared = 0
-    for frame in frames:
-        key = round(frame["timestamp"], 5)
+    for index, frame in enumerate(frames):
         for tool in frame["tools"]:
             device = f"{tool['name']}ToTracker"
-            sent_v1 = v1_frames.get(key, {}).get(device)
-            sent_v2 = v2_frames.get(key, {}).get(device)
-            assert sent_v2 is not None, f"frame {frame['frame']}: v2 client got no {device}"
-            assert sent_v2.header_version == 2
+            sent_v1 = v1_frames.get(index + 1, {}).get(device)
+            sent_v2 = v2_frames.get(index + 1, {}).get(device)
             if tool["visible"]:
+                assert sent_v2 is not None, f"frame {frame['frame']}: v2 client got no {device}"
+                assert sent_v2.header_version == 2
                 expected = np.asarray(tool["matrix"])
                 assert sent_v1 is not None, f"frame {frame['frame']}: v1 client got no {device}"
                 np.testing.assert_allclose(sent_v1.matrix[:3, :3], expected[:3, :3], atol=2e-6)
@@ -77,17 +88,36 @@ def test_every_tool_of_every_frame_equals_nirtrack_track(nirtrack, sequence):
                 assert sent_v2.metadata == {"TransformStatus": "OK", "TransformValid": "1"}
                 compared += 1
             else:
-                # Not visible: absent for v1 clients, flagged (identity) for v2 clients; never a stale pose.
+                # Not visible: no TRANSFORM at all, on either header version (PlusServer's default).
                 assert sent_v1 is None, f"frame {frame['frame']}: v1 client got invisible {device}"
-                assert sent_v2.metadata == {"TransformStatus": "OUT_OF_VIEW", "TransformValid": "0"}
-                np.testing.assert_allclose(sent_v2.matrix, np.eye(4))
+                assert sent_v2 is None, f"frame {frame['frame']}: v2 client got invisible {device}"
     assert compared >= FRAMES  # at least one tool per frame on average
 
 
 def test_after_the_source_ends_no_pose_stays_valid(nirtrack, sequence):
+    """With --send-invalid, once frames stop every tool's last word is MISSING; by default nothing more
+    is sent for them (PlusServer's behaviour: the client sees the stream stop)."""
     seq, frames, tools = sequence
     with Server(nirtrack, "--input", seq, "--rate", 30, "--max-frames", 6, "--stale-after", 0.2,
                 "--wait-clients", 1) as server:
+        v2 = StreamReader(server.port)
+        v2.send(v2_hello())
+        timed = []
+        deadline = time.time() + 3
+        while time.time() < deadline:
+            m = v2.next(0.5)
+            if m is not None:
+                timed.append((time.time(), m))
+        poses = [(t, m) for t, m in timed if isinstance(m, pyigtl.TransformMessage) and "TipTo" not in m.device_name]
+        assert poses and all(m.metadata["TransformValid"] == "1" for _, m in poses)
+        assert len({m.message_id for _, m in poses}) <= 6
+        # Nothing but keep-alives (and tips) in the last second.
+        assert not [m for t, m in poses if t > deadline - 1.0]
+        assert any(isinstance(m, tuple) and m[0] == "STATUS" for _, m in timed[-5:])
+        v2.close()
+        assert server.stop() == 0
+    with Server(nirtrack, "--input", seq, "--rate", 30, "--max-frames", 6, "--stale-after", 0.2,
+                "--wait-clients", 1, "--send-invalid") as server:
         v2 = StreamReader(server.port)
         v2.send(v2_hello())
         messages = []
