@@ -489,7 +489,7 @@ void OpenIGTLinkServer::ClientLoop(Client& client) {
     if (options_.send_invalid && client.header_version >= 2 && client.missing_sent_for_seq != seq &&
         NowNs() - last_publish_ns_.load() > stale_ns) {
       client.missing_sent_for_seq = seq;
-      const std::string missing = messages_.MissingTransforms(last_frame_timestamp_, 2);
+      const std::string missing = messages_.MissingTransforms(UtcNow(), 2);
       if (!missing.empty()) Enqueue(client, std::make_shared<const std::string>(missing), false, 0, {});
     }
     // Keep-alive when idle.

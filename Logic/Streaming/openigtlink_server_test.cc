@@ -482,6 +482,7 @@ TEST(OpenIGTLinkServer, SendInvalidGivesIdentityWithTransformValidZero) {
     // MISSING before the first frame (no current frame yet), then OUT_OF_VIEW in the frame.
     if (m.metadata == igtl2::Metadata{{"TransformStatus", "OUT_OF_VIEW"}, {"TransformValid", "0"}}) seen_b = true;
     else EXPECT_EQ(m.metadata, (igtl2::Metadata{{"TransformStatus", "MISSING"}, {"TransformValid", "0"}}));
+    if (m.metadata[0].second == "MISSING") EXPECT_GT(m.header.timestamp >> 32, 1600000000u);  // UTC now, not 1970
     // TRANSFORM content: 12 big-endian floats (rotation columns, then translation): the identity.
     const float expected[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
     ASSERT_EQ(m.content.size(), 48u);
