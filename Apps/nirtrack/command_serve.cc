@@ -87,7 +87,8 @@ int RunServe(ServeArguments& args) {
   nir::OpenIGTLinkServer server(setup.tools, reference, server_options);
   std::unique_ptr<nir::LiveRecorder> recorder;
   if (!config.recordings.empty()) {
-    recorder = std::make_unique<nir::LiveRecorder>(config.recordings, setup.rig, setup.tools);
+    recorder = std::make_unique<nir::LiveRecorder>(config.recordings, setup.rig, setup.tools, 64,
+                                                  config.reference.empty() ? "Tracker" : config.reference);
     server.SetRecorder(recorder.get());
   }
 

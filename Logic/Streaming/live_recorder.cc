@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "Sequence/plus_sequence_file.h"
 #include "Sequence/sequence_folder.h"
 #include "Sequence/tracking_jsonl.h"
 
@@ -43,8 +44,11 @@ std::string UtcName() {
 }  // namespace
 
 LiveRecorder::LiveRecorder(std::string root, StereoRig rig, std::vector<ToolDefinition> tools,
-                           std::size_t queue_frames)
-    : rig_(std::move(rig)), tools_(std::move(tools)), queue_frames_(std::max<std::size_t>(1, queue_frames)) {
+                           std::size_t queue_frames, std::string reference)
+    : rig_(std::move(rig)),
+      tools_(std::move(tools)),
+      reference_(std::move(reference)),
+      queue_frames_(std::max<std::size_t>(1, queue_frames)) {
   std::error_code error;
   if (root.empty() || !fs::is_directory(root, error))
     throw RecordingError("recordings folder '" + root + "' does not exist (create it first)");
@@ -130,8 +134,6 @@ RecordingSummary LiveRecorder::Stop() {
     std::lock_guard<std::mutex> lock(mutex_);
     summary.error = write_error_;
   }
-  // Sequence/plus_sequence_file.h (a PLUS .igs.mha writer) would be called here to put
-  // <name>.igs.mha beside the images once it exists; until then the folder is the recording.
   spdlog::info("recording {}: {} frames written, {} dropped", folder_, summary.frames_written, summary.frames_dropped);
   return summary;
 }
@@ -173,11 +175,14 @@ void LiveRecorder::Offer(const StereoFrame& stereo, const TrackedFrame& tracked)
 
 void LiveRecorder::WriterLoop(std::string folder) {
   std::unique_ptr<SequenceWriter> writer;
+  std::unique_ptr<PlusSequenceWriter> plus;  // <name>.igs.mha beside the images: Slicer opens it
   std::ofstream tracking;
   try {
     writer = std::make_unique<SequenceWriter>(folder);
     tracking.open(fs::path(folder) / "tracking.jsonl");
     if (!tracking) throw SequenceError(folder + "/tracking.jsonl: cannot write");
+    const std::string plus_path = (fs::path(folder) / (fs::path(folder).filename().string() + ".igs.mha")).string();
+    plus = std::make_unique<PlusSequenceWriter>(plus_path, PlusSequenceTools(tools_), reference_);
   } catch (const std::exception& e) {
     std::lock_guard<std::mutex> lock(mutex_);
     write_error_ = e.what();
@@ -197,6 +202,7 @@ void LiveRecorder::WriterLoop(std::string folder) {
       writer->Write(item.stereo);
       tracking << TrackedFrameToJsonLine(item.tracked) << "\n";
       tracking.flush();
+      plus->Append(item.tracked);  // complete and readable after every frame
       ++written_;
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mutex_);

@@ -4,7 +4,9 @@
 //
 // A recording is <root>/<name>/ with left/, right/, timestamps.csv (the frames' UTC capture times,
 // the same times the OpenIGTLink stream carries), rig.yml, tools/ and tracking.jsonl (the tracked
-// frames as `nirtrack track` writes them), so `nirtrack track --input` and `view` replay it.
+// frames as `nirtrack track` writes them), so `nirtrack track --input` and `view` replay it, and
+// <name>.igs.mha, the same poses as a PLUS sequence metafile that Slicer's Sequences module opens
+// (Sequence/plus_sequence_file.h; complete after every frame).
 // <name> is the client's file name, PLUS extensions (.igs.mha, .mha, .nrrd, ...) removed; it must
 // stay inside <root> and must not exist yet.
 //
@@ -45,8 +47,10 @@ struct RecordingSummary {
 
 class LiveRecorder {
  public:
-  // `root` must be an existing folder (checked here: RecordingError otherwise).
-  LiveRecorder(std::string root, StereoRig rig, std::vector<ToolDefinition> tools, std::size_t queue_frames = 64);
+  // `root` must be an existing folder (checked here: RecordingError otherwise). `reference`: the frame
+  // the poses are in, for the PLUS sequence's transform names ("Tracker", or the reference tool).
+  LiveRecorder(std::string root, StereoRig rig, std::vector<ToolDefinition> tools, std::size_t queue_frames = 64,
+               std::string reference = "Tracker");
   ~LiveRecorder();  // stops a recording in progress
   LiveRecorder(const LiveRecorder&) = delete;
   LiveRecorder& operator=(const LiveRecorder&) = delete;
@@ -77,6 +81,7 @@ class LiveRecorder {
   std::string root_;
   StereoRig rig_;
   std::vector<ToolDefinition> tools_;
+  std::string reference_;
   std::size_t queue_frames_;
   std::mutex control_mutex_;  // Start / Stop
   std::atomic<bool> recording_{false};

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <poll.h>
@@ -187,6 +188,26 @@ TEST(OpenIGTLinkServer, LibraryClientReceivesTipsThenTransformsOfVisibleTools) {
   }
   EXPECT_NEAR(seen.at("ToolAToTracker"), 1500, 1e-3);
   EXPECT_NEAR(seen.at("ToolBToTracker"), 1404, 1e-3);
+  server.Stop();
+}
+
+TEST(OpenIGTLinkServer, TipTransformCarriesTheSpinCalibratedOrientation) {
+  std::vector<ToolDefinition> tools = TestTools();
+  // A tip frame turned 90 degrees about the tool's X axis (tip -Z along the shaft), as a spin
+  // calibration writes it into the tool file.
+  const Eigen::Matrix3d tool_from_tip_rotation = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  tools[0].tip_orientation = tool_from_tip_rotation;
+  OpenIGTLinkServer server(tools, std::nullopt, TestOptions());
+  server.Start();
+  LibraryClient client(server.port());
+  ASSERT_TRUE(client.connected());
+  WaitForClients(server, 1);
+  auto tip = client.NextOfType("TRANSFORM");
+  ASSERT_TRUE(tip);
+  EXPECT_EQ(tip->device, "ToolATipToToolA");
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(tip->matrix[r][c], tool_from_tip_rotation(r, c), 1e-6) << r << "," << c;
+  EXPECT_FLOAT_EQ(tip->matrix[1][3], 214.14f);
   server.Stop();
 }
 

@@ -15,6 +15,15 @@
 namespace nir {
 namespace {
 
+// <Tool>TipTo<Tool>: the tip offset, and the tip frame's orientation when a spin calibration gave one
+// (tool definition key "tip_orientation"); identity rotation otherwise.
+Eigen::Isometry3d ToolFromTip(const ToolDefinition& tool) {
+  Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
+  if (tool.tip_orientation) tool_from_tip.linear() = *tool.tip_orientation;
+  tool_from_tip.translation() = *tool.tip;
+  return tool_from_tip;
+}
+
 void ToIgtlMatrix(const Eigen::Isometry3d& m, igtl::Matrix4x4 out) {
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) out[r][c] = static_cast<float>(m.matrix()(r, c));
@@ -103,9 +112,7 @@ std::optional<std::string> TrackerMessages::ToolOfTransform(const std::string& d
 std::optional<Eigen::Isometry3d> TrackerMessages::TipTransform(const std::string& device) const {
   for (std::size_t i = 0; i < tips_.size(); ++i) {
     if (tip_names_[i] != device) continue;
-    Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
-    tool_from_tip.translation() = *tips_[i].tip;
-    return tool_from_tip;
+    return ToolFromTip(tips_[i]);
   }
   return std::nullopt;
 }
@@ -141,9 +148,7 @@ std::string TrackerMessages::TipTransforms(int header_version) const {
   igtl::TimeStamp::Pointer now = igtl::TimeStamp::New();
   now->GetTime();
   for (std::size_t i = 0; i < tips_.size(); ++i) {
-    Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
-    tool_from_tip.translation() = *tips_[i].tip;
-    out += TransformMessage(tip_names_[i], tool_from_tip, now->GetTimeStamp(), header_version,
+    out += TransformMessage(tip_names_[i], ToolFromTip(tips_[i]), now->GetTimeStamp(), header_version,
                             TransformStatus::kOk, 0);
   }
   return out;

@@ -64,7 +64,7 @@ def test_recording_replays_through_track_to_the_poses_the_stream_sent(nirtrack, 
           summary["processed_fps"], "end-to-end p50/p99 ms", summary["latency"]["end_to_end"]["p50_ms"],
           summary["latency"]["end_to_end"]["p99_ms"])
     run_folder = recordings / "Run1"
-    for part in ("left", "right", "timestamps.csv", "rig.yml", "tools", "tracking.jsonl"):
+    for part in ("left", "right", "timestamps.csv", "rig.yml", "tools", "tracking.jsonl", "Run1.igs.mha"):
         assert (run_folder / part).exists(), part
     assert len(list((run_folder / "left").glob("*.png"))) == frames_written
     replay = scratch / "replay.jsonl"
@@ -104,6 +104,22 @@ def test_recording_replays_through_track_to_the_poses_the_stream_sent(nirtrack, 
     assert [f["timestamp"] for f in live_tracked] == pytest.approx([f["timestamp"] for f in tracked], abs=1e-6)
     for a, b in zip(live_tracked, tracked):
         assert [t["visible"] for t in a["tools"]] == [t["visible"] for t in b["tools"]]
+
+    # Run1/Run1.igs.mha, the PLUS sequence Slicer opens, holds the same frames as tracking.jsonl.
+    plus_file = run_folder / "Run1.igs.mha"
+    assert plus_file.exists()
+    header = plus_file.read_bytes().decode("latin-1")
+    assert f"DimSize = 0 0 {frames_written}" in header
+    from_plus = scratch / "from_plus.jsonl"
+    run(nirtrack, "convert", "--input", plus_file, "--out", from_plus, check=True, timeout=60)
+    plus_frames = [json.loads(line) for line in from_plus.read_text().splitlines() if line.strip()]
+    assert len(plus_frames) == len(live_tracked)
+    for a, b in zip(plus_frames, live_tracked):
+        assert a["timestamp"] == pytest.approx(b["timestamp"], abs=1e-9)
+        for ta, tb in zip(a["tools"], b["tools"]):
+            assert ta["name"] == tb["name"] and ta["visible"] == tb["visible"]
+            if tb["visible"]:
+                np.testing.assert_allclose(np.asarray(ta["matrix"]), np.asarray(tb["matrix"]), rtol=0, atol=1e-9)
 
 
 def test_file_names_that_leave_the_recordings_folder_are_refused(nirtrack, scratch):
