@@ -1,6 +1,7 @@
 // The marker detector of Wang, Zhong & Zhu 2022, sec. 2.3, with the paper's parameters as defaults:
 // Canny edges; OpenCV contours; contour pixels undistorted (the image never is); circularity filter
-// (normalised RMSE of the radii, eq. 4 as corrected in the digest, t_r = 0.224); pixel-count filter
+// (normalised RMSE of the radii, eq. 4 with its bracket closed after the ratio, t_r = 0.224);
+// pixel-count filter
 // [60, 250]; Fitzgibbon direct least-squares ellipse fit; centre by eq. (7)-(8).
 #pragma once
 
@@ -43,7 +44,7 @@ class PaperMarkerDetector : public MarkerDetector {
 };
 
 // Normalised RMSE of the distances of the points to their centroid (the paper's eq. 4, with the
-// bracket as in the digest): sqrt(mean(((d_j - o) / o)^2)), o the mean distance.
+// bracket closed after the ratio): sqrt(mean(((d_j - o) / o)^2)), o the mean distance.
 double CircularityRmse(const std::vector<Eigen::Vector2d>& points);
 
 // Conic a x^2 + b xy + c y^2 + d x + e y + f = 0 fitted by Fitzgibbon, Pilu & Fisher 1999 (direct

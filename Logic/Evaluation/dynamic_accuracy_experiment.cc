@@ -1,7 +1,7 @@
 // Experiment 4, dynamic accuracy (paper sec. 3.4, Table 6: the distances D16, D14, D24 between the
 // reconstructed markers A1-A6, A1-A4, A2-A4 over 100 random poses at 1.2-1.8 m; RMSE 0.618 / 0.521 /
 // 0.577 mm, MAE 0.525 / 0.410 / 0.462 mm). The true distances are the tool definition's. Reported: RMSE,
-// MAE, the true maximum |error| and the mean signed error (paper digest sec. 7: the paper's "max error"
+// MAE, the true maximum |error| and the mean signed error (the paper's "max error"
 // column is below its RMSE for D16 and D14, so it is probably a mean signed error).
 #include <cmath>
 

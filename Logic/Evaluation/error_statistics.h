@@ -1,5 +1,5 @@
 // Summary statistics of signed errors (measured - true): RMSE, MAE, the true maximum |error| and the
-// mean signed error (what the paper's Table 6 "max error" column most likely holds, paper digest sec. 7).
+// mean signed error (what the paper's Table 6 "max error" column most likely holds: it is below the RMSE for D16 and D14).
 #pragma once
 
 #include <vector>

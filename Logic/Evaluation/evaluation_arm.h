@@ -4,7 +4,7 @@
 //    least-squares rigid fit of all markers.
 //  - "paper": the paper's Canny + ellipse detector (sec. 2.3), its recognizer with closed-form
 //    triangulation (sec. 2.4-2.5, eq. 14-17) and its tool frame from A1, A2, A4 (eq. 18-21).
-//  - "centroid": the stability baseline of issue 6, a plain background-subtracted grey-level centroid
+//  - "centroid": the stability baseline, a plain background-subtracted grey-level centroid
 //    (plain_centroid_detector.h) with the default recognizer and rigid fit.
 #pragma once
 

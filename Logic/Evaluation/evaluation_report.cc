@@ -24,7 +24,7 @@ constexpr double kPaperStaticRmseMm[4] = {0.62, 0.93, 1.22, 1.18};
 constexpr double kPaperDynamicRmseMm[3] = {0.618, 0.521, 0.577};
 constexpr double kPaperDynamicMaeMm[3] = {0.525, 0.410, 0.462};
 constexpr double kPaperDynamicMaxColumnMm[3] = {0.407, 0.172, 1.065};
-// Targets of issue 6 for the default pipeline with the calibrated rig.
+// Targets for the default pipeline with the calibrated rig.
 constexpr double kTargetRecognition = 0.999;
 constexpr double kTargetStaticRmseMm = 0.1;
 constexpr double kTargetDynamicRmseMm = 0.15;
@@ -333,7 +333,7 @@ std::string ReportMarkdown(const EvaluationReport& report, const std::string& co
       report.calibration.baseline_error_mm, report.calibration.rotation_error_deg);
 
   // Targets.
-  md << "## Targets (issue 6: default pipeline, calibrated rig, 1.2-1.8 m)\n\n| target | measured | |\n|---|---|---|\n";
+  md << "## Targets (default pipeline, calibrated rig, 1.2-1.8 m)\n\n| target | measured | |\n|---|---|---|\n";
   for (const auto& r : report.recognition) {
     for (std::size_t a = 0; a < r.arms.size(); ++a) {
       if (r.arms[a] != "default_calibrated") continue;

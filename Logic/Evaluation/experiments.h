@@ -1,4 +1,4 @@
-// The paper's four experiments (Wang, Zhong & Zhu 2022, sec. 3; paper digest sec. 7) re-run on the
+// The paper's four experiments (Wang, Zhong & Zhu 2022, sec. 3) re-run on the
 // simulator through the whole chain: rendered stereo images -> detection -> recognition -> pose, for
 // every arm (pipeline x rig, evaluation_arm.h) on the same frames, against the renderer's exact truth.
 //  1. recognition: two tools (two of A, B, C at random) placed at random facing the rig, with and without

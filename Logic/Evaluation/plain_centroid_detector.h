@@ -1,4 +1,4 @@
-// The stability baseline of issue 6: a plain background-subtracted grey-level centroid,
+// The stability baseline: a plain background-subtracted grey-level centroid,
 // c = sum (I - b) x / sum (I - b) over a disc around each blob, with b the local background level; no
 // noise cut of the weights and no lens-bias correction (the textbook centroid: Shortis, Clarke & Short,
 // "A comparison of some techniques for the subpixel location of discrete target images", SPIE 2350,

@@ -1,5 +1,5 @@
 // Rendering speed of the simulated rig: stereo frames per second on one core at 1280x1024 with three
-// tools (18 markers), two loose spheres and a glint, noise on. Target (issue 3): >= 100 frames/s.
+// tools (18 markers), two loose spheres and a glint, noise on. Target: >= 100 frames/s.
 #include <benchmark/benchmark.h>
 
 
