@@ -14,6 +14,7 @@
 
 #include "Geometry/stereo_rig.h"
 #include "Sequence/sequence_folder.h"
+#include "capture_flags.h"
 #include "command_registry.h"
 #ifdef NIR_HAVE_ARAVIS
 #include "Capture/aravis_stereo_source.h"
@@ -30,13 +31,7 @@ struct RecordArguments {
   std::int64_t frames = 0;  // 0: until interrupted
   double duration_s = 0.0;
   std::string rig;
-  std::string pixel_format;
-  std::string trigger = "free-run";
-  std::string trigger_source = "Line0";
-  double frame_rate_hz = 0.0;
-  double exposure_us = 0.0;
-  double gain = -1.0;
-  double timeout_s = 2.0;
+  nirtrack::CaptureFlags capture;
   double tolerance_ms = 0.0;
   bool json = false;
 };
@@ -56,28 +51,27 @@ int RunRecord(const RecordArguments& args) {
   std::optional<nir::StereoRig> rig;
   if (!args.rig.empty()) rig = nir::LoadRig(args.rig);
 
-  nir::AravisStereoOptions options;
-  options.camera.pixel_format = args.pixel_format;
-  options.camera.trigger = nir::TriggerModeFromString(args.trigger);
-  options.camera.hardware_trigger_source = args.trigger_source;
-  if (args.frame_rate_hz > 0) options.camera.frame_rate_hz = args.frame_rate_hz;
-  if (args.exposure_us > 0) options.camera.exposure_us = args.exposure_us;
-  if (args.gain >= 0) options.camera.gain = args.gain;
-  options.frame_timeout_s = args.timeout_s;
+  nir::AravisStereoOptions options = nir::MakeAravisStereoOptions(nirtrack::ToCaptureOptions(args.capture));
+  if (!(options.give_up_after_s > 0.0)) throw std::invalid_argument("--timeout must be > 0 s");
   options.pairing_tolerance_s = args.tolerance_ms * 1e-3;
   nir::AravisStereoSource source(args.cameras[0], args.cameras[1], options);
+  for (const auto* camera : {source.left(), source.right()})
+    for (const auto& warning : camera->warnings()) std::cerr << "nirtrack record: warning: " << warning << "\n";
 
   nir::SequenceWriter writer(args.out);
   if (rig) {
     if (!rig->camera_serials.empty() &&
-        (rig->camera_serials.size() != 2 || rig->camera_serials[0] != source.left().info().serial ||
-         rig->camera_serials[1] != source.right().info().serial))
+        (rig->camera_serials.size() != 2 || rig->camera_serials[0] != source.left_info().serial ||
+         rig->camera_serials[1] != source.right_info().serial))
       std::cerr << "nirtrack record: warning: " << args.rig << " was calibrated for cameras "
                 << fmt::format("{}", fmt::join(rig->camera_serials, ",")) << ", recording "
-                << source.left().info().serial << "," << source.right().info().serial << "\n";
+                << source.left_info().serial << "," << source.right_info().serial << "\n";
     writer.WriteRig(*rig);
   }
-  if (!args.json) std::cerr << "recording " << source.Describe() << " into " << args.out << "\n";
+  if (!args.json) {
+    std::cerr << "recording " << source.Describe() << " into " << args.out << "\n";
+    for (const auto& line : source.settings_report()) std::cerr << "  " << line << "\n";
+  }
 
   g_interrupted.store(false);
   auto previous_int = std::signal(SIGINT, OnInterrupt);
@@ -115,17 +109,18 @@ int RunRecord(const RecordArguments& args) {
   std::signal(SIGINT, previous_int);
   std::signal(SIGTERM, previous_term);
 
+  const nir::CaptureHealthSnapshot health = source.health()->Snapshot();
   if (args.json) {
-    std::cout << nlohmann::json{{"out", args.out},
-                                {"frames", written},
-                                {"stopped", stopped},
-                                {"dropped_left", source.pairer().dropped_left()},
-                                {"dropped_right", source.pairer().dropped_right()},
-                                {"error", failure}}
-                     .dump()
-              << "\n";
+    nlohmann::json j{{"out", args.out},
+                     {"frames", written},
+                     {"stopped", stopped},
+                     {"dropped_left", source.pairer().dropped_left()},
+                     {"dropped_right", source.pairer().dropped_right()},
+                     {"cameras", nir::CaptureHealthToJson(health)},
+                     {"error", failure}};
+    std::cout << j.dump() << "\n";
   } else {
-    std::cerr << fmt::format("recorded {} frames into {} ({})\n", written, args.out, stopped);
+    std::cerr << fmt::format("recorded {} frames into {} ({}); {}\n", written, args.out, stopped, health.StatusText());
   }
   if (!failure.empty())
     throw std::runtime_error(fmt::format("{} ({} frames kept in {})", failure, written, args.out));
@@ -152,19 +147,8 @@ NIR_REGISTER_COMMAND(record, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--duration", args->duration_s, "Stop after this many seconds (0: no limit)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--rig", args->rig, "Rig file to copy into the sequence as rig.yml");
-  app.add_option("--pixel-format", args->pixel_format,
-                 "GenICam PixelFormat, e.g. Mono8, Mono12, Mono16 (default: the camera's)");
-  app.add_option("--trigger", args->trigger, "free-run | software | hardware")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"free-run", "software", "hardware"}));
-  app.add_option("--trigger-source", args->trigger_source, "Hardware trigger line")
-      ->capture_default_str();
-  app.add_option("--frame-rate", args->frame_rate_hz, "Free-run frame rate, Hz");
-  app.add_option("--exposure", args->exposure_us, "Exposure time, microseconds");
-  app.add_option("--gain", args->gain, "Gain (camera units)");
-  app.add_option("--timeout", args->timeout_s,
-                 "Seconds without a stereo pair before the recording stops with an error")
-      ->capture_default_str();
+  nirtrack::AddCaptureFlags(app, args->capture, "Free-run frame rate, Hz (default: the camera's)", 2.0,
+                            "--rate,--frame-rate", "--timeout,--give-up-after");
   app.add_option("--tolerance-ms", args->tolerance_ms,
                  "Largest left/right timestamp difference of a pair (default: half a frame period)");
   app.add_flag("--json", args->json, "Print one JSON summary object");

@@ -42,6 +42,7 @@ struct ServeArguments {
   std::string config_file;
   std::string cameras;  // "LEFT,RIGHT"
   std::vector<Binding> bindings;
+  CLI::Option* rate_option = nullptr;
 };
 
 nir::ServeConfig ResolveConfig(ServeArguments& args) {
@@ -59,6 +60,7 @@ nir::ServeConfig ResolveConfig(ServeArguments& args) {
     config.input = args.cli.input;
     config.cameras = args.cli.cameras;
   }
+  if (args.rate_option && args.rate_option->count() > 0) config.rate_given = true;
   nir::ValidateServeConfig(config, args.config_file.empty() ? "" : args.config_file);
   return config;
 }
@@ -68,6 +70,9 @@ int RunServe(ServeArguments& args) {
   if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
   const nir::ServeConfig config = ResolveConfig(args);
   nir::RunSetup setup = nir::OpenRun(nir::RunRequestFromServeConfig(config));
+  for (const auto& warning : setup.warnings) spdlog::warn("{}", warning);
+  for (const auto& line : setup.capture_settings) spdlog::info("camera settings: {}", line);
+  const std::shared_ptr<const nir::CaptureHealth> capture_health = setup.capture_health;
   std::optional<std::string> reference;
   if (!config.reference.empty()) reference = config.reference;
   auto processor = setup.MakeProcessor();
@@ -107,17 +112,31 @@ int RunServe(ServeArguments& args) {
   const auto interval = std::chrono::duration<double>(config.metrics_interval);
   auto next_print = std::chrono::steady_clock::now() + interval;
   bool announced_end = false;
+  std::uint64_t capture_generation = 0;
+  std::string metrics_line;
   std::optional<std::chrono::steady_clock::time_point> drain_deadline;
   while (g_signal == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const nir::ServerStats stats = server.stats();
     metrics.SetClientState(stats.clients_connected, stats.frames_dropped);
     const auto now = std::chrono::steady_clock::now();
+    if (capture_health) {
+      // Camera state goes to clients as it changes (keep-alive STATUS text), not only with the metrics.
+      const nir::CaptureHealthSnapshot health = capture_health->Snapshot();
+      metrics.SetCaptureHealth(health);
+      if (health.generation != capture_generation) {
+        capture_generation = health.generation;
+        server.SetStatusText(health.StatusText());
+        if (!health.streaming()) spdlog::warn("{}", health.StatusText());
+      } else if (!health.streaming()) {
+        server.SetStatusText(health.StatusText());  // the outage's duration
+      }
+    }
     if (config.metrics_interval > 0 && now >= next_print) {
       next_print = now + interval;
-      const std::string line = nir::FormatMetricsLine(metrics.TakeWindow());
-      spdlog::info("{}", line);
-      server.SetStatusText(line);
+      metrics_line = nir::FormatMetricsLine(metrics.TakeWindow());
+      spdlog::info("{}", metrics_line);
+      server.SetStatusText(metrics_line);
     }
     if (pipeline.finished()) {
       if (pipeline.error()) break;
@@ -139,6 +158,7 @@ int RunServe(ServeArguments& args) {
   std::signal(SIGTERM, SIG_DFL);
 
   metrics.SetClientState(0, stats.frames_dropped);
+  if (capture_health) metrics.SetCaptureHealth(capture_health->Snapshot());
   const nir::MetricsSnapshot total = metrics.Total();
   spdlog::info("total: {} frames over {:.1f} s; {}", total.frames_processed, total.elapsed_s, nir::FormatMetricsLine(total));
   if (config.json) {
@@ -200,8 +220,24 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
   Bind(*args, app.add_option("--host", c.host, "Address to bind (default 127.0.0.1; 0.0.0.0 for every interface)"),
        &nir::ServeConfig::host);
   Bind(*args, app.add_option("--port", c.port, "TCP port (default 18944; 0 picks a free one)"), &nir::ServeConfig::port);
-  Bind(*args, app.add_option("--rate", c.rate, "Frames per second of the simulated scene or replay, up to 210 (default 60)"),
-       &nir::ServeConfig::rate);
+  args->rate_option = app.add_option("--rate", c.rate,
+                                     "Frames per second of the simulated scene or replay, up to 210 (default 60); "
+                                     "with --cameras their free-run rate (default: the cameras' own)");
+  Bind(*args, args->rate_option, &nir::ServeConfig::rate);
+  Bind(*args, app.add_option("--pixel-format", c.pixel_format, "Cameras: GenICam PixelFormat, e.g. Mono8, Mono12 (default: the camera's)"),
+       &nir::ServeConfig::pixel_format);
+  Bind(*args, app.add_option("--exposure", c.exposure, "Cameras: exposure time, microseconds (default: the camera's)"),
+       &nir::ServeConfig::exposure);
+  Bind(*args, app.add_option("--gain", c.gain, "Cameras: gain, camera units (default: the camera's)"), &nir::ServeConfig::gain);
+  Bind(*args, app.add_option("--trigger", c.trigger, "Cameras: free-run | software | hardware (default free-run)")
+                  ->check(CLI::IsMember({"free-run", "software", "hardware"})),
+       &nir::ServeConfig::trigger);
+  Bind(*args, app.add_option("--trigger-source", c.trigger_source, "Cameras: hardware trigger input line (default Line0)"),
+       &nir::ServeConfig::trigger_source);
+  Bind(*args, app.add_option("--give-up-after", c.give_up_after,
+                             "Cameras: seconds a camera may stay gone (being reopened) before serve exits with an error; "
+                             "0: never (default)"),
+       &nir::ServeConfig::give_up_after);
   Bind(*args, app.add_flag("--loop", c.loop, "Replay: start again after the last frame"), &nir::ServeConfig::loop);
   Bind(*args, app.add_flag("--exit-at-end", c.exit_at_end, "Exit once a finite source has ended and its frames are sent"),
        &nir::ServeConfig::exit_at_end);

@@ -43,6 +43,8 @@
 #include "Tracking/pipeline.h"
 #endif
 
+#include "capture_flags.h"
+
 namespace {
 
 struct ViewArguments {
@@ -55,7 +57,7 @@ struct ViewArguments {
   std::string snapshot;
   int frame = 0;  // snapshot: which source frame (0-based)
   int width = 1024, height = 768;
-  double rate = 60.0;
+  nirtrack::CaptureFlags capture;
 };
 
 using ViewSource = nir::RunSetup;
@@ -69,8 +71,12 @@ ViewSource MakeViewSource(const ViewArguments& a) {
   request.scene = a.scene;
   request.rig = a.rig;
   request.tools = a.tools;
-  request.rate_hz = a.snapshot.empty() ? a.rate : 0.0;
-  return nir::OpenRun(request);
+  const bool rate_given = a.capture.rate_option && a.capture.rate_option->count() > 0;
+  request.rate_hz = a.snapshot.empty() ? (rate_given ? a.capture.rate_hz : 60.0) : 0.0;
+  request.capture = nirtrack::ToCaptureOptions(a.capture);
+  nir::RunSetup setup = nir::OpenRun(request);
+  for (const auto& warning : setup.warnings) std::cerr << "nirtrack view: warning: " << warning << "\n";
+  return setup;
 }
 
 #ifdef NIR_HAVE_VTK
@@ -338,7 +344,10 @@ NIR_REGISTER_COMMAND(view, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--scene", args->scene, "Simulated scene JSON (default: built-in scene)");
   app.add_option("--rig", args->rig, "Stereo rig file (default: SEQ/rig.yml)");
   app.add_option("--tools", args->tools, "Tool definition files or folders");
-  app.add_option("--rate", args->rate, "Frames per second of the simulated scene or replay")->capture_default_str();
+  nirtrack::AddCaptureFlags(app, args->capture,
+                            "Frames per second of the simulated scene or replay (default 60), or of the cameras "
+                            "(default: theirs)",
+                            0.0);
   app.add_option("--snapshot", args->snapshot, "Render one frame offscreen into this PNG and exit");
   app.add_option("--frame", args->frame, "With --snapshot: the source frame to render (0-based)")
       ->check(CLI::NonNegativeNumber)

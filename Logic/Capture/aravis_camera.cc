@@ -4,9 +4,16 @@
 
 #include "Capture/aravis_camera.h"
 
+#include <arpa/inet.h>
 #include <arv.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -84,21 +91,45 @@ std::optional<AravisDeviceInfo> FindAravisCamera(const std::vector<AravisDeviceI
   return matches.front();
 }
 
-const char* ToString(TriggerMode mode) {
-  switch (mode) {
-    case TriggerMode::kFreeRun: return "free-run";
-    case TriggerMode::kSoftware: return "software";
-    case TriggerMode::kHardware: return "hardware";
+std::optional<std::uint32_t> ReadGvcpRegister(const std::string& address, std::uint32_t reg,
+                                              double timeout_s) {
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(3956);
+  if (inet_pton(AF_INET, address.c_str(), &to.sin_addr) != 1) return std::nullopt;
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return std::nullopt;
+  std::optional<std::uint32_t> value;
+  // Connected, so that an ICMP "port unreachable" (no camera process) fails the read at once.
+  if (connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0) {
+    static std::atomic<std::uint16_t> next_id{0x4000};
+    const std::uint16_t id = next_id++;
+    // GVCP command header: key 0x42, flags (0x01: acknowledge), command, payload length, request id.
+    const unsigned char command[12] = {0x42, 0x01, 0x00, 0x80, 0x00, 0x04,
+                                       static_cast<unsigned char>(id >> 8), static_cast<unsigned char>(id),
+                                       static_cast<unsigned char>(reg >> 24), static_cast<unsigned char>(reg >> 16),
+                                       static_cast<unsigned char>(reg >> 8), static_cast<unsigned char>(reg)};
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    if (send(fd, command, sizeof command, 0) == sizeof command) {
+      while (!value) {
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now()).count();
+        if (left <= 0) break;
+        pollfd p{fd, POLLIN, 0};
+        if (poll(&p, 1, int(left)) <= 0) break;
+        unsigned char ack[64];
+        const ssize_t n = recv(fd, ack, sizeof ack, 0);
+        if (n < 0) break;  // refused: nothing listens there
+        // Acknowledge header: status, 0x0081 READREG_ACK, length, ack id; then the value.
+        if (n >= 12 && ack[0] == 0 && ack[1] == 0 && ack[2] == 0x00 && ack[3] == 0x81 &&
+            ((ack[6] << 8) | ack[7]) == id)
+          value = (std::uint32_t(ack[8]) << 24) | (std::uint32_t(ack[9]) << 16) |
+                  (std::uint32_t(ack[10]) << 8) | std::uint32_t(ack[11]);
+      }
+    }
   }
-  return "free-run";
-}
-
-TriggerMode TriggerModeFromString(const std::string& name) {
-  if (name == "free-run") return TriggerMode::kFreeRun;
-  if (name == "software") return TriggerMode::kSoftware;
-  if (name == "hardware") return TriggerMode::kHardware;
-  throw std::invalid_argument("unknown trigger mode '" + name +
-                              "' (expected free-run, software or hardware)");
+  close(fd);
+  return value;
 }
 
 std::string PixelFormatName(std::uint32_t format) {
@@ -170,17 +201,124 @@ struct AravisCamera::Impl {
   gulong control_lost_handler = 0;
   std::atomic<bool> lost{false};
   bool acquiring = false;
-  std::uint64_t incomplete = 0;
+  std::atomic<std::uint64_t> incomplete{0}, missing{0};
+  std::optional<std::uint64_t> last_frame_id;
   int width = 0, height = 0;
   std::uint32_t pixel_format = 0;
-  double frame_rate = 0.0;
+  double frame_rate = 0.0, exposure = 0.0, gain = 0.0;
+  std::vector<std::string> settings, warnings;
 
   static void OnControlLost(ArvDevice*, gpointer self) {
     static_cast<Impl*>(self)->lost.store(true);
   }
 
   std::string Name() const { return info.serial.empty() ? info.id : info.serial; }
+
+  // Frame ids between the last one seen and `id` that never came (GigE ids wrap at 16 bits in GVSP
+  // 1.x, so gaps are taken modulo 2^16 when the camera's ids stay below it).
+  void CountGap(std::uint64_t id) {
+    if (last_frame_id && id > *last_frame_id + 1 && id - *last_frame_id < 100000)
+      missing += id - *last_frame_id - 1;
+    if (!last_frame_id || id > *last_frame_id) last_frame_id = id;
+  }
 };
+
+namespace {
+
+// What the camera had before we wrote to it, restored when a later setting is refused.
+struct SavedSettings {
+  std::string pixel_format;
+  std::optional<double> exposure, gain, frame_rate;
+  std::optional<std::string> trigger_mode, trigger_source;
+};
+
+std::optional<double> ReadDouble(ArvCamera* camera, const char* feature) {
+  GError* error = nullptr;
+  if (!arv_camera_is_feature_available(camera, feature, &error)) {
+    g_clear_error(&error);
+    return std::nullopt;
+  }
+  const double value = arv_camera_get_float(camera, feature, &error);
+  if (error) {
+    g_clear_error(&error);
+    return std::nullopt;
+  }
+  return value;
+}
+
+std::optional<std::string> ReadString(ArvCamera* camera, const char* feature) {
+  GError* error = nullptr;
+  if (!arv_camera_is_feature_available(camera, feature, &error)) {
+    g_clear_error(&error);
+    return std::nullopt;
+  }
+  const char* value = arv_camera_get_string(camera, feature, &error);
+  if (error || value == nullptr) {
+    g_clear_error(&error);
+    return std::nullopt;
+  }
+  return std::string(value);
+}
+
+SavedSettings Save(ArvCamera* camera) {
+  SavedSettings saved;
+  GError* error = nullptr;
+  saved.pixel_format = OrEmpty(arv_camera_get_pixel_format_as_string(camera, &error));
+  g_clear_error(&error);
+  saved.exposure = ReadDouble(camera, "ExposureTime");
+  if (!saved.exposure) saved.exposure = ReadDouble(camera, "ExposureTimeAbs");
+  saved.gain = ReadDouble(camera, "Gain");
+  saved.frame_rate = ReadDouble(camera, "AcquisitionFrameRate");
+  saved.trigger_mode = ReadString(camera, "TriggerMode");
+  saved.trigger_source = ReadString(camera, "TriggerSource");
+  return saved;
+}
+
+// Best effort: each feature on its own, errors ignored (the camera may be why we are restoring).
+void Restore(ArvCamera* camera, const SavedSettings& saved) {
+  GError* error = nullptr;
+  if (!saved.pixel_format.empty()) {
+    arv_camera_set_pixel_format_from_string(camera, saved.pixel_format.c_str(), &error);
+    g_clear_error(&error);
+  }
+  if (saved.exposure) arv_camera_set_exposure_time(camera, *saved.exposure, &error), g_clear_error(&error);
+  if (saved.gain) arv_camera_set_gain(camera, *saved.gain, &error), g_clear_error(&error);
+  if (saved.frame_rate) arv_camera_set_frame_rate(camera, *saved.frame_rate, &error), g_clear_error(&error);
+  if (saved.trigger_source)
+    arv_camera_set_string(camera, "TriggerSource", saved.trigger_source->c_str(), &error), g_clear_error(&error);
+  if (saved.trigger_mode)
+    arv_camera_set_string(camera, "TriggerMode", saved.trigger_mode->c_str(), &error), g_clear_error(&error);
+}
+
+// Writes `asked` within the camera's bounds, reads back what it took and reports both.
+double WriteFloat(ArvCamera* camera, const std::string& who, const char* name, const char* unit,
+                  double asked, void (*set)(ArvCamera*, double, GError**),
+                  double (*get)(ArvCamera*, GError**),
+                  void (*bounds)(ArvCamera*, double*, double*, GError**), std::vector<std::string>& settings,
+                  std::vector<std::string>& warnings) {
+  GError* error = nullptr;
+  double lo = 0.0, hi = 0.0;
+  bounds(camera, &lo, &hi, &error);
+  double value = asked;
+  if (error) {
+    g_clear_error(&error);
+  } else if (hi > lo) {
+    value = std::clamp(asked, lo, hi);
+  }
+  set(camera, value, &error);
+  ThrowIfError(error, who + ": " + name + " " + fmt::format("{:g}", asked));
+  const double taken = get(camera, &error);
+  ThrowIfError(error, who + ": reading back " + name);
+  std::string line = fmt::format("{} {:g} {}", name, taken, unit);
+  if (std::abs(taken - asked) > 1e-6 * std::max(1.0, std::abs(asked))) {
+    line += fmt::format(" (asked {:g}: the camera's range is {:g}..{:g} {})", asked, lo, hi, unit);
+    warnings.push_back(who + ": " + line);
+  }
+  settings.push_back(line);
+  return taken;
+}
+
+}  // namespace
 
 AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& options,
                            const std::vector<AravisDeviceInfo>* known)
@@ -189,7 +327,9 @@ AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& 
   d.options = options;
   const bool fake = StartsWith(query, "Fake");
   if (fake) arv_enable_interface("Fake");
-  const auto cameras = known ? *known : ListAravisCameras(fake);
+  std::vector<AravisDeviceInfo> discovered;
+  if (!known) discovered = ListAravisCameras(fake);
+  const auto& cameras = known ? *known : discovered;
   auto found = FindAravisCamera(cameras, query);
   if (!found) {
     // Cameras on another subnet answer a direct request even when discovery misses them.
@@ -200,16 +340,32 @@ AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& 
     found = AravisDeviceInfo{query, "GigEVision", "", "", "", query, ""};
   }
   d.info = *found;
+  const bool gige = d.info.protocol == "GigEVision" && !d.info.address.empty();
+  if (gige && options.refuse_if_in_use) {
+    // Aravis would otherwise retry its control request for seconds and end in a register timeout.
+    const auto ccp = ReadGvcpRegister(d.info.address, kGvcpControlChannelPrivilege, 0.5);
+    if (!ccp)
+      throw SourceError("camera '" + query + "' (" + d.info.address + ") does not answer");
+    if (*ccp != 0)
+      throw SourceError("camera '" + query + "' (" + d.info.id + ", " + d.info.address +
+                        ") is in use by another program (control access denied)");
+  }
 
   GError* error = nullptr;
-  d.camera = arv_camera_new(d.info.id.c_str(), &error);
+  // Open GigE cameras by address: no second discovery round (about a second each).
+  d.camera = arv_camera_new(gige ? d.info.address.c_str() : d.info.id.c_str(), &error);
   ThrowIfError(error, "cannot open camera '" + query + "'");
   if (d.camera == nullptr) throw SourceError("cannot open camera '" + query + "'");
+  if (arv_camera_is_gv_device(d.camera) && !arv_gv_device_is_controller(ARV_GV_DEVICE(arv_camera_get_device(d.camera)))) {
+    g_object_unref(d.camera);
+    throw SourceError("camera '" + query + "' is in use by another program (control access denied)");
+  }
   if (d.info.serial.empty()) d.info.serial = OrEmpty(arv_camera_get_device_serial_number(d.camera, nullptr));
   if (d.info.model.empty()) d.info.model = OrEmpty(arv_camera_get_model_name(d.camera, nullptr));
   if (d.info.vendor.empty()) d.info.vendor = OrEmpty(arv_camera_get_vendor_name(d.camera, nullptr));
   const std::string who = "camera " + d.Name();
 
+  const SavedSettings saved = Save(d.camera);
   try {
     d.control_lost_handler = g_signal_connect(arv_camera_get_device(d.camera), "control-lost",
                                               G_CALLBACK(&Impl::OnControlLost), &d);
@@ -224,30 +380,31 @@ AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& 
       arv_camera_set_region(d.camera, r.x, r.y, r.width, r.height, &error);
       ThrowIfError(error, who + ": region");
     }
-    if (options.exposure_us) {
-      arv_camera_set_exposure_time(d.camera, *options.exposure_us, &error);
-      ThrowIfError(error, who + ": ExposureTime");
-    }
-    if (options.gain) {
-      arv_camera_set_gain(d.camera, *options.gain, &error);
-      ThrowIfError(error, who + ": Gain");
-    }
+    if (options.exposure_us)
+      d.exposure = WriteFloat(d.camera, who, "ExposureTime", "us", *options.exposure_us,
+                              &arv_camera_set_exposure_time, &arv_camera_get_exposure_time,
+                              &arv_camera_get_exposure_time_bounds, d.settings, d.warnings);
+    if (options.gain)
+      d.gain = WriteFloat(d.camera, who, "Gain", "", *options.gain, &arv_camera_set_gain,
+                          &arv_camera_get_gain, &arv_camera_get_gain_bounds, d.settings, d.warnings);
     switch (options.trigger) {
       case TriggerMode::kFreeRun:
         arv_camera_clear_triggers(d.camera, &error);
         ThrowIfError(error, who + ": clearing triggers");
-        if (options.frame_rate_hz) {
-          arv_camera_set_frame_rate(d.camera, *options.frame_rate_hz, &error);
-          ThrowIfError(error, who + ": AcquisitionFrameRate");
-        }
+        if (options.frame_rate_hz)
+          WriteFloat(d.camera, who, "AcquisitionFrameRate", "Hz", *options.frame_rate_hz,
+                     &arv_camera_set_frame_rate, &arv_camera_get_frame_rate,
+                     &arv_camera_get_frame_rate_bounds, d.settings, d.warnings);
         break;
       case TriggerMode::kSoftware:
         arv_camera_set_trigger(d.camera, "Software", &error);
         ThrowIfError(error, who + ": software trigger");
+        d.settings.push_back("TriggerSource Software");
         break;
       case TriggerMode::kHardware:
         arv_camera_set_trigger(d.camera, options.hardware_trigger_source.c_str(), &error);
         ThrowIfError(error, who + ": hardware trigger on " + options.hardware_trigger_source);
+        d.settings.push_back("TriggerSource " + options.hardware_trigger_source);
         break;
     }
     gint x = 0, y = 0;
@@ -255,14 +412,24 @@ AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& 
     ThrowIfError(error, who + ": reading the region");
     d.pixel_format = arv_camera_get_pixel_format(d.camera, &error);
     ThrowIfError(error, who + ": reading PixelFormat");
+    if (!options.pixel_format.empty() && PixelFormatName(d.pixel_format) != options.pixel_format)
+      throw SourceError(who + ": PixelFormat " + options.pixel_format + " not taken (the camera has " +
+                        PixelFormatName(d.pixel_format) + ")");
     // Reject colour and packed formats now rather than on the first frame.
     std::vector<unsigned char> probe(2, 0);
-    MonoBufferToMat(probe.data(), probe.size(), 1, 1, d.pixel_format);
+    try {
+      MonoBufferToMat(probe.data(), probe.size(), 1, 1, d.pixel_format);
+    } catch (const SourceError& e) {
+      throw SourceError(who + ": " + e.what());
+    }
+    d.settings.insert(d.settings.begin(), fmt::format("PixelFormat {} {}x{}", PixelFormatName(d.pixel_format), d.width, d.height));
     d.frame_rate = arv_camera_get_frame_rate(d.camera, &error);
     if (error) {  // optional feature
       g_clear_error(&error);
       d.frame_rate = 0.0;
     }
+    if (!d.exposure) d.exposure = ReadDouble(d.camera, "ExposureTime").value_or(0.0);
+    if (!d.gain) d.gain = ReadDouble(d.camera, "Gain").value_or(0.0);
 
     d.stream = arv_camera_create_stream(d.camera, nullptr, nullptr, &error);
     ThrowIfError(error, who + ": creating the stream");
@@ -272,6 +439,8 @@ AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& 
     for (int i = 0; i < std::max(2, options.stream_buffers); ++i)
       arv_stream_push_buffer(d.stream, arv_buffer_new_allocate(payload));
   } catch (const SourceError& e) {
+    // A refused request must not stay in the camera: put back what it had.
+    if (!d.lost.load()) Restore(d.camera, saved);
     // The destructor does not run for a throwing constructor: release here.
     if (d.stream) g_object_unref(d.stream);
     if (d.control_lost_handler) g_signal_handler_disconnect(arv_camera_get_device(d.camera), d.control_lost_handler);
@@ -342,6 +511,7 @@ std::optional<CameraImage> AravisCamera::Pop(double timeout_s) {
       if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
       continue;
     }
+    d.CountGap(arv_buffer_get_frame_id(buffer));
     if (arv_buffer_get_status(buffer) != ARV_BUFFER_STATUS_SUCCESS) {
       ++d.incomplete;
       arv_stream_push_buffer(d.stream, buffer);
@@ -374,6 +544,11 @@ double AravisCamera::frame_rate_hz() const { return impl_->frame_rate; }
 bool AravisCamera::lost() const { return impl_->lost.load(); }
 void AravisCamera::MarkLost() { impl_->lost.store(true); }
 std::uint64_t AravisCamera::incomplete_buffers() const { return impl_->incomplete; }
+CameraLosses AravisCamera::losses() const { return {impl_->incomplete.load(), impl_->missing.load()}; }
+double AravisCamera::exposure_us() const { return impl_->exposure; }
+double AravisCamera::gain() const { return impl_->gain; }
+const std::vector<std::string>& AravisCamera::settings() const { return impl_->settings; }
+const std::vector<std::string>& AravisCamera::warnings() const { return impl_->warnings; }
 
 std::string AravisCamera::Describe() const {
   const Impl& d = *impl_;

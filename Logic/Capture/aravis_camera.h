@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "Capture/capture_options.h"
 #include "Capture/frame_source.h"
 
 namespace nir {
@@ -38,15 +39,6 @@ std::vector<AravisDeviceInfo> ListAravisCameras(bool include_fake_interface = fa
 std::optional<AravisDeviceInfo> FindAravisCamera(const std::vector<AravisDeviceInfo>& cameras,
                                                  const std::string& query);
 
-enum class TriggerMode {
-  kFreeRun,   // the camera exposes at its own frame rate
-  kSoftware,  // an exposure per SoftwareTrigger() call
-  kHardware,  // an exposure per edge on `hardware_trigger_source` (e.g. a shared sync line)
-};
-// "free-run", "software", "hardware"; FromString throws std::invalid_argument naming the values.
-const char* ToString(TriggerMode mode);
-TriggerMode TriggerModeFromString(const std::string& name);
-
 struct AravisCameraOptions {
   // GenICam PixelFormat to set ("Mono8", "Mono12", "Mono16", ...); empty keeps the camera's, which
   // must then be a supported mono format.
@@ -58,7 +50,17 @@ struct AravisCameraOptions {
   TriggerMode trigger = TriggerMode::kFreeRun;
   std::string hardware_trigger_source = "Line0";
   int stream_buffers = 8;
+  // GigE: refuse a camera another program controls at once (one GVCP register read) instead of
+  // waiting out Aravis's control-request retries.
+  bool refuse_if_in_use = true;
 };
+
+// GigE Vision bootstrap register read over GVCP (GigE Vision 2.0, section 16: READREG_CMD 0x0080 to UDP
+// port 3956). nullopt when the camera does not answer within timeout_s. Used to probe a camera
+// cheaply: whether it is there, and who controls it (CCP, 0x0A00).
+std::optional<std::uint32_t> ReadGvcpRegister(const std::string& address, std::uint32_t register_address,
+                                              double timeout_s);
+constexpr std::uint32_t kGvcpControlChannelPrivilege = 0x0A00;
 
 // One image as it left the camera.
 struct CameraImage {
@@ -66,6 +68,14 @@ struct CameraImage {
   double host_time_s = 0.0;             // host clock (Aravis system timestamp), same for all cameras
   std::uint64_t device_timestamp_ns = 0;  // camera clock; not comparable across cameras
   std::uint64_t frame_id = 0;
+  // Losses of this camera noticed before this image (see AravisCamera::Pop).
+  std::uint64_t frames_missing_before = 0;
+};
+
+// What one camera lost, since it was opened.
+struct CameraLosses {
+  std::uint64_t incomplete = 0;  // buffers Aravis delivered with missing packets (packet loss)
+  std::uint64_t missing = 0;     // frame ids never delivered at all (gaps in the id sequence)
 };
 
 // Mono pixels of one Aravis buffer as an OpenCV image (copied). Mono8 -> CV_8UC1; Mono10, Mono12,
@@ -81,7 +91,9 @@ class AravisCamera {
  public:
   // Opens and configures the camera that `query` names (see FindAravisCamera); ids starting with
   // "Fake" enable Aravis's fake interface. Throws SourceError: not found (the message lists the
-  // cameras seen), cannot be opened, a setting the camera rejects, or a non-mono pixel format.
+  // cameras seen), in use by another program, cannot be opened, a setting the camera rejects, or a
+  // non-mono pixel format. On any refusal the settings already written are restored to what the
+  // camera had, so a refused request never leaves the camera unusable for the next run.
   // `cameras`: a fresh ListAravisCameras() result to resolve against, saving a discovery round
   // (about a second on GigE); discovers when null.
   AravisCamera(const std::string& query, const AravisCameraOptions& options,
@@ -90,11 +102,16 @@ class AravisCamera {
   AravisCamera(const AravisCamera&) = delete;
   AravisCamera& operator=(const AravisCamera&) = delete;
 
+  // The settings as the camera took them (read back after writing), one line each, e.g.
+  // "AcquisitionFrameRate 1000 Hz (asked 100000: clamped)"; `warnings` are the clamped ones.
+  const std::vector<std::string>& settings() const;
+  const std::vector<std::string>& warnings() const;
+
   void StartAcquisition();
   void StopAcquisition();
   void SoftwareTrigger();
   // The next complete image, or nullopt when none arrived within timeout_s. Incomplete buffers
-  // (lost packets) are dropped and counted. Throws SourceError when the camera's control
+  // (lost packets) are dropped and counted, as are gaps in the frame ids. Throws SourceError when the camera's control
   // connection is lost.
   std::optional<CameraImage> Pop(double timeout_s);
 
@@ -109,6 +126,9 @@ class AravisCamera {
   // closing does not wait on a device that no longer answers.
   void MarkLost();
   std::uint64_t incomplete_buffers() const;
+  CameraLosses losses() const;
+  double exposure_us() const;  // read back; 0 if unknown
+  double gain() const;
 
  private:
   struct Impl;

@@ -22,6 +22,9 @@ class FrameSource {
   // nullopt at the end of a finite source. Throws SourceError when the source fails (camera gone).
   virtual std::optional<StereoFrame> Next() = 0;
   virtual std::string Describe() const = 0;
+  // Asks a Next() that may be waiting (a live source waiting out a camera outage) to return nullopt
+  // soon. Called from another thread; live sources override it.
+  virtual void Interrupt() {}
 };
 
 }  // namespace nir

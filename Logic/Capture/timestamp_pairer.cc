@@ -6,8 +6,8 @@
 
 namespace nir {
 
-TimestampPairer::TimestampPairer(double tolerance_s, std::size_t max_pending)
-    : tolerance_s_(tolerance_s), max_pending_(max_pending) {
+TimestampPairer::TimestampPairer(double tolerance_s, std::size_t max_pending, bool by_frame_id)
+    : tolerance_s_(tolerance_s), max_pending_(max_pending), by_frame_id_(by_frame_id) {
   if (!(tolerance_s > 0.0)) throw std::invalid_argument("pairing tolerance must be > 0 s");
   if (max_pending == 0) throw std::invalid_argument("pairing queue length must be > 0");
 }
@@ -31,7 +31,33 @@ void TimestampPairer::PushRight(TimedImage image) {
 std::optional<std::pair<TimedImage, TimedImage>> TimestampPairer::PopPair() {
   while (!left_.empty() && !right_.empty()) {
     const double dt = left_.front().time_s - right_.front().time_s;
+    if (by_frame_id_ && locked_) {
+      const std::int64_t relative = std::int64_t(right_.front().frame_id) - std::int64_t(left_.front().frame_id) - id_offset_;
+      if (relative == 0 && std::abs(dt) > tolerance_s_) {
+        locked_ = false;  // ids agree, times do not: the offset no longer holds
+        continue;
+      }
+      if (relative == 0) {
+        std::pair<TimedImage, TimedImage> pair{std::move(left_.front()), std::move(right_.front())};
+        left_.pop_front();
+        right_.pop_front();
+        return pair;
+      }
+      // The side with the lower relative id lost its partner.
+      if (relative > 0) {
+        left_.pop_front();
+        ++dropped_left_;
+      } else {
+        right_.pop_front();
+        ++dropped_right_;
+      }
+      continue;
+    }
     if (std::abs(dt) <= tolerance_s_) {
+      if (by_frame_id_) {
+        id_offset_ = std::int64_t(right_.front().frame_id) - std::int64_t(left_.front().frame_id);
+        locked_ = true;
+      }
       std::pair<TimedImage, TimedImage> pair{std::move(left_.front()), std::move(right_.front())};
       left_.pop_front();
       right_.pop_front();

@@ -69,5 +69,49 @@ TEST(TimestampPairer, RejectsBadSettings) {
   EXPECT_THROW(TimestampPairer(0.01, 0), std::invalid_argument);
 }
 
+TEST(TimestampPairer, ByFrameIdALostFrameLeavesItsPartnerUnpaired) {
+  // Software-trigger rounds 30 ms apart paired within 50 ms (a round's two images may arrive tens of
+  // ms apart): left loses round 3. By time alone left 4 pairs with right 3; by frame id right 3 is
+  // dropped and left 4 pairs with right 4. Right ids are offset by 100 (ids count from each
+  // camera's own start).
+  auto run = [](bool by_frame_id) {
+    TimestampPairer pairer(0.05, 16, by_frame_id);
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> pairs;
+    for (int i = 0; i < 6; ++i) {
+      if (i != 3) pairer.PushLeft(At(0.03 * i, i));
+      pairer.PushRight(At(0.03 * i + 0.002, 100 + i));
+      while (auto pair = pairer.PopPair()) pairs.emplace_back(pair->first.frame_id, pair->second.frame_id);
+    }
+    return pairs;
+  };
+  const auto by_id = run(true);
+  ASSERT_EQ(by_id.size(), 5u);
+  for (const auto& [left, right] : by_id) EXPECT_EQ(right, left + 100);
+  const auto by_time = run(false);
+  bool mispaired = false;
+  for (const auto& [left, right] : by_time) mispaired |= right != left + 100;
+  EXPECT_TRUE(mispaired);  // the case frame ids are for
+}
+
+TEST(TimestampPairer, ByFrameIdRelocksWhenIdsAndTimesDisagree) {
+  TimestampPairer pairer(0.005, 16, true);
+  pairer.PushLeft(At(0.00, 10));
+  pairer.PushRight(At(0.001, 50));
+  ASSERT_TRUE(pairer.PopPair());  // locks right = left + 40
+  // The right camera restarted: its ids begin again at 1 while exposures stay together in time.
+  pairer.PushLeft(At(0.01, 11));
+  pairer.PushRight(At(0.011, 1));
+  pairer.Rebase();
+  auto pair = pairer.PopPair();
+  ASSERT_TRUE(pair);
+  EXPECT_EQ(pair->first.frame_id, 11u);
+  EXPECT_EQ(pair->second.frame_id, 1u);
+  pairer.PushLeft(At(0.02, 12));
+  pairer.PushRight(At(0.021, 2));
+  pair = pairer.PopPair();
+  ASSERT_TRUE(pair);
+  EXPECT_EQ(pair->second.frame_id, 2u);
+}
+
 }  // namespace
 }  // namespace nir

@@ -100,8 +100,9 @@ SequenceReader::SequenceReader(const std::string& folder) : folder_(folder) {
     std::stringstream ss(line);
     for (std::string field; std::getline(ss, field, ',');) fields.push_back(Trim(field));
     if (number == 1 && !fields.empty() && fields[0] == "name") continue;  // header
-    if (fields.size() != 3)
-      throw SequenceError(where + "expected 3 fields '" + kTimestampsHeader + "', got " +
+    // Live recordings add the cameras' frame ids: name,left_timestamp_s,right_timestamp_s,left_frame_id,right_frame_id.
+    if (fields.size() != 3 && fields.size() != 5)
+      throw SequenceError(where + "expected 3 fields '" + kTimestampsHeader + "' (or 5, with frame ids), got " +
                           std::to_string(fields.size()));
     double t_left = 0, t_right = 0;
     if (!ParseDouble(fields[1], &t_left)) throw SequenceError(where + "left_timestamp_s is not a number");
@@ -213,10 +214,18 @@ void SequenceWriter::Write(const StereoFrame& frame) {
     const fs::path csv = root / "timestamps.csv";
     files_->timestamps.open(csv);
     if (!files_->timestamps) throw SequenceError(csv.string() + ": cannot write");
-    files_->timestamps << kTimestampsHeader << "\n";
+    files_->timestamps << kTimestampsHeader;
+    with_frame_ids_ = frame.frame_id_left && frame.frame_id_right;
+    if (with_frame_ids_) files_->timestamps << ",left_frame_id,right_frame_id";
+    files_->timestamps << "\n";
   }
   char line[160];
-  std::snprintf(line, sizeof line, ",%.9f,%.9f\n", frame.timestamp_left, frame.timestamp_right);
+  if (with_frame_ids_)
+    std::snprintf(line, sizeof line, ",%.9f,%.9f,%llu,%llu\n", frame.timestamp_left, frame.timestamp_right,
+                  static_cast<unsigned long long>(frame.frame_id_left.value_or(0)),
+                  static_cast<unsigned long long>(frame.frame_id_right.value_or(0)));
+  else
+    std::snprintf(line, sizeof line, ",%.9f,%.9f\n", frame.timestamp_left, frame.timestamp_right);
   files_->timestamps << name << line;
   files_->timestamps.flush();
 }

@@ -66,6 +66,7 @@ class SequenceWriter {
   struct Files;
   std::string folder_;
   std::unique_ptr<Files> files_;
+  bool with_frame_ids_ = false;  // timestamps.csv carries the cameras' frame ids
 };
 
 }  // namespace nir

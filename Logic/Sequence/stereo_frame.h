@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 namespace nir {
@@ -14,6 +15,8 @@ struct StereoFrame {
   double timestamp_right = 0.0;
   cv::Mat left;                  // CV_8UC1 or CV_16UC1
   cv::Mat right;
+  // Camera frame ids (live cameras), so that gaps can be checked afterwards; unset otherwise.
+  std::optional<std::uint64_t> frame_id_left, frame_id_right;
   double timestamp() const { return 0.5 * (timestamp_left + timestamp_right); }
 };
 

@@ -4,6 +4,7 @@
 // Publishers run on the pipeline's processing thread and must not block.
 #pragma once
 
+#include "Geometry/tool_pose.h"
 #include "Sequence/stereo_frame.h"
 #include "Tracking/latest_frame_buffer.h"
 

@@ -1,5 +1,7 @@
 #include "Session/run_setup.h"
 
+#include <fmt/format.h>
+
 #include <stdexcept>
 
 #include "Capture/sequence_source.h"
@@ -63,6 +65,18 @@ FrameProcessorOptions MakeProcessorOptions(const std::string& detector, const st
   return options;
 }
 
+CaptureOptions CaptureOptionsFromServeConfig(const ServeConfig& config) {
+  CaptureOptions capture;
+  capture.pixel_format = config.pixel_format;
+  if (config.rate_given) capture.frame_rate_hz = config.rate;
+  if (config.exposure > 0.0) capture.exposure_us = config.exposure;
+  if (config.gain >= 0.0) capture.gain = config.gain;
+  capture.trigger = TriggerModeFromString(config.trigger);
+  capture.trigger_source = config.trigger_source;
+  capture.give_up_after_s = config.give_up_after;
+  return capture;
+}
+
 RunRequest RunRequestFromServeConfig(const ServeConfig& config) {
   RunRequest request;
   request.input = config.input;
@@ -73,10 +87,36 @@ RunRequest RunRequestFromServeConfig(const ServeConfig& config) {
   request.rate_hz = config.rate;
   request.loop = config.loop;
   request.seed = config.seed;
+  request.capture = CaptureOptionsFromServeConfig(config);
   request.processor = MakeProcessorOptions(config.detector, config.recognizer, config.pose_method,
                                            config.max_tip_error, config.marker_allowance, config.reference);
   return request;
 }
+
+#ifdef NIR_HAVE_ARAVIS
+namespace {
+// A rig calibrated for other cameras, or at another image size, would give wrong poses: refuse it.
+void CheckCamerasAgainstRig(const AravisStereoSource& source, const StereoRig& rig, const std::string& rig_file) {
+  const AravisCamera* cameras[2] = {source.left(), source.right()};
+  const CameraModel* models[2] = {&rig.left, &rig.right};
+  const char* sides[2] = {"left", "right"};
+  for (int i = 0; i < 2; ++i)
+    if (cameras[i]->width() != models[i]->width() || cameras[i]->height() != models[i]->height())
+      throw SourceError(fmt::format("{} camera {} delivers {}x{} images but {} was calibrated at {}x{}", sides[i],
+                                    cameras[i]->info().serial, cameras[i]->width(), cameras[i]->height(), rig_file,
+                                    models[i]->width(), models[i]->height()));
+  if (rig.camera_serials.size() == 2) {
+    const std::string left = cameras[0]->info().serial, right = cameras[1]->info().serial;
+    if (rig.camera_serials[0] == right && rig.camera_serials[1] == left)
+      throw SourceError(fmt::format("cameras swapped: {} was calibrated with left {} and right {}; give --cameras {},{}",
+                                    rig_file, rig.camera_serials[0], rig.camera_serials[1], right, left));
+    if (rig.camera_serials[0] != left || rig.camera_serials[1] != right)
+      throw SourceError(fmt::format("{} was calibrated for cameras {},{}, not {},{}", rig_file, rig.camera_serials[0],
+                                    rig.camera_serials[1], left, right));
+  }
+}
+}  // namespace
+#endif
 
 RunSetup OpenRun(const RunRequest& r) {
   if (!r.input.empty() && !r.cameras.empty())
@@ -101,8 +141,18 @@ RunSetup OpenRun(const RunRequest& r) {
     s.tools = LoadToolDefinitions(r.tools.empty() ? std::vector<std::string>{std::string(NIR_RESOURCES_DIR) + "/Tools"}
                                                   : r.tools);
     AravisStereoOptions options;
-    if (r.rate_hz > 0.0) options.camera.frame_rate_hz = r.rate_hz;
-    s.source = std::make_unique<AravisStereoSource>(r.cameras[0], r.cameras[1], options);
+    try {
+      options = MakeAravisStereoOptions(r.capture);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("capture options: ") + e.what());
+    }
+    auto source = std::make_unique<AravisStereoSource>(r.cameras[0], r.cameras[1], options);
+    CheckCamerasAgainstRig(*source, s.rig, r.rig);
+    for (const auto* camera : {source->left(), source->right()})
+      for (const auto& w : camera->warnings()) s.warnings.push_back(w);
+    s.capture_settings = source->settings_report();
+    s.capture_health = source->health();
+    s.source = std::move(source);
 #else
     throw std::runtime_error(
         "--cameras: this build has no Aravis camera capture (aravis-0.8 was not found at build time); "

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "Capture/capture_health.h"
+#include "Capture/capture_options.h"
 #include "Capture/frame_source.h"
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
@@ -38,6 +40,9 @@ struct RunRequest {
   bool loop = false;                 // replay: start again after the last frame
   std::optional<std::uint64_t> seed; // simulation: override the scene's seed
   FrameProcessorOptions processor;   // detector, recognizer, pose method and gates, reference tool
+  // Cameras: pixel format, exposure, gain, frame rate (unset: the camera's own; rate_hz is the
+  // simulation's and replay's), trigger, and when to give up on a camera that has gone.
+  CaptureOptions capture;
 };
 
 struct RunSetup {
@@ -45,12 +50,19 @@ struct RunSetup {
   StereoRig rig;
   std::vector<ToolDefinition> tools;
   FrameProcessorOptions processor;
+  // Cameras only: their state and losses as the capture thread sees them (null for other sources),
+  // the settings each camera took, and warnings to show before tracking starts (clamped settings).
+  std::shared_ptr<const CaptureHealth> capture_health;
+  std::vector<std::string> capture_settings;
+  std::vector<std::string> warnings;
 
   std::vector<std::string> tool_names() const;
   std::shared_ptr<FrameProcessor> MakeProcessor() const;
 };
 
-// Opens the source and loads rig and tools by the rules above. Throws std::invalid_argument (missing
+// Opens the source and loads rig and tools by the rules above. Cameras are checked before anything
+// listens: both names resolving to one device, a camera in use by another program, the image size
+// against the rig's, the serial numbers against the rig's camera_serials (each a SourceError). Throws std::invalid_argument (missing
 // rig or tools, a flag that does not apply, "LEFT,RIGHT" malformed) or std::runtime_error (cameras
 // requested from a build without Aravis, a file that cannot be read).
 RunSetup OpenRun(const RunRequest& request);
@@ -68,6 +80,8 @@ std::vector<ToolDefinition> ResolveSequenceTools(const std::vector<std::string>&
 FrameProcessorOptions MakeProcessorOptions(const std::string& detector, const std::string& recognizer,
                                            const std::string& pose_method, double max_tip_error_mm,
                                            double marker_allowance_mm, const std::string& reference_tool);
+// The capture options of a serve configuration (its rate only when it was given).
+CaptureOptions CaptureOptionsFromServeConfig(const ServeConfig& config);
 // The run a serve configuration describes (source, rig, tools, processing options).
 RunRequest RunRequestFromServeConfig(const ServeConfig& config);
 

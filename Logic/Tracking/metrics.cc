@@ -99,6 +99,11 @@ void PipelineMetrics::SetClientState(std::size_t clients, std::uint64_t client_f
   client_dropped_ = client_frames_dropped;
 }
 
+void PipelineMetrics::SetCaptureHealth(const CaptureHealthSnapshot& health) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  capture_ = health;
+}
+
 MetricsSnapshot PipelineMetrics::Snapshot(const Accumulator& a) const {
   MetricsSnapshot s;
   s.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - a.start).count();
@@ -115,6 +120,7 @@ MetricsSnapshot PipelineMetrics::Snapshot(const Accumulator& a) const {
   for (std::size_t i = 0; i < tool_names_.size(); ++i)
     s.tool_visible_fraction.push_back(a.processed ? static_cast<double>(a.visible[i]) / static_cast<double>(a.processed) : 0.0);
   s.clients = clients_;
+  s.capture = capture_;
   return s;
 }
 
@@ -144,6 +150,7 @@ std::string FormatMetricsLine(const MetricsSnapshot& s) {
   for (std::size_t i = 0; i < s.tool_names.size(); ++i)
     line += fmt::format(" {} {:.0f}%", s.tool_names[i], 100.0 * s.tool_visible_fraction[i]);
   line += fmt::format("; {} client{}", s.clients, s.clients == 1 ? "" : "s");
+  if (s.capture) line += "; " + s.capture->StatusText();
   return line;
 }
 
@@ -167,6 +174,7 @@ nlohmann::json MetricsToJson(const MetricsSnapshot& s) {
   nlohmann::json visible = nlohmann::json::object();
   for (std::size_t i = 0; i < s.tool_names.size(); ++i) visible[s.tool_names[i]] = s.tool_visible_fraction[i];
   j["tool_visible_fraction"] = visible;
+  if (s.capture) j["cameras"] = CaptureHealthToJson(*s.capture);
   return j;
 }
 

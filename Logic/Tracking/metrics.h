@@ -7,10 +7,13 @@
 #include <chrono>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
+
+#include "Capture/capture_health.h"
 
 namespace nir {
 
@@ -62,6 +65,9 @@ struct MetricsSnapshot {
   std::vector<std::string> tool_names;
   std::vector<double> tool_visible_fraction;  // per tool, over processed frames
   std::size_t clients = 0;
+  // Live cameras: per camera losses since the start (incomplete buffers, frame ids never delivered,
+  // images with no partner), state, and the left-right skew. Absent for other sources.
+  std::optional<CaptureHealthSnapshot> capture;
 };
 
 class PipelineMetrics {
@@ -74,6 +80,7 @@ class PipelineMetrics {
   // One processed frame and which tools were visible (configuration order).
   void RecordProcessed(const std::vector<bool>& tools_visible);
   void SetClientState(std::size_t clients, std::uint64_t client_frames_dropped);
+  void SetCaptureHealth(const CaptureHealthSnapshot& health);
 
   // Since the last TakeWindow() (and starts a new window).
   MetricsSnapshot TakeWindow();
@@ -94,10 +101,12 @@ class PipelineMetrics {
   Accumulator window_, total_;
   std::size_t clients_ = 0;
   std::uint64_t client_dropped_ = 0;
+  std::optional<CaptureHealthSnapshot> capture_;
 };
 
 // One line for logs and STATUS messages, e.g.
-// "60.0 fps (60.0 in), dropped 0/0, e2e p50 0.41 p99 0.93 ms, process p50 3.1 ms, visible ToolA 100% ..., 2 clients".
+// "60.0 fps (60.0 in), dropped 0/0, e2e p50 0.41 p99 0.93 ms, process p50 3.1 ms, visible ToolA 100% ..., 2 clients",
+// then for cameras "; cameras: left NIRL streaming, right NIRR streaming; losses left 0 (...), ...; skew 0.21 ms".
 std::string FormatMetricsLine(const MetricsSnapshot& snapshot);
 nlohmann::json MetricsToJson(const MetricsSnapshot& snapshot);
 

@@ -43,6 +43,7 @@ void Pipeline::Start() {
 
 void Pipeline::Stop() {
   stop_ = true;
+  if (source_) source_->Interrupt();  // a live source waiting for a camera returns
   buffer_.Close();
   if (capture_thread_.joinable()) capture_thread_.join();
   if (process_thread_.joinable()) process_thread_.join();

@@ -35,7 +35,8 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   static const std::set<std::string> known = {
       "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer",
       "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
-      "metrics_interval", "client_queue", "keepalive", "stale_after", "seed", "json"};
+      "metrics_interval", "client_queue", "keepalive", "stale_after", "seed", "json",
+      "pixel_format", "exposure", "gain", "trigger", "trigger_source", "give_up_after"};
   for (const auto& item : j.items())
     if (!known.count(item.key())) throw ServeConfigError(Where(source, item.key()) + " is not a serve option");
   ServeConfig c;
@@ -62,6 +63,13 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "host", c.host, source);
   Read(j, "port", c.port, source);
   Read(j, "rate", c.rate, source);
+  c.rate_given = j.contains("rate");
+  Read(j, "pixel_format", c.pixel_format, source);
+  Read(j, "exposure", c.exposure, source);
+  Read(j, "gain", c.gain, source);
+  Read(j, "trigger", c.trigger, source);
+  Read(j, "trigger_source", c.trigger_source, source);
+  Read(j, "give_up_after", c.give_up_after, source);
   Read(j, "loop", c.loop, source);
   Read(j, "exit_at_end", c.exit_at_end, source);
   Read(j, "max_frames", c.max_frames, source);
@@ -96,7 +104,9 @@ nlohmann::json ServeConfigToJson(const ServeConfig& c) {
           {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"exit_at_end", c.exit_at_end},
           {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},
           {"metrics_interval", c.metrics_interval}, {"client_queue", c.client_queue},
-          {"keepalive", c.keepalive}, {"stale_after", c.stale_after}, {"seed", c.seed}, {"json", c.json}};
+          {"keepalive", c.keepalive}, {"stale_after", c.stale_after}, {"seed", c.seed}, {"json", c.json},
+          {"pixel_format", c.pixel_format}, {"exposure", c.exposure}, {"gain", c.gain}, {"trigger", c.trigger},
+          {"trigger_source", c.trigger_source}, {"give_up_after", c.give_up_after}};
 }
 
 void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
@@ -122,6 +132,16 @@ void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
   if (c.client_queue < 1) throw ServeConfigError(Where(source, "client_queue") + " must be >= 1");
   if (!(c.keepalive > 0)) throw ServeConfigError(Where(source, "keepalive") + " must be > 0");
   if (!(c.stale_after > 0)) throw ServeConfigError(Where(source, "stale_after") + " must be > 0");
+  if (!(c.exposure >= 0.0 && c.exposure < 1e8))
+    throw ServeConfigError(Where(source, "exposure") + " must be a time in us > 0 (0: the camera's)");
+  if (!((c.gain >= 0.0 && c.gain < 1e6) || c.gain == -1.0))  // -1: not set
+    throw ServeConfigError(Where(source, "gain") + " must be >= 0 (omit it to keep the camera's)");
+  if (c.trigger != "free-run" && c.trigger != "software" && c.trigger != "hardware")
+    throw ServeConfigError(Where(source, "trigger") + " must be free-run, software or hardware, not \"" + c.trigger + "\"");
+  if (c.trigger == "hardware" && c.trigger_source.empty())
+    throw ServeConfigError(Where(source, "trigger_source") + " is empty (the hardware trigger line, e.g. Line0)");
+  if (!(c.give_up_after >= 0.0 && c.give_up_after < 1e9))
+    throw ServeConfigError(Where(source, "give_up_after") + " must be >= 0 s (0: never give up)");
 }
 
 }  // namespace nir

@@ -45,6 +45,14 @@ struct ServeConfig {
   std::size_t client_queue = 16;     // frames per client before the oldest is dropped
   double keepalive = 0.5;            // seconds without data before a STATUS keep-alive
   double stale_after = 0.25;         // seconds without a frame before v2 clients get MISSING
+  // Cameras (docs/hardware.md): the same capture options as `nirtrack record`.
+  std::string pixel_format;          // GenICam PixelFormat, e.g. Mono8; empty: the camera's
+  double exposure = 0.0;             // us; 0: the camera's
+  double gain = -1.0;                // camera units; < 0: the camera's
+  std::string trigger = "free-run";  // free-run, software or hardware
+  std::string trigger_source = "Line0";
+  double give_up_after = 0.0;        // s a camera may stay gone before the run ends; 0: never
+  bool rate_given = false;           // `rate` was set (flag or key): cameras are set to it, else keep theirs
   std::uint64_t seed = 1;            // simulated scene
   bool json = false;                 // final metrics as one JSON object on stdout
 

@@ -39,6 +39,7 @@ struct vtkSlicerNIRTrackerLogic::Internal
   std::unique_ptr<nir::LatestPoseBuffer> Poses = std::make_unique<nir::LatestPoseBuffer>();
   std::unique_ptr<nir::OpenIGTLinkServer> Server;
   std::unique_ptr<nir::Pipeline> Pipeline;
+  std::shared_ptr<const nir::CaptureHealth> CaptureHealth;
 };
 
 //----------------------------------------------------------------------------
@@ -89,12 +90,14 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     request.tools = settings.ToolFiles;
     request.rate_hz = settings.ReplayRateHz;
     request.loop = settings.Loop;
+    request.capture = settings.Capture;
     request.processor.pose.reference_tool =
       settings.ReferenceTool.empty() ? std::optional<std::string>() : std::optional<std::string>(settings.ReferenceTool);
     nir::RunSetup setup = nir::OpenRun(request);
     const std::vector<nir::ToolDefinition> tools = setup.tools;
     const std::vector<std::string> names = setup.tool_names();
     auto processor = setup.MakeProcessor();
+    d.CaptureHealth = setup.capture_health;
 
     d.Tools = tools;
     d.ReferenceTool = settings.ReferenceTool;
@@ -152,6 +155,13 @@ bool vtkSlicerNIRTrackerLogic::IsTracking() const
 {
   const Internal& d = *this->Internals;
   return d.Pipeline && !d.Pipeline->finished();
+}
+
+//----------------------------------------------------------------------------
+std::string vtkSlicerNIRTrackerLogic::GetCameraStatus() const
+{
+  const Internal& d = *this->Internals;
+  return d.CaptureHealth ? d.CaptureHealth->Snapshot().StatusText() : std::string();
 }
 
 //----------------------------------------------------------------------------

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "Capture/capture_options.h"
+
 #include "vtkSlicerNIRTrackerModuleLogicExport.h"
 
 class vtkMRMLLinearTransformNode;
@@ -50,6 +52,7 @@ public:
     bool Loop = true;
     std::string ReferenceTool;           ///< poses as <Tool>To<Reference>; empty: <Tool>ToTracker
     int OpenIGTLinkPort = -1;            ///< >= 0: also serve OpenIGTLink on 127.0.0.1 (0: any port)
+    nir::CaptureOptions Capture;         ///< cameras: pixel format, exposure, gain, rate, trigger, give-up (docs/hardware.md)
   };
 
   /// Starts the pipeline (stopping a running one). Returns false and sets \a error (one line) when
@@ -60,6 +63,9 @@ public:
   /// The pipeline's failure (e.g. a camera lost), empty while it runs.
   std::string GetTrackingError() const;
   int GetOpenIGTLinkPort() const;  ///< bound port, -1 when not serving
+  /// Cameras: which camera is streaming, lost (and being reopened) or stalled, and every loss
+  /// counted (nir::CaptureHealthSnapshot::StatusText); empty for other sources. Any thread.
+  std::string GetCameraStatus() const;
 
   /// Configured tool names, in configuration order.
   std::vector<std::string> GetToolNames() const;
