@@ -2,6 +2,8 @@
 // Frames are written one by one as they arrive, so an interruption or a lost camera loses nothing
 // already recorded.
 #include <fmt/format.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
 
 #include <atomic>
 #include <chrono>
@@ -38,6 +40,8 @@ struct RecordArguments {
 
 int RunRecord(const RecordArguments& args) {
 #ifdef NIR_HAVE_ARAVIS
+  // Standard output carries --json; the capture supervisor's log lines go to standard error.
+  if (!spdlog::get("record")) spdlog::set_default_logger(spdlog::stderr_color_mt("record"));
   namespace fs = std::filesystem;
   if (args.cameras.size() != 2)
     throw std::runtime_error("--cameras takes two ids, LEFT,RIGHT (got " +
@@ -68,10 +72,8 @@ int RunRecord(const RecordArguments& args) {
                 << source.left_info().serial << "," << source.right_info().serial << "\n";
     writer.WriteRig(*rig);
   }
-  if (!args.json) {
-    std::cerr << "recording " << source.Describe() << " into " << args.out << "\n";
-    for (const auto& line : source.settings_report()) std::cerr << "  " << line << "\n";
-  }
+  if (!args.json) std::cerr << "recording " << source.Describe() << " into " << args.out << "\n";
+  for (const auto& line : source.settings_report()) std::cerr << "camera settings: " << line << "\n";
 
   g_interrupted.store(false);
   auto previous_int = std::signal(SIGINT, OnInterrupt);

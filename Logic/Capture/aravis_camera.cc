@@ -214,12 +214,16 @@ struct AravisCamera::Impl {
 
   std::string Name() const { return info.serial.empty() ? info.id : info.serial; }
 
-  // Frame ids between the last one seen and `id` that never came (GigE ids wrap at 16 bits in GVSP
-  // 1.x, so gaps are taken modulo 2^16 when the camera's ids stay below it).
+  // Frame ids between the last one seen and `id` that never came. GigE Vision 1.x block ids are 16
+  // bits and wrap from 65535 to 1 (0 is reserved), so ids below 2^16 are compared modulo 65535.
   void CountGap(std::uint64_t id) {
-    if (last_frame_id && id > *last_frame_id + 1 && id - *last_frame_id < 100000)
-      missing += id - *last_frame_id - 1;
-    if (!last_frame_id || id > *last_frame_id) last_frame_id = id;
+    if (last_frame_id) {
+      std::int64_t step = std::int64_t(id) - std::int64_t(*last_frame_id);
+      if (id <= 0xFFFF && *last_frame_id <= 0xFFFF && step < -32767) step += 65535;
+      if (step <= 0) return;  // late or repeated
+      if (step > 1 && step < 100000) missing += std::uint64_t(step - 1);
+    }
+    last_frame_id = id;
   }
 };
 
@@ -434,6 +438,12 @@ AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& 
     d.stream = arv_camera_create_stream(d.camera, nullptr, nullptr, &error);
     ThrowIfError(error, who + ": creating the stream");
     if (d.stream == nullptr) throw SourceError(who + ": cannot create a stream");
+    if (arv_camera_is_gv_device(d.camera)) {
+      // Negotiated when the stream was created; what lost packets are counted in.
+      const guint packet = arv_camera_gv_get_packet_size(d.camera, &error);
+      if (error) g_clear_error(&error);
+      else d.settings.push_back(fmt::format("GevSCPSPacketSize {} bytes", packet));
+    }
     const guint payload = arv_camera_get_payload(d.camera, &error);
     ThrowIfError(error, who + ": reading PayloadSize");
     for (int i = 0; i < std::max(2, options.stream_buffers); ++i)

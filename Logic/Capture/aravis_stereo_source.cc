@@ -208,7 +208,8 @@ void AravisStereoSource::GoDown(Side& side, const std::string& reason) {
 
 void AravisStereoSource::CheckSilence(Side& side) {
   if (side.down || !side.camera) return;
-  const double silent = SecondsSince(side.last_image);
+  // Time spent reopening the other camera (this one was not read meanwhile) is not silence.
+  const double silent = std::min(SecondsSince(side.last_image), SecondsSince(last_reopen_end_));
   if (silent < outage_after_s_) return;
   const TriggerMode trigger = options_.camera.trigger;
   const std::uint64_t incomplete = side.camera->losses().incomplete - side.incomplete_at_last_image;
@@ -243,6 +244,10 @@ void AravisStereoSource::CheckSilence(Side& side) {
 
 void AravisStereoSource::TryReopen(Side& side, bool is_left) {
   if (!side.down || Clock::now() < side.next_attempt) return;
+  struct MarkEnd {
+    Clock::time_point& end;
+    ~MarkEnd() { end = Clock::now(); }
+  } mark_end{last_reopen_end_};
   ++side.attempts;
   std::string why;
   try {

@@ -123,7 +123,7 @@ class AravisStereoSource : public FrameSource {
   double outage_after_s_ = 0.5;
   std::int64_t next_index_ = 0;
   std::optional<double> first_time_s_;
-  Clock::time_point last_trigger_, last_health_;
+  Clock::time_point last_trigger_, last_health_, last_reopen_end_{};
   std::deque<std::pair<Clock::time_point, double>> skews_;  // recent (when, left - right)
   std::uint64_t pairs_ = 0;
   std::string warning_;

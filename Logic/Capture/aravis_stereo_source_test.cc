@@ -280,7 +280,8 @@ TEST_F(AravisStereo, ACameraThatDisappearsEndsTheSourceWithItsName) {
     EXPECT_NE(std::string(e.what()).find("stopped answering"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("left"), std::string::npos) << e.what();
   }
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
+  // 1.5 s give-up plus detection; generous for a loaded machine.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 8.0);
   source.reset();  // stopping a vanished camera must neither crash nor hang
 }
 

@@ -32,7 +32,10 @@ std::optional<std::pair<TimedImage, TimedImage>> TimestampPairer::PopPair() {
   while (!left_.empty() && !right_.empty()) {
     const double dt = left_.front().time_s - right_.front().time_s;
     if (by_frame_id_ && locked_) {
-      const std::int64_t relative = std::int64_t(right_.front().frame_id) - std::int64_t(left_.front().frame_id) - id_offset_;
+      std::int64_t relative = std::int64_t(right_.front().frame_id) - std::int64_t(left_.front().frame_id) - id_offset_;
+      // GigE Vision 1.x block ids wrap from 65535 to 1: compare 16-bit ids modulo 65535.
+      if (left_.front().frame_id <= 0xFFFF && right_.front().frame_id <= 0xFFFF)
+        relative = ((relative % 65535) + 65535 + 32767) % 65535 - 32767;
       if (relative == 0 && std::abs(dt) > tolerance_s_) {
         locked_ = false;  // ids agree, times do not: the offset no longer holds
         continue;

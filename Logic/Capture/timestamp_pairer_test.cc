@@ -93,6 +93,24 @@ TEST(TimestampPairer, ByFrameIdALostFrameLeavesItsPartnerUnpaired) {
   EXPECT_TRUE(mispaired);  // the case frame ids are for
 }
 
+TEST(TimestampPairer, ByFrameIdFollowsSixteenBitIdsAcrossTheirWrap) {
+  // GigE Vision 1.x block ids go 65534, 65535, 1, 2 (0 is reserved); the right camera started 4 later.
+  TimestampPairer pairer(0.005, 16, true);
+  const std::uint64_t left[] = {65534, 65535, 1, 2, 3};
+  const std::uint64_t right[] = {65530, 65531, 65532, 65533, 65534};
+  int pairs = 0;
+  for (int i = 0; i < 5; ++i) {
+    pairer.PushLeft(At(0.01 * i, left[i]));
+    pairer.PushRight(At(0.01 * i + 0.001, right[i]));
+    while (auto pair = pairer.PopPair()) {
+      EXPECT_EQ(pair->second.frame_id, right[pairs]);
+      ++pairs;
+    }
+  }
+  EXPECT_EQ(pairs, 5);
+  EXPECT_EQ(pairer.dropped_left() + pairer.dropped_right(), 0u);
+}
+
 TEST(TimestampPairer, ByFrameIdRelocksWhenIdsAndTimesDisagree) {
   TimestampPairer pairer(0.005, 16, true);
   pairer.PushLeft(At(0.00, 10));

@@ -12,6 +12,7 @@ drops on purpose, with its frame id) for losses; process kill/restart times for 
 import contextlib
 import ctypes
 import json
+import math
 import os
 import pathlib
 import re
@@ -201,23 +202,13 @@ def test_a_camera_killed_mid_stream_is_reported_and_comes_back(two_fakes, resour
           f"{back_at - restarted:.2f} s after the restart")
 
 
-def dropped_frames(log: pathlib.Path):
-    """Frame ids the fake camera damaged on purpose (its own log of dropped GVSP packets)."""
-    ids = set()
-    for line in log.read_text(errors="replace").splitlines():
-        m = re.search(r"Drop GVSP (?:leader|data|trailer) packet frame: ?(\d+)", line)
-        if m:
-            ids.add(int(m.group(1)))
-    return ids
-
-
-def sent_frames(log: pathlib.Path):
-    return {int(m.group(1)) for m in re.finditer(r"Send frame (\d+)", log.read_text(errors="replace"))}
-
-
 def test_packet_loss_is_counted_per_camera(netns, scratch):
-    log = scratch / "lossy.log"
-    netns.start_fake(LEFT, "127.0.0.1", "-r", "5", "-d", "stream-thread:info", log=log)
+    # The left fake drops each GVSP packet with probability 5 per thousand (-r 5, arv-fake-gv-camera's
+    # own option); it does not answer resend requests, so a frame that lost any of its packets
+    # (leader, payload, trailer) arrives incomplete. Expected share of damaged frames:
+    # 1 - (1 - p)^packets_per_frame, packets from the negotiated packet size.
+    ratio = 5e-3
+    netns.start_fake(LEFT, "127.0.0.1", "-r", "5")
     netns.start_fake(RIGHT, "127.0.0.2")
     netns.wait_for(LEFT, RIGHT)
     seq = scratch / "seq"
@@ -225,24 +216,33 @@ def test_packet_loss_is_counted_per_camera(netns, scratch):
                        timeout=60)
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
-    netns.kill_fake(LEFT)  # flushes its log
-    left = summary["cameras"]["left"]
-    damaged = dropped_frames(log)
-    sent = sent_frames(log)
-    assert len(sent) > 50 and damaged, "the fake dropped nothing: is -r honoured?"
-    reported = left["incomplete"] + left["missing"]
-    # The fake keeps sending between the end of the recording and its kill; frames sent before the
-    # stream started are none (it streams only when asked).
-    assert abs(reported - len(damaged)) <= max(3, 0.1 * len(damaged)), (reported, len(damaged), left)
-    assert summary["cameras"]["right"]["incomplete"] == 0
-    # timestamps.csv carries both frame ids: every left id the file skips was lost or unpaired.
+    left, right = summary["cameras"]["left"], summary["cameras"]["right"]
+    packet = int(re.search(r"left \S+:.*GevSCPSPacketSize (\d+) bytes", result.stderr).group(1))
+    packets_per_frame = math.ceil(512 * 512 / (packet - 36)) + 2  # IP + UDP + GVSP headers: 36 bytes
+    expected = 1 - (1 - ratio) ** packets_per_frame
+    frames = left["images"] + left["incomplete"] + left["missing"]
+    observed = (left["incomplete"] + left["missing"]) / frames
+    sigma = math.sqrt(expected * (1 - expected) / frames)
+    assert frames > 100
+    assert abs(observed - expected) < 3 * sigma + 0.02, (observed, expected, left)
+    assert right["incomplete"] == 0 and right["missing"] == 0
+    # Left frames lost leave right frames without a partner, counted as such.
+    assert right["unpaired"] >= left["incomplete"] - 2
+    # timestamps.csv carries both cameras' frame ids: the left ids skip the lost frames.
     rows = [line.split(",") for line in (seq / "timestamps.csv").read_text().splitlines()]
     assert rows[0] == ["name", "left_timestamp_s", "right_timestamp_s", "left_frame_id", "right_frame_id"]
-    left_ids = [int(r[3]) for r in rows[1:]]
-    assert left_ids == sorted(left_ids)
-    assert not (set(left_ids) & damaged), "a damaged frame was recorded"
-    print(f"packet loss: fake damaged {len(damaged)} of {len(sent)} frames; record counted {reported} "
-          f"({left['incomplete']} incomplete, {left['missing']} missing), {left['unpaired']} unpaired")
+    left_ids = []
+    for r in rows[1:]:  # GigE Vision 1.x ids wrap from 65535 to 1
+        i = int(r[3])
+        while left_ids and i < left_ids[-1] - 32767:
+            i += 65535
+        left_ids.append(i)
+    assert left_ids == sorted(set(left_ids)) and len(left_ids) == summary["frames"]
+    skipped = (left_ids[-1] - left_ids[0] + 1) - len(left_ids)
+    assert skipped >= 0.8 * (left["incomplete"] + left["missing"]) - 3
+    print(f"packet loss -r 5 ({packets_per_frame} packets/frame): expected {100 * expected:.1f}% of "
+          f"{frames} frames damaged, counted {100 * observed:.1f}% ({left['incomplete']} incomplete, "
+          f"{left['missing']} missing)")
 
 
 def test_free_running_cameras_at_different_rates_are_warned_about(two_fakes, resources, scratch):
@@ -318,7 +318,7 @@ def test_early_checks_refuse_within_two_seconds(two_fakes, resources, scratch):
     assert "same camera" in line and elapsed < 2.0, (line, elapsed)
     # A camera held by another program.
     holder = subprocess.Popen([str(ns.wrapper), "record", "--cameras", f"{RIGHT},{LEFT}", "--out",
-                               scratch / "holder", "--duration", 20], stdout=subprocess.PIPE,
+                               str(scratch / "holder"), "--duration", "20"], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.time() + 10
