@@ -202,6 +202,34 @@ def test_a_camera_killed_mid_stream_is_reported_and_comes_back(two_fakes, resour
           f"{back_at - restarted:.2f} s after the restart")
 
 
+def test_a_camera_paused_for_three_seconds_comes_back(two_fakes, resources, scratch):
+    # SIGSTOP: the camera neither streams nor answers, then resumes where it was (a cable knocked out).
+    ns = two_fakes
+    rig = write_rig(resources, scratch)
+    with Server(str(ns.wrapper), "--cameras", f"{LEFT},{RIGHT}", "--rig", rig, "--json") as server:
+        client = ns.connect(server.port)
+        client.send(v2_hello())
+        deadline = time.time() + 10
+        while transform_status(client.next(1.0)) != "OUT_OF_VIEW":
+            assert time.time() < deadline, server.stderr
+        ns.fakes[RIGHT].send_signal(signal.SIGSTOP)
+        time.sleep(3.0)
+        ns.fakes[RIGHT].send_signal(signal.SIGCONT)
+        resumed = time.time()
+        back_at = None
+        while time.time() < resumed + 6.0:
+            if transform_status(client.next(0.5)) == "OUT_OF_VIEW":
+                back_at = time.time()
+                break
+        assert back_at is not None and back_at - resumed < 3.0, server.stderr
+        assert not client.closed and server.proc.poll() is None
+        client.close()
+        assert server.stop() == 0, server.stderr
+    summary = json.loads(server.stdout.strip().splitlines()[-1])
+    assert summary["server"]["clients_accepted"] == 1
+    print(f"pause: camera stopped 3 s; tracking back {back_at - resumed:.2f} s after it resumed")
+
+
 def test_packet_loss_is_counted_per_camera(netns, scratch):
     # The left fake drops each GVSP packet with probability 5 per thousand (-r 5, arv-fake-gv-camera's
     # own option); it does not answer resend requests, so a frame that lost any of its packets
