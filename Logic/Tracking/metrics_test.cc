@@ -52,5 +52,36 @@ TEST(PipelineMetrics, WindowsAndTotals) {
   EXPECT_NE(FormatMetricsLine(t).find("ToolA 67%"), std::string::npos) << FormatMetricsLine(t);
 }
 
+TEST(PipelineMetrics, CameraLossesAndStateInTheLineAndJson) {
+  PipelineMetrics metrics({"ToolA"});
+  EXPECT_EQ(FormatMetricsLine(metrics.Total()).find("cameras"), std::string::npos);  // not a live source
+  CaptureHealthSnapshot health;
+  health.cameras.resize(2);
+  health.cameras[0].side = "left";
+  health.cameras[0].name = "NIRL";
+  health.cameras[0].unpaired = 12;
+  health.cameras[1].side = "right";
+  health.cameras[1].name = "NIRR";
+  health.cameras[1].state = "lost";
+  health.cameras[1].reason = "stopped answering";
+  health.cameras[1].down_for_s = 1.25;
+  health.cameras[1].reopen_attempts = 3;
+  health.cameras[1].incomplete = 4;
+  health.cameras[1].missing = 1;
+  health.pairs = 10;
+  health.skew_ms = 0.25;
+  metrics.SetCaptureHealth(health);
+  const std::string line = FormatMetricsLine(metrics.Total());
+  EXPECT_NE(line.find("left NIRL streaming"), std::string::npos) << line;
+  EXPECT_NE(line.find("right NIRR LOST 1.2 s (stopped answering; reopening, attempt 3)"), std::string::npos) << line;
+  EXPECT_NE(line.find("left 12 (0 incomplete, 0 missing, 12 unpaired)"), std::string::npos) << line;
+  EXPECT_NE(line.find("right 5 (4 incomplete, 1 missing, 0 unpaired)"), std::string::npos) << line;
+  EXPECT_NE(line.find("skew 0.25 ms"), std::string::npos) << line;
+  const nlohmann::json j = MetricsToJson(metrics.Total());
+  EXPECT_EQ(j["cameras"]["right"]["losses"], 5);
+  EXPECT_EQ(j["cameras"]["right"]["state"], "lost");
+  EXPECT_EQ(j["cameras"]["left"]["unpaired"], 12);
+}
+
 }  // namespace
 }  // namespace nir

@@ -29,6 +29,12 @@ TEST(ServeConfig, RoundTripsEveryKey) {
   c.client_queue = 4;
   c.max_tip_error = 0.8;
   c.marker_allowance = 0.1;
+  c.pixel_format = "Mono12";
+  c.exposure = 1500;
+  c.gain = 2.5;
+  c.trigger = "hardware";
+  c.trigger_source = "Line1";
+  c.give_up_after = 30;
   const nlohmann::json j = ServeConfigToJson(c);
   const ServeConfig back = ServeConfigFromJson(j);
   EXPECT_EQ(ServeConfigToJson(back), j);
@@ -52,6 +58,14 @@ TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
   EXPECT_NE(message({{"marker_allowance", -0.1}}).find("\"marker_allowance\""), std::string::npos);
   EXPECT_NE(message({{"input", "s"}, {"simulate", true}}).find("at most one source"), std::string::npos);
   EXPECT_NE(message({{"cameras", "onlyone"}}).find("LEFT_ID,RIGHT_ID"), std::string::npos);
+  EXPECT_NE(message({{"trigger", "sometimes"}}).find("\"trigger\""), std::string::npos);
+  EXPECT_NE(message({{"exposure", -10}}).find("\"exposure\""), std::string::npos);
+  EXPECT_NE(message({{"gain", -3}}).find("\"gain\""), std::string::npos);
+  EXPECT_NE(message({{"give_up_after", -1}}).find("\"give_up_after\""), std::string::npos);
+  EXPECT_NE(message({{"trigger", "hardware"}, {"trigger_source", ""}}).find("\"trigger_source\""), std::string::npos);
+  // Cameras keep their own rate unless one is given.
+  EXPECT_FALSE(ServeConfigFromJson({{"cameras", "L1,R2"}}).rate_given);
+  EXPECT_TRUE(ServeConfigFromJson({{"cameras", "L1,R2"}, {"rate", 30}}).rate_given);
   const ServeConfig cams = ServeConfigFromJson({{"cameras", "L1,R2"}});
   EXPECT_EQ(cams.cameras, (std::vector<std::string>{"L1", "R2"}));
 }
