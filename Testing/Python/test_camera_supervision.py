@@ -254,8 +254,9 @@ def test_packet_loss_is_counted_per_camera(netns, scratch):
     assert frames > 100
     assert abs(observed - expected) < 3 * sigma + 0.02, (observed, expected, left)
     assert right["incomplete"] == 0 and right["missing"] == 0
-    # Left frames lost leave right frames without a partner, counted as such.
-    assert right["unpaired"] >= left["incomplete"] - 2
+    # Left frames lost leave right frames without a partner, counted as such (free-running cameras
+    # drift, so some right frames pair with the next left exposure instead: not one for one).
+    assert right["unpaired"] >= 0.5 * left["incomplete"]
     # timestamps.csv carries both cameras' frame ids: the left ids skip the lost frames.
     rows = [line.split(",") for line in (seq / "timestamps.csv").read_text().splitlines()]
     assert rows[0] == ["name", "left_timestamp_s", "right_timestamp_s", "left_frame_id", "right_frame_id"]
