@@ -48,6 +48,14 @@ struct ServeConfig {
   bool send_invalid = false;         // PlusServer SendValidTransformsOnly false: invalid tools as identity + metadata
   std::size_t max_clients = 32;      // one more client is refused and closed
   std::string recordings;            // folder StartRecording writes into (empty: recording disabled)
+  // Cameras (docs/hardware.md): the same capture options as `nirtrack record`.
+  std::string pixel_format;          // GenICam PixelFormat, e.g. Mono8; empty: the camera's
+  double exposure = 0.0;             // us; 0: the camera's
+  double gain = -1.0;                // camera units; < 0: the camera's
+  std::string trigger = "free-run";  // free-run, software or hardware
+  std::string trigger_source = "Line0";
+  double give_up_after = 0.0;        // s a camera may stay gone before the run ends; 0: never
+  bool rate_given = false;           // `rate` was set (flag or key): cameras are set to it, else keep theirs
   std::uint64_t seed = 1;            // simulated scene
   bool json = false;                 // final metrics as one JSON object on stdout
 

@@ -41,6 +41,8 @@
 #include <string>
 #include <vector>
 
+#include "Capture/capture_options.h"
+
 #include "vtkSlicerNIRTrackerModuleLogicExport.h"
 
 class vtkMRMLLinearTransformNode;
@@ -81,6 +83,7 @@ public:
     /// >= 0: serve the module's transform nodes through an OpenIGTLinkIF server connector node on
     /// this port (AddOpenIGTLinkServer); the module itself links no OpenIGTLink library.
     int OpenIGTLinkPort = -1;
+    nir::CaptureOptions Capture;         ///< cameras: pixel format, exposure, gain, rate, trigger, give-up (docs/hardware.md)
   };
 
   /// Starts the pipeline (stopping a running one), creates a <Tool>ToTracker node (status MISSING)
@@ -93,6 +96,9 @@ public:
   std::string GetTrackingError() const;
   /// Port of the OpenIGTLinkIF server connector the last StartTracking asked for, -1 when none.
   int GetOpenIGTLinkPort() const;
+  /// Cameras: which camera is streaming, lost (and being reopened) or stalled, and every loss
+  /// counted (nir::CaptureHealthSnapshot::StatusText); empty for other sources. Any thread.
+  std::string GetCameraStatus() const;
 
   /// Configured tool names, in configuration order.
   std::vector<std::string> GetToolNames() const;
