@@ -6,6 +6,11 @@ option(NIR_BUILD_WIDGETS "Build the Qt5 widgets (pivot calibration, tracker stat
 option(NIR_WITH_ARAVIS "Build Aravis (GigE / USB3 Vision) camera capture" ON)
 option(NIR_BUILD_TESTS "Build unit tests" ON)
 option(NIR_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks" ON)
+# Hardening builds (scripts/test-hardening.sh, docs/reliability.md). NIR_SANITIZE instruments every
+# target, e.g. "address,undefined" or "thread". NIR_FUZZ (clang only) adds libFuzzer coverage
+# instrumentation everywhere and builds the harnesses in Testing/Fuzz.
+set(NIR_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
+option(NIR_FUZZ "Build the libFuzzer harnesses in Testing/Fuzz (clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,6 +22,21 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+endif()
+
+if(NIR_SANITIZE)
+  add_compile_options(-fsanitize=${NIR_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${NIR_SANITIZE})
+  if(NIR_SANITIZE MATCHES "undefined")
+    # Every UB report is an error (not a warning the run goes past).
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+if(NIR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "NIR_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
@@ -77,4 +97,7 @@ endif()
 
 if(NIR_BUILD_TESTS)
   add_subdirectory(Testing)
+endif()
+if(NIR_FUZZ)
+  add_subdirectory(Testing/Fuzz)
 endif()

@@ -136,7 +136,10 @@ void ValidateSensorParameters(const SensorParameters& p, const std::string& wher
 SensorParameters ParseSensorParameters(const nlohmann::json& json, const std::string& where) {
   if (!json.is_object()) throw std::invalid_argument(where + ": expected an object");
   SensorParameters p;
-  for (const auto& [key, value] : json.items()) {
+  for (const auto& item : json.items()) {
+    // Not a structured binding: lambdas capture those only from C++20 (clang refuses it in C++17).
+    const std::string& key = item.key();
+    const nlohmann::json& value = item.value();
     auto number = [&](double* target) {
       if (!value.is_number()) throw std::invalid_argument(where + "." + key + ": expected a number");
       *target = value.get<double>();
