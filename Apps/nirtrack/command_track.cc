@@ -4,10 +4,12 @@
 // --tools the sequence's own rig.yml and tools/ are used (simulated sequences carry them).
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
@@ -49,8 +51,20 @@ int RunTrack(const TrackArguments& args) {
   std::ostream& lines = args.out.empty() ? std::cout : file;
   std::vector<std::size_t> visible(tools.size(), 0);
   double detect_ms = 0.0, recognize_ms = 0.0, pose_ms = 0.0, total_ms = 0.0;
+  // A frame whose images cannot be read (missing, truncated, unreadable) is reported and left out;
+  // the others are still tracked and written, and the run ends with an error naming the count.
+  std::size_t unreadable = 0, frames_written = 0;
+  std::uintmax_t written = 0;
+  std::string first_unreadable;
   for (std::size_t i = 0; i < reader.size(); ++i) {
-    const nir::StereoFrame frame = reader.Read(i);
+    nir::StereoFrame frame;
+    try {
+      frame = reader.Read(i);
+    } catch (const nir::SequenceError& e) {
+      spdlog::error("{} (frame left out)", e.what());
+      if (unreadable++ == 0) first_unreadable = e.what();
+      continue;
+    }
     nir::ProcessedFrame processed;
     try {
       processed = processor.Process(frame);
@@ -62,10 +76,28 @@ int RunTrack(const TrackArguments& args) {
     recognize_ms += processed.timings.recognize_ms;
     pose_ms += processed.timings.pose_ms;
     total_ms += processed.timings.total_ms;
-    lines << nir::TrackedFrameToJsonLine(processed.tracked) << "\n";
+    const std::string line = nir::TrackedFrameToJsonLine(processed.tracked) + "\n";
+    lines << line;
+    if (!args.out.empty()) {
+      // Every line is flushed: a full disk loses no complete line, and the partial one is cut off so
+      // that the file stays valid JSON Lines.
+      lines.flush();
+      if (!lines) {
+        file.close();
+        std::error_code ignored;
+        std::filesystem::resize_file(args.out, written, ignored);
+        throw std::runtime_error(fmt::format("error writing {} at frame {} (disk full?); the {} frames before it are kept",
+                                             args.out, frame.name, frames_written));
+      }
+      written += line.size();
+      ++frames_written;
+    }
   }
   lines.flush();
   if (!lines) throw std::runtime_error(fmt::format("error writing {}", args.out.empty() ? "standard output" : args.out));
+  if (unreadable > 0)
+    throw std::runtime_error(fmt::format("{} of {} frames could not be read and are not in the output (first: {})",
+                                         unreadable, reader.size(), first_unreadable));
 
   const double n = reader.size() ? static_cast<double>(reader.size()) : 1.0;
   nlohmann::json summary = {{"frames", reader.size()},

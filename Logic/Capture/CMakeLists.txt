@@ -1,4 +1,4 @@
-nir_add_stage(nir_capture DEPS nir_sequence)
+nir_add_stage(nir_capture DEPS nir_sequence spdlog::spdlog)
 if(NIR_WITH_ARAVIS)
   target_link_libraries(nir_capture PUBLIC PkgConfig::ARAVIS)
   target_compile_definitions(nir_capture PUBLIC NIR_HAVE_ARAVIS)

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
 namespace nir {
 
 SequenceSource::SequenceSource(const std::string& folder, SequenceSourceOptions options)
@@ -13,36 +15,49 @@ SequenceSource::SequenceSource(const std::string& folder, SequenceSourceOptions 
     throw SourceError("replay rate must be >= 0 Hz");
 }
 
+// A frame that cannot be read (missing, truncated or unreadable image) is skipped with a one-line
+// warning and counted, so that one bad file does not stop a replay; a pass in which no frame can be
+// read is an error (otherwise a looping replay would spin on it).
 std::optional<StereoFrame> SequenceSource::Next() {
-  if (next_ >= reader_.size()) {
-    if (!options_.loop) return std::nullopt;
-    // Timestamps continue past the last frame by one mean frame interval.
-    const StereoFrame last = reader_.Read(reader_.size() - 1);
-    const double span = last.timestamp() - reader_.Read(0).timestamp();
-    const double interval = reader_.size() > 1 ? span / (reader_.size() - 1)
-                                               : (options_.rate_hz > 0 ? 1.0 / options_.rate_hz : 0.0);
-    loop_offset_s_ += span + interval;
-    next_ = 0;
+  while (true) {
+    if (next_ >= reader_.size()) {
+      if (!options_.loop) return std::nullopt;
+      if (!pass_first_) throw SourceError(reader_.folder() + ": no frame of the sequence can be read");
+      // Timestamps continue past the last frame by one mean frame interval (from the frames read).
+      const double interval = pass_last_->first > pass_first_->first
+                                  ? (pass_last_->second - pass_first_->second) /
+                                        static_cast<double>(pass_last_->first - pass_first_->first)
+                                  : (options_.rate_hz > 0 ? 1.0 / options_.rate_hz : 0.0);
+      loop_offset_s_ += interval * static_cast<double>(reader_.size());
+      pass_first_.reset();
+      pass_last_.reset();
+      next_ = 0;
+    }
+    if (options_.rate_hz > 0.0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!start_) start_ = now;
+      const auto deadline = *start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                          std::chrono::duration<double>(delivered_ / options_.rate_hz));
+      if (deadline > now) std::this_thread::sleep_until(deadline);
+    }
+    StereoFrame frame;
+    try {
+      frame = reader_.Read(next_);
+    } catch (const SequenceError& e) {
+      ++skipped_;
+      spdlog::warn("{} (frame skipped)", e.what());
+      ++next_;
+      continue;
+    }
+    if (!pass_first_) pass_first_.emplace(next_, frame.timestamp());
+    pass_last_.emplace(next_, frame.timestamp());
+    frame.index = delivered_;
+    frame.timestamp_left += loop_offset_s_;
+    frame.timestamp_right += loop_offset_s_;
+    ++next_;
+    ++delivered_;
+    return frame;
   }
-  if (options_.rate_hz > 0.0) {
-    const auto now = std::chrono::steady_clock::now();
-    if (!start_) start_ = now;
-    const auto deadline = *start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                        std::chrono::duration<double>(delivered_ / options_.rate_hz));
-    if (deadline > now) std::this_thread::sleep_until(deadline);
-  }
-  StereoFrame frame;
-  try {
-    frame = reader_.Read(next_);
-  } catch (const SequenceError& e) {
-    throw SourceError(e.what());
-  }
-  frame.index = delivered_;
-  frame.timestamp_left += loop_offset_s_;
-  frame.timestamp_right += loop_offset_s_;
-  ++next_;
-  ++delivered_;
-  return frame;
 }
 
 std::string SequenceSource::Describe() const {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "Capture/frame_source.h"
 #include "Sequence/sequence_folder.h"
@@ -25,6 +26,7 @@ class SequenceSource : public FrameSource {
   std::optional<StereoFrame> Next() override;
   std::string Describe() const override;
   const SequenceReader& reader() const { return reader_; }
+  std::size_t frames_skipped() const { return skipped_; }  // frames that could not be read
 
  private:
   SequenceReader reader_;
@@ -32,6 +34,9 @@ class SequenceSource : public FrameSource {
   std::size_t next_ = 0;
   std::int64_t delivered_ = 0;
   double loop_offset_s_ = 0.0;   // added to timestamps on each pass after the first
+  std::size_t skipped_ = 0;
+  // (index, timestamp) of the first and last frame read in this pass: the loop's time step.
+  std::optional<std::pair<std::size_t, double>> pass_first_, pass_last_;
   std::optional<std::chrono::steady_clock::time_point> start_;
 };
 

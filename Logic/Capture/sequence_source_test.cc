@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 
 namespace nir {
 namespace {
@@ -56,6 +57,33 @@ TEST(SequenceSource, PacesAtTheRequestedRate) {
 TEST(SequenceSource, RejectsEmptyAndMissingSequences) {
   EXPECT_THROW(SequenceSource(WriteSequence("empty", 0)), SourceError);
   EXPECT_THROW(SequenceSource("/nonexistent/sequence"), SequenceError);
+}
+
+// Faults (docs/reliability.md): a truncated and a missing image in a replayed sequence are skipped
+// and counted; the frames around them arrive with their own timestamps, and looping goes on.
+TEST(SequenceSource, SkipsTruncatedAndMissingImagesAndKeepsLooping) {
+  const std::string folder = WriteSequence("faults", 4);
+  const auto left1 = std::filesystem::path(folder) / "left" / "000001.png";
+  std::filesystem::resize_file(left1, std::filesystem::file_size(left1) / 2);  // truncated
+  std::filesystem::remove(std::filesystem::path(folder) / "right" / "000002.png");
+  std::ofstream(std::filesystem::path(folder) / "right" / "000002.png") << "not a png";  // unreadable
+  SequenceSource source(folder, {0.0, true});
+  std::vector<double> times;
+  for (int i = 0; i < 4; ++i) times.push_back(source.Next()->timestamp());
+  // Frames 0 and 3 of each pass; the loop step stays 0.1 s per frame.
+  EXPECT_NEAR(times[0], 10.0, 1e-9);
+  EXPECT_NEAR(times[1], 10.3, 1e-9);
+  EXPECT_NEAR(times[2], 10.4, 1e-9);
+  EXPECT_NEAR(times[3], 10.7, 1e-9);
+  EXPECT_EQ(source.frames_skipped(), 4u);
+}
+
+TEST(SequenceSource, AnUnreadableSequenceIsAnErrorNotASpin) {
+  const std::string folder = WriteSequence("unreadable", 2);
+  for (const char* name : {"000000.png", "000001.png"})
+    std::ofstream(std::filesystem::path(folder) / "left" / name) << "garbage";
+  SequenceSource source(folder, {0.0, true});
+  EXPECT_THROW(source.Next(), SourceError);
 }
 
 }  // namespace

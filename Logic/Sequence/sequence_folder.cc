@@ -3,6 +3,8 @@
 #include "Sequence/sequence_folder.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -64,6 +66,26 @@ cv::Mat ReadMono(const std::string& path) {
                         std::to_string(image.channels()) + ", depth " + std::to_string(image.depth()) +
                         ")");
   return image;
+}
+
+// Appends text to a file opened on first use (truncated then, appended to after a failure). A write
+// that fails (disk full) is cut back to the file's previous size and thrown, so the lines already
+// written stay whole and readable and the loss is reported.
+void AppendText(std::ofstream& out, bool& started, const fs::path& path, const std::string& text) {
+  if (!out.is_open()) {
+    out.open(path, started ? std::ios::app : std::ios::trunc);
+    if (!out) throw SequenceError(path.string() + ": cannot write (" + std::strerror(errno) + ")");
+    started = true;
+  }
+  std::error_code error;
+  const auto before = fs::file_size(path, error);
+  out << text;
+  out.flush();
+  if (out) return;
+  const int cause = errno;
+  out.close();
+  if (!error) fs::resize_file(path, before, error);
+  throw SequenceError(path.string() + ": cannot write (" + std::strerror(cause) + "); earlier lines are kept");
 }
 
 }  // namespace
@@ -172,6 +194,7 @@ std::vector<TrackedFrame> SequenceReader::LoadTruth() const {
 struct SequenceWriter::Files {
   std::ofstream timestamps;
   std::ofstream truth;
+  bool timestamps_started = false, truth_started = false;
 };
 
 SequenceWriter::SequenceWriter(const std::string& folder) : folder_(folder), files_(new Files) {
@@ -198,6 +221,12 @@ void SequenceWriter::Write(const StereoFrame& frame) {
     name = buffer;
   }
   const fs::path root(folder_);
+  // A frame is written whole or not at all: a failed image (disk full) takes its partner with it, so
+  // that the folder stays a readable sequence of the frames before it.
+  const auto remove_frame = [&] {
+    std::error_code ignored;
+    for (const char* side : {"left", "right"}) fs::remove(root / side / (name + ".png"), ignored);
+  };
   for (const auto& [side, image] : {std::pair<const char*, const cv::Mat*>{"left", &frame.left},
                                     {"right", &frame.right}}) {
     const std::string path = (root / side / (name + ".png")).string();
@@ -205,20 +234,23 @@ void SequenceWriter::Write(const StereoFrame& frame) {
     try {
       ok = cv::imwrite(path, *image);
     } catch (const cv::Exception& e) {
+      remove_frame();
       throw SequenceError(path + ": cannot write (" + e.what() + ")");
     }
-    if (!ok) throw SequenceError(path + ": cannot write");
-  }
-  if (!files_->timestamps.is_open()) {
-    const fs::path csv = root / "timestamps.csv";
-    files_->timestamps.open(csv);
-    if (!files_->timestamps) throw SequenceError(csv.string() + ": cannot write");
-    files_->timestamps << kTimestampsHeader << "\n";
+    if (!ok) {
+      remove_frame();
+      throw SequenceError(path + ": cannot write (disk full?); earlier frames are kept");
+    }
   }
   char line[160];
   std::snprintf(line, sizeof line, ",%.9f,%.9f\n", frame.timestamp_left, frame.timestamp_right);
-  files_->timestamps << name << line;
-  files_->timestamps.flush();
+  const std::string header = files_->timestamps_started ? "" : std::string(kTimestampsHeader) + "\n";
+  try {
+    AppendText(files_->timestamps, files_->timestamps_started, root / "timestamps.csv", header + name + line);
+  } catch (const SequenceError&) {
+    remove_frame();
+    throw;
+  }
 }
 
 void SequenceWriter::WriteRig(const StereoRig& rig) {
@@ -235,13 +267,8 @@ void SequenceWriter::WriteTools(const std::vector<ToolDefinition>& tools) {
 }
 
 void SequenceWriter::AppendTruth(const TrackedFrame& truth) {
-  if (!files_->truth.is_open()) {
-    const fs::path path = fs::path(folder_) / "truth.jsonl";
-    files_->truth.open(path);
-    if (!files_->truth) throw SequenceError(path.string() + ": cannot write");
-  }
-  files_->truth << TrackedFrameToJsonLine(truth) << "\n";
-  files_->truth.flush();
+  AppendText(files_->truth, files_->truth_started, fs::path(folder_) / "truth.jsonl",
+             TrackedFrameToJsonLine(truth) + "\n");
 }
 
 }  // namespace nir
