@@ -141,7 +141,7 @@ ToolDefinition LoadToolDefinition(const std::string& path) {
   json j;
   try {
     in >> j;
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers beyond double
     throw ToolFileError(path, std::string("not valid JSON: ") + e.what());
   }
   return ParseToolDefinition(j, path);

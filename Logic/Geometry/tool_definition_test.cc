@@ -127,5 +127,20 @@ TEST(ToolDefinition, FileErrorsNameTheFile) {
   EXPECT_THROW(LoadToolDefinitions({a, a}), ToolFileError);  // same name twice
 }
 
+// Found by fuzz_tool_definition (Testing/Fuzz/regressions/fuzz_tool_definition/number_overflow.json):
+// a number beyond double range is nlohmann's out_of_range, not a parse_error, and escaped as an
+// exception that named no file.
+TEST(ToolDefinition, ANumberBeyondDoubleRangeIsAFileError) {
+  fs::create_directories(NIR_TEST_TMP_DIR "/tools");
+  const std::string path = NIR_TEST_TMP_DIR "/tools/overflow.json";
+  std::ofstream(path) << R"({"name": "Probe", "markers": [[0,0,0],[70.71,0,0],[-70.71e308,0,0]]})";
+  try {
+    LoadToolDefinition(path);
+    FAIL();
+  } catch (const ToolFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("overflow.json"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace nir

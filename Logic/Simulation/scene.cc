@@ -201,7 +201,7 @@ Scene LoadScene(const std::string& path) {
   json root;
   try {
     root = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers beyond double
     throw SceneError(path + ": not valid JSON (" + e.what() + ")");
   }
   return ParseScene(root, fs::path(path).parent_path().string(), path);

@@ -75,6 +75,8 @@ TEST(Scene, LoadReportsFileAndJsonErrors) {
     EXPECT_NE(std::string(e.what()).find("scene_broken.json"), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadScene(path.string() + ".missing"), SceneError);
+  std::ofstream(path) << "{\"frames\": 1e400}";  // beyond double: nlohmann's out_of_range
+  EXPECT_THROW(LoadScene(path.string()), SceneError);
 }
 
 TEST(Scene, ResourceScenesLoadAndDefaultMatchesBuiltIn) {

@@ -82,7 +82,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   nlohmann::json j;
   try {
     in >> j;
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for numbers beyond double
     throw ServeConfigError(path + ": not valid JSON (" + e.what() + ")");
   }
   return ServeConfigFromJson(j, path);

@@ -56,6 +56,13 @@ TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
   EXPECT_EQ(cams.cameras, (std::vector<std::string>{"L1", "R2"}));
 }
 
+TEST(ServeConfig, ANumberBeyondDoubleRangeIsAConfigError) {
+  const std::string path = std::string(NIR_TEST_TMP_DIR) + "/serve_config_overflow.json";
+  std::filesystem::create_directories(NIR_TEST_TMP_DIR);
+  std::ofstream(path) << "{\"rate\": -1e999}";  // nlohmann's out_of_range, not a parse_error
+  EXPECT_THROW(LoadServeConfig(path), ServeConfigError);
+}
+
 TEST(ServeConfig, LoadsAFileAndReportsBadJson) {
   const std::string path = std::string(NIR_TEST_TMP_DIR) + "/serve_config_test.json";
   std::filesystem::create_directories(NIR_TEST_TMP_DIR);
