@@ -46,9 +46,10 @@ Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& file, co
       throw RigFileError(file, key, "expected a matrix (rows, cols, data)");
     }
     const int r = static_cast<int>(rows), c = static_cast<int>(cols);
-    if (r <= 0 || c <= 0 || static_cast<int>(data.size()) != r * c) {
+    const long long count = static_cast<long long>(r) * c;  // int rows x cols can overflow (fuzz_rig_yaml)
+    if (r <= 0 || c <= 0 || static_cast<long long>(data.size()) != count) {
       throw RigFileError(file, key, "matrix data has " + std::to_string(data.size()) +
-                                        " values, rows x cols = " + std::to_string(r * c));
+                                        " values, rows x cols = " + std::to_string(count));
     }
     out.resize(r, c);
     for (int i = 0; i < r * c; ++i) {

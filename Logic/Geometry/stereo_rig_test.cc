@@ -119,6 +119,10 @@ TEST(StereoRig, RejectsMalformedFiles) {
   ExpectRejected(Replace(good, R"(rows: 3\n   cols: 3\n   dt: d\n   data: \[ 1751\.783, 0\.3731, 641\.047, 0\., 1749\.971, 495\.806, 0\., 0\., 1\. \])",
                          "rows: 2\n   cols: 3\n   dt: d\n   data: [ 1751.783, 0.3731, 641.047, 0., 1749.971, 495.806 ]"),
                  "K1", "k_2x3.yml");
+  // Found by fuzz_rig_yaml (Testing/Fuzz/regressions/fuzz_rig_yaml/): rows x cols overflowed int.
+  ExpectRejected(Replace(good, R"(rows: 3\n   cols: 3\n   dt: d\n   data: \[ 1751\.783)",
+                         "rows: 2147483647\n   cols: 3\n   dt: d\n   data: [ 1751.783"),
+                 "K1", "k_huge_rows.yml");
   ExpectRejected(Replace(good, R"(cols: 5\n   dt: d\n   data: \[ -0\.094, 0\.34, -5\.412e-4, -0\.007, -0\.05 \])",
                          "cols: 3\n   dt: d\n   data: [ -0.094, 0.34, -5.412e-4 ]"),
                  "D1", "d_three.yml");
