@@ -9,3 +9,9 @@ cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build "$build" -j "$(nproc)"
 cd "$build"
 ctest --output-on-failure -j "$(nproc)" --timeout 600
+# NIR_HARDENING=1 (.ci/run sets it): then the hardening stage (fuzzing, ASan+UBSan, TSan) and a
+# 3-minute soak of the program just built (docs/reliability.md).
+if [ "${NIR_HARDENING:-0}" = 1 ]; then
+  bash "$here/scripts/test-hardening.sh"
+  NIRTRACK="$build/Apps/nirtrack/nirtrack" bash "$here/scripts/soak.sh" --minutes "${NIR_SOAK_MINUTES:-3}"
+fi
