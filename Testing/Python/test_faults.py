@@ -5,7 +5,6 @@ valid TRANSFORM is compared with the simulator's truth). Real peers: pyigtl's pa
 127.0.0.1, real files, a real tmpfs for the full disk."""
 import json
 import os
-import pathlib
 import random
 import shutil
 import signal
@@ -355,10 +354,13 @@ def test_source_clock_step_is_passed_through_and_poses_stay_true(nirtrack, seque
         row[2] = f"{float(row[2]) + off:.9f}"
         stamps[row[0]] = round((float(row[1]) + float(row[2])) / 2, 4)
     (stepped / "timestamps.csv").write_text(header + "\n" + "".join(",".join(r) + "\n" for r in rows))
-    with Server(nirtrack, "--input", stepped, "--rate", 30, "--wait-clients", 1, "--exit-at-end") as server:
+    with Server(nirtrack, "--input", stepped, "--rate", 30, "--wait-clients", 2, "--exit-at-end") as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
+        time.sleep(0.5)  # the server has read the v2 hello before the second client starts the source
+        starter = StreamReader(server.port)
         messages = client.all_until_closed(60)
+        starter.close()
         assert server.wait(60) == 0, server.stderr
     sent = {}
     for m in transforms(messages):

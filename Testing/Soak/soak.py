@@ -36,7 +36,7 @@ import numpy as np
 import pyigtl
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "Python"))
-from serve_helpers import Server, StreamReader, transforms, v2_hello  # noqa: E402
+from serve_helpers import Server, StreamReader, v2_hello  # noqa: E402
 
 HERE = pathlib.Path(__file__).resolve().parent
 
