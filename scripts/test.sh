@@ -9,7 +9,10 @@ cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build "$build" -j "$(nproc)"
 cd "$build"
 ctest --output-on-failure -j "$(nproc)" --timeout 600
-# NIR_HARDENING=1 (.ci/run sets it): then the hardening stage (fuzzing, ASan+UBSan, TSan) and a
+# The Slicer module against real Slicer 5.2.2 MRML libraries and headers (skipped, with a message,
+# where the slicer-sdk folder is absent).
+bash "$here/scripts/test-slicer.sh"
+# NIR_HARDENING=1: then the hardening stage (fuzzing, ASan+UBSan, TSan) and a
 # 3-minute soak of the program just built (docs/reliability.md).
 if [ "${NIR_HARDENING:-0}" = 1 ]; then
   bash "$here/scripts/test-hardening.sh"
