@@ -16,6 +16,7 @@
 
 #include <igtlMessageHeader.h>
 #include <igtlTrackingDataMessage.h>
+#include <igtl_tdata.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -49,6 +50,9 @@ std::string PeerName(const sockaddr_in& addr) {
 
 // The content of STT_TDATA, read by libopenigtlink from a header-v1 rendering of the message.
 int TrackingResolutionMs(const igtl2::MessageHeader& header, const igtl2::ParsedBody& body) {
+  // libopenigtlink's UnpackBody reads IGTL_STT_TDATA_SIZE bytes whatever the body holds: a shorter
+  // STT_TDATA was a heap over-read (fuzz_igtl_messages, fuzz_serve_client). No resolution given: 0.
+  if (body.content_size < IGTL_STT_TDATA_SIZE) return 0;
   const std::string v1 = igtl2::AsHeaderV1(header, body.content, body.content_size);
   auto igtl_header = igtl::MessageHeader::New();
   igtl_header->InitPack();

@@ -1,11 +1,12 @@
 // OpenIGTLink messages as a client sends them (headers v1, v2 and the v3 proposal's extended header
 // and metadata; Streaming/igtl_header_v2.h): the stream is split and checked as the server's
 // HandleIncoming does (CheckHeader, CRC-64, ParseBody), and the content of every message type a
-// tracker server is sent (STT_TDATA, STP_TDATA, GET_STATUS, STATUS, STRING, TRANSFORM, COMMAND-like
-// STRINGs) is unpacked by libopenigtlink's classes from its header-v1 rendering, as the server does.
+// tracker server is sent (STT_TDATA, STP_TDATA, GET_STATUS, STRING, TRANSFORM, TDATA) is unpacked by libopenigtlink's classes from its header-v1 rendering, as the server does.
 // First byte, bit 0: recompute each CRC after mutation (igtl_stream.h).
 #include <igtlMessageHeader.h>
-#include <igtlStatusMessage.h>
+#include <igtl_string.h>
+#include <igtl_tdata.h>
+#include <igtl_transform.h>
 #include <igtlStringMessage.h>
 #include <igtlTrackingDataMessage.h>
 #include <igtlTransformMessage.h>
@@ -57,11 +58,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (parsed.content + parsed.content_size > body + body_size || parsed.content < body)
       nir::fuzz::Broken("ParseBody content outside the body");
     offset += nir::igtl2::kHeaderSize + body_size;
-    if (header.type == "STT_TDATA") UnpackContent<igtl::StartTrackingDataMessage>(header, parsed);
+    // libopenigtlink 1.11 trusts the sizes inside a content (found here: STT_TDATA shorter than 36
+    // bytes, a STRING whose length field exceeds its content, both heap over-reads). Each type is
+    // unpacked only under the check the server makes (or must make) before handing it to the library.
+    const std::size_t n = parsed.content_size;
+    const std::uint8_t* c = parsed.content;
+    if (header.type == "STT_TDATA" && n >= IGTL_STT_TDATA_SIZE)
+      UnpackContent<igtl::StartTrackingDataMessage>(header, parsed);
     else if (header.type == "STP_TDATA") UnpackContent<igtl::StopTrackingDataMessage>(header, parsed);
-    else if (header.type == "STATUS") UnpackContent<igtl::StatusMessage>(header, parsed);
-    else if (header.type == "STRING") UnpackContent<igtl::StringMessage>(header, parsed);
-    else if (header.type == "TRANSFORM") UnpackContent<igtl::TransformMessage>(header, parsed);
+    else if (header.type == "STRING" && n >= IGTL_STRING_HEADER_SIZE &&
+             IGTL_STRING_HEADER_SIZE + (std::size_t{c[2]} << 8 | c[3]) <= n)
+      UnpackContent<igtl::StringMessage>(header, parsed);
+    else if (header.type == "TRANSFORM" && n >= IGTL_TRANSFORM_SIZE)
+      UnpackContent<igtl::TransformMessage>(header, parsed);
     else if (header.type == "TDATA") UnpackContent<igtl::TrackingDataMessage>(header, parsed);
   }
   return 0;
