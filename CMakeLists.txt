@@ -151,7 +151,7 @@ endif()
 # Unity builds (-DCMAKE_UNITY_BUILD=ON, the hardening stage's sanitizer builds): sources whose file-local
 # helpers share a name with a neighbour's are compiled alone.
 if(CMAKE_UNITY_BUILD AND NOT CMAKE_VERSION VERSION_LESS 3.18)
-  foreach(src Logic/Simulation/scene_motion.cc)
+  foreach(src Logic/Simulation/scene_motion.cc Logic/Sequence/plus_sequence_file.cc)
     get_filename_component(src_dir ${src} DIRECTORY)
     set_source_files_properties(${src} DIRECTORY ${src_dir} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   endforeach()

@@ -135,17 +135,10 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
-  {
-    std::ifstream probe(path);
-    if (!probe) throw RigFileError(path, "", "cannot open rig file");
-  }
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw RigFileError(path, "", "cannot parse rig file");
-  } catch (const cv::Exception& e) {
-    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
-  }
+namespace {
+// The reading, once the file is open; OpenCV asserts (cv::Exception) on a file whose top level is not
+// a map of keys (fuzz_rig_yaml): LoadRig turns that into a RigFileError too.
+StereoRig ReadRig(cv::FileStorage& fs, const std::string& path, RigLoadReport* report) {
   const int width = ReadPositiveInt(fs["image_width"], path, "image_width");
   const int height = ReadPositiveInt(fs["image_height"], path, "image_height");
   StereoRig rig;
@@ -201,6 +194,25 @@ StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
     }
   }
   return rig;
+}
+}  // namespace
+
+StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
+  {
+    std::ifstream probe(path);
+    if (!probe) throw RigFileError(path, "", "cannot open rig file");
+  }
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) throw RigFileError(path, "", "cannot parse rig file");
+  } catch (const cv::Exception& e) {
+    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
+  }
+  try {
+    return ReadRig(fs, path, report);
+  } catch (const cv::Exception& e) {
+    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
+  }
 }
 
 void SaveRig(const StereoRig& rig, const std::string& path) {

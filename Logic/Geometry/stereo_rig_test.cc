@@ -108,6 +108,19 @@ TEST(StereoRig, SlightlyNonOrthonormalRotationIsRepairedWithAWarning) {
   EXPECT_LT((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+// Found by fuzz_rig_yaml: OpenCV asserts (cv::Exception) reading keys of a file whose top level is not
+// a map; LoadRig must say so as a RigFileError naming the file.
+TEST(StereoRig, AFileOpenCvCannotReadKeysFromIsARigFileError) {
+  const std::string path =
+      std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/top_level_not_a_map.yml";
+  try {
+    LoadRig(path);
+    FAIL() << "accepted " << path;
+  } catch (const RigFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("top_level_not_a_map.yml"), std::string::npos) << e.what();
+  }
+}
+
 TEST(StereoRig, RejectsMalformedFiles) {
   const std::string good = PaperRigText();
   ExpectRejected(Replace(good, R"(0\.998294634886)", "0.958294634886"), "R", "far_from_rotation.yml");
