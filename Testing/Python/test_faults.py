@@ -51,7 +51,8 @@ def frame_of(timestamp, truth):
 
 
 def assert_valid_poses_match_truth(messages, truth, tol_mm=2.0, tol_deg=1.0):
-    """Every TRANSFORM sent as valid (v1: sent at all; v2: TransformValid 1) is the true pose."""
+    """Every TRANSFORM sent as valid (v1: sent at all; v2: TransformValid 1) is the true pose; with
+    --send-invalid, every other one is the identity."""
     checked = 0
     for m in transforms(messages):
         if m.device_name.endswith("ToTracker") and "Tip" not in m.device_name:
@@ -117,7 +118,7 @@ def test_serve_replay_skips_bad_images_keeps_serving_and_sends_only_true_poses(n
     bad = copy_sequence(seq, scratch / "seq")
     png = bad / "left" / "000004.png"
     png.write_bytes(png.read_bytes()[:100])
-    with Server(nirtrack, "--input", bad, "--loop", "--rate", 60, "--json") as server:
+    with Server(nirtrack, "--input", bad, "--loop", "--rate", 60, "--json", "--send-invalid") as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
         messages = read_for(client, 2.5)
@@ -268,26 +269,26 @@ def test_a_header_promising_more_than_it_sends_does_not_block_anyone(nirtrack):
 
 
 def test_more_connections_than_allowed_are_refused_and_the_rest_served(nirtrack):
-    with Server(nirtrack, "--rate", 60, "--json") as server:
-        socks = []
-        for _ in range(100):
-            s = socket.create_connection(("127.0.0.1", server.port))
-            socks.append(s)
+    with Server(nirtrack, "--rate", 60, "--json", "--max-clients", 20) as server:
+        socks = [socket.create_connection(("127.0.0.1", server.port)) for _ in range(100)]
         time.sleep(1.5)
         alive = []
         for s in socks:
             s.setblocking(False)
+            closed = False
             try:
-                data = s.recv(1 << 20)
-                if data:
-                    alive.append(s)
+                while True:
+                    data = s.recv(1 << 20)
+                    if not data:
+                        closed = True  # refused: told why (STATUS), then closed
+                        break
             except BlockingIOError:
-                alive.append(s)  # open, nothing yet
-            except ConnectionResetError:
                 pass
-        # A limit in the tens: the first ones are served, the rest refused at once.
-        assert 8 <= len(alive) < 100, len(alive)
-        assert len(alive) <= 64
+            except ConnectionResetError:
+                closed = True
+            if not closed:
+                alive.append(s)
+        assert len(alive) == 20, len(alive)
         for s in socks:
             s.close()
         time.sleep(0.5)
@@ -354,7 +355,8 @@ def test_source_clock_step_is_passed_through_and_poses_stay_true(nirtrack, seque
         row[2] = f"{float(row[2]) + off:.9f}"
         stamps[row[0]] = round((float(row[1]) + float(row[2])) / 2, 4)
     (stepped / "timestamps.csv").write_text(header + "\n" + "".join(",".join(r) + "\n" for r in rows))
-    with Server(nirtrack, "--input", stepped, "--rate", 30, "--wait-clients", 2, "--exit-at-end") as server:
+    with Server(nirtrack, "--input", stepped, "--rate", 30, "--wait-clients", 2, "--exit-at-end",
+                "--send-invalid") as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
         time.sleep(0.5)  # the server has read the v2 hello before the second client starts the source

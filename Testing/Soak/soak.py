@@ -164,8 +164,10 @@ def main():
     duration = args.minutes * 60
     warmup = min(60.0, duration / 4)
 
+    # --send-invalid: every tool every frame (invalid ones as the identity), so that the checker sees
+    # every frame and checks that nothing invalid is marked valid.
     server = Server(args.nirtrack, "--input", seq, "--loop", "--rate", args.rate, "--json",
-                    "--metrics-interval", args.interval)
+                    "--metrics-interval", args.interval, "--send-invalid")
     pid = server.proc.pid
     base = proc_sample(pid)
     checker = Checker(server.port, truth)
