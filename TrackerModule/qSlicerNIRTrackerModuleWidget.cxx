@@ -128,15 +128,10 @@ void qSlicerNIRTrackerModuleWidget::setup()
   connect(d->SourceComboBox, SIGNAL(currentIndexChanged(int)), this, SLOT(updateSourceRows()));
   connect(d->PivotCalibrationWidget, SIGNAL(tipAccepted(QString, double, double, double, double)),
           this, SLOT(onTipAccepted(QString, double, double, double, double)));
-  // Newer pivot widgets also give the full tip frame (e.g. oriented along the shaft by a spin).
-  const QByteArray tipTransformSignal =
-    QMetaObject::normalizedSignature("tipTransformAccepted(QString,QVector<double>)");
-  if (d->PivotCalibrationWidget->metaObject()->indexOfSignal(tipTransformSignal.constData()) >= 0)
-  {
-    d->HasTipTransformSignal =
-      connect(d->PivotCalibrationWidget, SIGNAL(tipTransformAccepted(QString, QVector<double>)),
-              this, SLOT(onTipTransformAccepted(QString, QVector<double>)));
-  }
+  // The full tip frame (oriented along the shaft after a spin calibration) sets <Tool>TipTo<Tool>.
+  d->HasTipTransformSignal =
+    connect(d->PivotCalibrationWidget, SIGNAL(tipTransformAccepted(QString, QVector<double>)),
+            this, SLOT(onTipTransformAccepted(QString, QVector<double>)));
 
   vtkSlicerNIRTrackerLogic* logic = d->logic();
   if (logic)
