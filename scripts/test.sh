@@ -12,3 +12,9 @@ ctest --output-on-failure -j "$(nproc)" --timeout 600
 # The Slicer module against real Slicer 5.2.2 MRML libraries and headers (skipped, with a message,
 # where the slicer-sdk folder is absent).
 bash "$here/scripts/test-slicer.sh"
+# NIR_HARDENING=1: then the hardening stage (fuzzing, ASan+UBSan, TSan) and a
+# 3-minute soak of the program just built (docs/reliability.md).
+if [ "${NIR_HARDENING:-0}" = 1 ]; then
+  bash "$here/scripts/test-hardening.sh"
+  NIRTRACK="$build/Apps/nirtrack/nirtrack" bash "$here/scripts/soak.sh" --minutes "${NIR_SOAK_MINUTES:-3}"
+fi

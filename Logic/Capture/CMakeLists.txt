@@ -1,7 +1,9 @@
 # The Aravis files compile to nothing without NIR_HAVE_ARAVIS.
 nir_add_library(nir_capture
-  SOURCES aravis_camera.cc aravis_stereo_source.cc sequence_source.cc timestamp_pairer.cc
-  PUBLIC nir_sequence opencv_core)
+  SOURCES aravis_camera.cc aravis_stereo_source.cc capture_health.cc capture_options.cc sequence_source.cc
+    timestamp_pairer.cc
+  PUBLIC nir_sequence opencv_core nlohmann_json::nlohmann_json
+  PRIVATE spdlog::spdlog)
 if(NIR_WITH_ARAVIS)
   target_link_libraries(nir_capture PRIVATE PkgConfig::ARAVIS)
   target_compile_definitions(nir_capture PUBLIC NIR_HAVE_ARAVIS)

@@ -46,9 +46,10 @@ Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& file, co
       throw RigFileError(file, key, "expected a matrix (rows, cols, data)");
     }
     const int r = static_cast<int>(rows), c = static_cast<int>(cols);
-    if (r <= 0 || c <= 0 || static_cast<int>(data.size()) != r * c) {
+    const long long count = static_cast<long long>(r) * c;  // int rows x cols can overflow (fuzz_rig_yaml)
+    if (r <= 0 || c <= 0 || static_cast<long long>(data.size()) != count) {
       throw RigFileError(file, key, "matrix data has " + std::to_string(data.size()) +
-                                        " values, rows x cols = " + std::to_string(r * c));
+                                        " values, rows x cols = " + std::to_string(count));
     }
     out.resize(r, c);
     for (int i = 0; i < r * c; ++i) {
@@ -134,17 +135,10 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
-  {
-    std::ifstream probe(path);
-    if (!probe) throw RigFileError(path, "", "cannot open rig file");
-  }
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw RigFileError(path, "", "cannot parse rig file");
-  } catch (const cv::Exception& e) {
-    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
-  }
+namespace {
+// The reading, once the file is open; OpenCV asserts (cv::Exception) on a file whose top level is not
+// a map of keys (fuzz_rig_yaml): LoadRig turns that into a RigFileError too.
+StereoRig ReadRig(cv::FileStorage& fs, const std::string& path, RigLoadReport* report) {
   const int width = ReadPositiveInt(fs["image_width"], path, "image_width");
   const int height = ReadPositiveInt(fs["image_height"], path, "image_height");
   StereoRig rig;
@@ -200,6 +194,25 @@ StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
     }
   }
   return rig;
+}
+}  // namespace
+
+StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
+  {
+    std::ifstream probe(path);
+    if (!probe) throw RigFileError(path, "", "cannot open rig file");
+  }
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) throw RigFileError(path, "", "cannot parse rig file");
+  } catch (const cv::Exception& e) {
+    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
+  }
+  try {
+    return ReadRig(fs, path, report);
+  } catch (const cv::Exception& e) {
+    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
+  }
 }
 
 void SaveRig(const StereoRig& rig, const std::string& path) {

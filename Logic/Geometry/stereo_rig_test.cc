@@ -108,6 +108,19 @@ TEST(StereoRig, SlightlyNonOrthonormalRotationIsRepairedWithAWarning) {
   EXPECT_LT((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+// Found by fuzz_rig_yaml: OpenCV asserts (cv::Exception) reading keys of a file whose top level is not
+// a map; LoadRig must say so as a RigFileError naming the file.
+TEST(StereoRig, AFileOpenCvCannotReadKeysFromIsARigFileError) {
+  const std::string path =
+      std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/top_level_not_a_map.yml";
+  try {
+    LoadRig(path);
+    FAIL() << "accepted " << path;
+  } catch (const RigFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("top_level_not_a_map.yml"), std::string::npos) << e.what();
+  }
+}
+
 TEST(StereoRig, RejectsMalformedFiles) {
   const std::string good = PaperRigText();
   ExpectRejected(Replace(good, R"(0\.998294634886)", "0.958294634886"), "R", "far_from_rotation.yml");
@@ -119,6 +132,10 @@ TEST(StereoRig, RejectsMalformedFiles) {
   ExpectRejected(Replace(good, R"(rows: 3\n   cols: 3\n   dt: d\n   data: \[ 1751\.783, 0\.3731, 641\.047, 0\., 1749\.971, 495\.806, 0\., 0\., 1\. \])",
                          "rows: 2\n   cols: 3\n   dt: d\n   data: [ 1751.783, 0.3731, 641.047, 0., 1749.971, 495.806 ]"),
                  "K1", "k_2x3.yml");
+  // Found by fuzz_rig_yaml (Testing/Fuzz/regressions/fuzz_rig_yaml/): rows x cols overflowed int.
+  ExpectRejected(Replace(good, R"(rows: 3\n   cols: 3\n   dt: d\n   data: \[ 1751\.783)",
+                         "rows: 2147483647\n   cols: 3\n   dt: d\n   data: [ 1751.783"),
+                 "K1", "k_huge_rows.yml");
   ExpectRejected(Replace(good, R"(cols: 5\n   dt: d\n   data: \[ -0\.094, 0\.34, -5\.412e-4, -0\.007, -0\.05 \])",
                          "cols: 3\n   dt: d\n   data: [ -0.094, 0.34, -5.412e-4 ]"),
                  "D1", "d_three.yml");

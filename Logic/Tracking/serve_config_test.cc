@@ -35,6 +35,12 @@ TEST(ServeConfig, RoundTripsEveryKey) {
   c.send_invalid = true;
   c.max_clients = 3;
   c.recordings = "/data/recordings";
+  c.pixel_format = "Mono12";
+  c.exposure = 1500;
+  c.gain = 2.5;
+  c.trigger = "hardware";
+  c.trigger_source = "Line1";
+  c.give_up_after = 30;
   const nlohmann::json j = ServeConfigToJson(c);
   const ServeConfig back = ServeConfigFromJson(j);
   EXPECT_EQ(ServeConfigToJson(back), j);
@@ -63,8 +69,23 @@ TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
   EXPECT_NE(message({{"send_invalid", "yes"}}).find("\"send_invalid\" has the wrong type"), std::string::npos);
   EXPECT_NE(message({{"input", "s"}, {"simulate", true}}).find("at most one source"), std::string::npos);
   EXPECT_NE(message({{"cameras", "onlyone"}}).find("LEFT_ID,RIGHT_ID"), std::string::npos);
+  EXPECT_NE(message({{"trigger", "sometimes"}}).find("\"trigger\""), std::string::npos);
+  EXPECT_NE(message({{"exposure", -10}}).find("\"exposure\""), std::string::npos);
+  EXPECT_NE(message({{"gain", -3}}).find("\"gain\""), std::string::npos);
+  EXPECT_NE(message({{"give_up_after", -1}}).find("\"give_up_after\""), std::string::npos);
+  EXPECT_NE(message({{"trigger", "hardware"}, {"trigger_source", ""}}).find("\"trigger_source\""), std::string::npos);
+  // Cameras keep their own rate unless one is given.
+  EXPECT_FALSE(ServeConfigFromJson({{"cameras", "L1,R2"}}).rate_given);
+  EXPECT_TRUE(ServeConfigFromJson({{"cameras", "L1,R2"}, {"rate", 30}}).rate_given);
   const ServeConfig cams = ServeConfigFromJson({{"cameras", "L1,R2"}});
   EXPECT_EQ(cams.cameras, (std::vector<std::string>{"L1", "R2"}));
+}
+
+TEST(ServeConfig, ANumberBeyondDoubleRangeIsAConfigError) {
+  const std::string path = std::string(NIR_TEST_TMP_DIR) + "/serve_config_overflow.json";
+  std::filesystem::create_directories(NIR_TEST_TMP_DIR);
+  std::ofstream(path) << "{\"rate\": -1e999}";  // nlohmann's out_of_range, not a parse_error
+  EXPECT_THROW(LoadServeConfig(path), ServeConfigError);
 }
 
 TEST(ServeConfig, LoadsAFileAndReportsBadJson) {
