@@ -24,7 +24,8 @@ function(nir_add_tests name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LINKS} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE NIR_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test-tmp")
+  target_compile_definitions(${name} PRIVATE NIR_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test-tmp"
+    NIR_TEST_DATA_DIR="${NIR_SOURCE_DIR}/Testing/Data")  # real files from other projects (Testing/Data/README.md)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
