@@ -15,7 +15,10 @@
 #include <stdexcept>
 
 #include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Sequence/plus_sequence_file.h"
 #include "Sequence/sequence_folder.h"
+#include "Tracking/frame_processor.h"
 #include "capture_flags.h"
 #include "command_registry.h"
 #ifdef NIR_HAVE_ARAVIS
@@ -33,6 +36,7 @@ struct RecordArguments {
   std::int64_t frames = 0;  // 0: until interrupted
   double duration_s = 0.0;
   std::string rig;
+  std::vector<std::string> tools;  // with --rig: track every frame into <out>/<name>.igs.mha
   nirtrack::CaptureFlags capture;
   double tolerance_ms = 0.0;
   bool json = false;
@@ -54,6 +58,12 @@ int RunRecord(const RecordArguments& args) {
   }
   std::optional<nir::StereoRig> rig;
   if (!args.rig.empty()) rig = nir::LoadRig(args.rig);
+  std::vector<nir::ToolDefinition> tools;
+  if (!args.tools.empty()) {
+    if (!rig) throw std::invalid_argument("--tools needs the calibrated rig (--rig F): poses are triangulated with it");
+    tools = nir::LoadToolDefinitions(args.tools);
+    if (tools.empty()) throw std::invalid_argument("no tool definitions found in --tools");
+  }
 
   nir::AravisStereoOptions options = nir::MakeAravisStereoOptions(nirtrack::ToCaptureOptions(args.capture));
   if (!(options.give_up_after_s > 0.0)) throw std::invalid_argument("--timeout must be > 0 s");
@@ -71,6 +81,17 @@ int RunRecord(const RecordArguments& args) {
                 << fmt::format("{}", fmt::join(rig->camera_serials, ",")) << ", recording "
                 << source.left_info().serial << "," << source.right_info().serial << "\n";
     writer.WriteRig(*rig);
+  }
+  // With tools, every frame is also tracked and its poses appended to a PLUS sequence metafile that
+  // Slicer opens as transform sequences (complete after every frame, like the images).
+  std::unique_ptr<nir::FrameProcessor> processor;
+  std::unique_ptr<nir::PlusSequenceWriter> plus;
+  if (!tools.empty()) {
+    writer.WriteTools(tools);
+    processor = std::make_unique<nir::FrameProcessor>(*rig, tools);
+    const fs::path folder = fs::path(args.out).lexically_normal();
+    const std::string name = folder.has_filename() ? folder.filename().string() : folder.parent_path().filename().string();
+    plus = std::make_unique<nir::PlusSequenceWriter>((folder / (name + ".igs.mha")).string(), nir::PlusSequenceTools(tools));
   }
   if (!args.json) std::cerr << "recording " << source.Describe() << " into " << args.out << "\n";
   for (const auto& line : source.settings_report()) std::cerr << "camera settings: " << line << "\n";
@@ -101,6 +122,7 @@ int RunRecord(const RecordArguments& args) {
         break;
       }
       writer.Write(*frame);
+      if (processor) plus->Append(processor->Process(*frame).tracked);
       ++written;
     } catch (const nir::SourceError& e) {
       stopped = "camera-lost";
@@ -149,6 +171,9 @@ NIR_REGISTER_COMMAND(record, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--duration", args->duration_s, "Stop after this many seconds (0: no limit)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--rig", args->rig, "Rig file to copy into the sequence as rig.yml");
+  app.add_option("--tools", args->tools,
+                 "Tool definition files or folders (needs --rig): every frame is also tracked into "
+                 "OUT/<name>.igs.mha, a PLUS sequence Slicer opens");
   nirtrack::AddCaptureFlags(app, args->capture, "Free-run frame rate, Hz (default: the camera's)", 2.0,
                             "--rate,--frame-rate", "--timeout,--give-up-after");
   app.add_option("--tolerance-ms", args->tolerance_ms,

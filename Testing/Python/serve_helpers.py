@@ -91,7 +91,17 @@ class StreamReader:
     latest message per device name; tests that compare every frame need all of them)."""
 
     def __init__(self, port, host="127.0.0.1"):
-        self.sock = socket.create_connection((host, port), timeout=10)
+        self._attach(socket.create_connection((host, port), timeout=10))
+
+    @classmethod
+    def from_socket(cls, sock):
+        """A reader on a socket connected elsewhere (e.g. inside a network namespace)."""
+        reader = cls.__new__(cls)
+        reader._attach(sock)
+        return reader
+
+    def _attach(self, sock):
+        self.sock = sock
         self.buffer = b""
         self.closed = False
         self.log = None  # a list: every message next() returns is appended

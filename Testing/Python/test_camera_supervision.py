@@ -95,9 +95,7 @@ class Namespace:
         thread.join(10)
         if "error" in made:
             raise made["error"]
-        reader = StreamReader.__new__(StreamReader)
-        reader.sock, reader.buffer, reader.closed = made["sock"], b"", False
-        return reader
+        return StreamReader.from_socket(made["sock"])
 
     def close(self):
         for serial in list(self.fakes):
@@ -159,8 +157,10 @@ def transform_status(message):
 def test_a_camera_killed_mid_stream_is_reported_and_comes_back(two_fakes, resources, scratch):
     ns = two_fakes
     rig = write_rig(resources, scratch)
+    # --send-invalid: every frame's tools arrive (identity + status), so the test sees OUT_OF_VIEW per
+    # frame and MISSING when frames stop (by default invalid tools are not sent at all).
     with Server(str(ns.wrapper), "--cameras", f"{LEFT},{RIGHT}", "--rig", rig, "--metrics-interval", "0.5",
-                "--json") as server:
+                "--send-invalid", "--json") as server:
         client = ns.connect(server.port)
         client.send(v2_hello())
         # Frames flow: every tool OUT_OF_VIEW per frame (no markers in the fake images).
@@ -206,7 +206,7 @@ def test_a_camera_paused_for_three_seconds_comes_back(two_fakes, resources, scra
     # SIGSTOP: the camera neither streams nor answers, then resumes where it was (a cable knocked out).
     ns = two_fakes
     rig = write_rig(resources, scratch)
-    with Server(str(ns.wrapper), "--cameras", f"{LEFT},{RIGHT}", "--rig", rig, "--json") as server:
+    with Server(str(ns.wrapper), "--cameras", f"{LEFT},{RIGHT}", "--rig", rig, "--send-invalid", "--json") as server:
         client = ns.connect(server.port)
         client.send(v2_hello())
         deadline = time.time() + 10
@@ -217,11 +217,14 @@ def test_a_camera_paused_for_three_seconds_comes_back(two_fakes, resources, scra
         ns.fakes[RIGHT].send_signal(signal.SIGCONT)
         resumed = time.time()
         back_at = None
-        while time.time() < resumed + 6.0:
+        while time.time() < resumed + 8.0:
             if transform_status(client.next(0.5)) == "OUT_OF_VIEW":
                 back_at = time.time()
                 break
-        assert back_at is not None and back_at - resumed < 3.0, server.stderr
+        # A camera that was frozen answers again at once but may deliver only incomplete frames at
+        # first, so the supervisor can reopen it a second time: 0.6 s on an idle machine, up to 4 s
+        # with the machine's two cores busy.
+        assert back_at is not None and back_at - resumed < 6.0, server.stderr
         assert not client.closed and server.proc.poll() is None
         client.close()
         assert server.stop() == 0, server.stderr

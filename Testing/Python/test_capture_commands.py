@@ -90,6 +90,35 @@ def test_record_writes_every_frame(nirtrack, fake_gv, scratch, pixel_format, dep
     assert all(abs(float(r[1]) - float(r[2])) <= 0.05 for r in rows)
 
 
+def test_record_with_rig_and_tools_writes_a_plus_sequence(nirtrack, fake_gv, scratch):
+    # The fakes' images are 512 x 512: the paper rig with that image size and a centred principal point.
+    rig_text = (pathlib.Path(os.environ["NIR_RESOURCES"]) / "Rigs" / "paper_rig.yml").read_text()
+    rig_text = (rig_text.replace("image_width: 1280", "image_width: 512").replace("image_height: 1024", "image_height: 512")
+                .replace("641.047", "256.0").replace("495.806", "256.0"))
+    rig = scratch / "rig512.yml"
+    rig.write_text(rig_text)
+    seq = scratch / "tracked"
+    tools = pathlib.Path(os.environ["NIR_RESOURCES"]) / "Tools"
+    result = run(nirtrack, "record", "--cameras", f"{SERIAL},Fake_1", "--out", seq, "--frames", 4,
+                 "--trigger", "software", "--rig", rig, "--tools", tools, "--json", timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["frames"] == 4
+    plus_file = seq / "tracked.igs.mha"
+    header = plus_file.read_bytes().decode("latin-1")
+    dim_size = next(line for line in header.splitlines() if line.startswith("DimSize ="))
+    assert dim_size.split("=")[1].split() == ["0", "0", "4"]
+    # Grey images hold no markers: every tool is in every frame, none of them visible (MISSING).
+    for name in ("ToolA", "ToolB", "ToolC"):
+        statuses = [line.split("=")[1].strip() for line in header.splitlines()
+                    if line.startswith("Seq_Frame") and line.split("=")[0].strip().endswith(f"_{name}ToTrackerTransformStatus")]
+        assert statuses == ["MISSING"] * 4, (name, statuses)
+    assert sorted(p.name for p in (seq / "tools").iterdir()) == ["ToolA.json", "ToolB.json", "ToolC.json"]
+    # Tools without a rig are refused before any camera is opened.
+    refused = run(nirtrack, "record", "--cameras", f"{SERIAL},Fake_1", "--out", scratch / "norig", "--frames", 1,
+                  "--tools", tools, timeout=30)
+    assert refused.returncode != 0 and "--rig" in refused.stderr
+
+
 def test_record_keeps_what_it_wrote_when_a_camera_is_lost(nirtrack, fake_gv, scratch):
     seq = scratch / "lost"
     process = subprocess.Popen([nirtrack, "record", "--cameras", f"{SERIAL},Fake_1", "--out", str(seq),

@@ -109,7 +109,8 @@ def test_recording_replays_through_track_to_the_poses_the_stream_sent(nirtrack, 
     plus_file = run_folder / "Run1.igs.mha"
     assert plus_file.exists()
     header = plus_file.read_bytes().decode("latin-1")
-    assert f"DimSize = 0 0 {frames_written}" in header
+    dim_size = next(line for line in header.splitlines() if line.startswith("DimSize ="))
+    assert dim_size.split("=")[1].split() == ["0", "0", str(frames_written)]  # the count is padded
     from_plus = scratch / "from_plus.jsonl"
     run(nirtrack, "convert", "--input", plus_file, "--out", from_plus, check=True, timeout=60)
     plus_frames = [json.loads(line) for line in from_plus.read_text().splitlines() if line.strip()]
