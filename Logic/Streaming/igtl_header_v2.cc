@@ -45,6 +45,31 @@ bool IsPaddedAscii(const std::uint8_t* p, std::size_t n, bool allow_empty) {
 constexpr std::size_t kTypeOffset = 2, kDeviceOffset = 14, kTimestampOffset = 34,
                       kBodySizeOffset = 42, kCrcOffset = 50;
 
+// A header-v2 body: the extended header (its size, the metadata header's and the metadata's sizes,
+// the message id), the content, the metadata header (count, then per entry key size, IANA encoding,
+// value size) and the metadata (keys and values) -- OpenIGTLink protocol v3, igtlMessageBase.cxx.
+std::string VersionTwoBody(const std::string& content, const Metadata& metadata, std::uint32_t message_id) {
+  std::string metadata_header, metadata_body;
+  PutU16(metadata_header, static_cast<std::uint16_t>(metadata.size()));
+  for (const auto& [key, value] : metadata) {
+    PutU16(metadata_header, static_cast<std::uint16_t>(key.size()));
+    PutU16(metadata_header, kIanaUsAscii);
+    PutU32(metadata_header, static_cast<std::uint32_t>(value.size()));
+    metadata_body += key;
+    metadata_body += value;
+  }
+  std::string body;
+  body.reserve(kExtendedHeaderSize + content.size() + metadata_header.size() + metadata_body.size());
+  PutU16(body, static_cast<std::uint16_t>(kExtendedHeaderSize));
+  PutU16(body, static_cast<std::uint16_t>(metadata_header.size()));
+  PutU32(body, static_cast<std::uint32_t>(metadata_body.size()));
+  PutU32(body, message_id);
+  body += content;
+  body += metadata_header;
+  body += metadata_body;
+  return body;
+}
+
 }  // namespace
 
 MessageHeader ParseHeader(const std::uint8_t* bytes) {
@@ -91,25 +116,10 @@ std::string Encode(igtl::MessageBase& packed, int header_version, const Metadata
   }
   if (header_version != 2) throw ProtocolError("unsupported header version " + std::to_string(header_version));
 
-  std::string metadata_header, metadata_body;
-  PutU16(metadata_header, static_cast<std::uint16_t>(metadata.size()));
-  for (const auto& [key, value] : metadata) {
-    PutU16(metadata_header, static_cast<std::uint16_t>(key.size()));
-    PutU16(metadata_header, kIanaUsAscii);
-    PutU32(metadata_header, static_cast<std::uint32_t>(value.size()));
-    metadata_body += key;
-    metadata_body += value;
-  }
   std::string out(bytes, kHeaderSize);
   out[0] = 0;
   out[1] = 2;
-  PutU16(out, static_cast<std::uint16_t>(kExtendedHeaderSize));
-  PutU16(out, static_cast<std::uint16_t>(metadata_header.size()));
-  PutU32(out, static_cast<std::uint32_t>(metadata_body.size()));
-  PutU32(out, message_id);
-  out.append(bytes + kHeaderSize, size - kHeaderSize);
-  out += metadata_header;
-  out += metadata_body;
+  out += VersionTwoBody(std::string(bytes + kHeaderSize, size - kHeaderSize), metadata, message_id);
   const std::size_t body_size = out.size() - kHeaderSize;
   SetU64(out, kBodySizeOffset, body_size);
   SetU64(out, kCrcOffset,
@@ -125,22 +135,7 @@ std::string EncodeContent(const std::string& type, const std::string& device_nam
   if (header_version == 1 && !metadata.empty()) throw ProtocolError("metadata needs header version 2");
   std::string body;
   if (header_version == 2) {
-    std::string metadata_header, metadata_body;
-    PutU16(metadata_header, static_cast<std::uint16_t>(metadata.size()));
-    for (const auto& [key, value] : metadata) {
-      PutU16(metadata_header, static_cast<std::uint16_t>(key.size()));
-      PutU16(metadata_header, kIanaUsAscii);
-      PutU32(metadata_header, static_cast<std::uint32_t>(value.size()));
-      metadata_body += key;
-      metadata_body += value;
-    }
-    PutU16(body, static_cast<std::uint16_t>(kExtendedHeaderSize));
-    PutU16(body, static_cast<std::uint16_t>(metadata_header.size()));
-    PutU32(body, static_cast<std::uint32_t>(metadata_body.size()));
-    PutU32(body, message_id);
-    body += content;
-    body += metadata_header;
-    body += metadata_body;
+    body = VersionTwoBody(content, metadata, message_id);
   } else {
     body = content;
   }
