@@ -12,6 +12,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-venv xvfb
+  iproute2  # `ip netns`: the camera tests put a second fake camera on 127.0.0.2 in a namespace of their own
   clang llvm libclang-rt-14-dev  # hardening stage: libFuzzer, ASan/UBSan/TSan runtimes (scripts/test-hardening.sh)
 )
 
