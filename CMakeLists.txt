@@ -38,8 +38,8 @@ option(NIR_WITH_ARAVIS "Build Aravis (GigE / USB3 Vision) camera capture" ON)
 option(NIR_BUILD_TESTS "Build unit tests" ON)
 option(NIR_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks" ON)
 # Hardening builds (scripts/test-hardening.sh, docs/reliability.md). NIR_SANITIZE instruments every
-# target, e.g. "address,undefined" or "thread". NIR_FUZZ (clang only) adds libFuzzer coverage
-# instrumentation everywhere and builds the harnesses in Testing/Fuzz.
+# target, e.g. "address,undefined" or "thread". NIR_FUZZ (clang only) builds the harnesses in
+# Testing/Fuzz and adds libFuzzer's coverage instrumentation to the code they parse with.
 set(NIR_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 option(NIR_FUZZ "Build the libFuzzer harnesses in Testing/Fuzz (clang)" OFF)
 
@@ -63,11 +63,8 @@ if(NIR_SANITIZE)
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
 endif()
-if(NIR_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "NIR_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
-  endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
+if(NIR_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "NIR_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
@@ -148,10 +145,12 @@ else()
   message(STATUS "Slicer_DIR not given: the Slicer module (TrackerModule/) is skipped")
 endif()
 
-# Unity builds (-DCMAKE_UNITY_BUILD=ON, the hardening stage's sanitizer builds): sources whose file-local
-# helpers share a name with a neighbour's are compiled alone.
+# Unity builds (-DCMAKE_UNITY_BUILD=ON: scripts/test.sh and the hardening stage's builds): sources whose
+# file-local helpers share a name with a neighbour's are compiled alone, and so is run_publishers.cc:
+# the Slicer module's logic links nir_session for the run setup only, and a unity object holding both
+# would pull the OpenIGTLink server, and libOpenIGTLink, into Slicer's process.
 if(CMAKE_UNITY_BUILD AND NOT CMAKE_VERSION VERSION_LESS 3.18)
-  foreach(src Logic/Simulation/scene_motion.cc Logic/Sequence/plus_sequence_file.cc)
+  foreach(src Logic/Simulation/scene_motion.cc Logic/Sequence/plus_sequence_file.cc Logic/Session/run_publishers.cc)
     get_filename_component(src_dir ${src} DIRECTORY)
     set_source_files_properties(${src} DIRECTORY ${src_dir} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   endforeach()

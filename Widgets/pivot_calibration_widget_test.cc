@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "Geometry/tool_definition.h"
+#include "Testing/random_draws.h"
 #include "Tracking/latest_pose_buffer.h"
 #include "pivot_calibration_widget.h"
 
@@ -43,12 +44,14 @@ Eigen::Isometry3d PoseAboutPivot(std::mt19937& rng, double noise_mm, Motion moti
     case Motion::kSingleAxis:
       rotation = Eigen::AngleAxisd(angle(rng) * d2r, Eigen::Vector3d::UnitX()).toRotationMatrix();
       break;
-    case Motion::kPivot:
-      rotation = (Eigen::AngleAxisd(angle(rng) * d2r, Eigen::Vector3d::UnitX()) *
-                  Eigen::AngleAxisd(angle(rng) * d2r, Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(angle(rng) * d2r, Eigen::Vector3d::UnitZ()))
+    case Motion::kPivot: {
+      const Eigen::Vector3d about = nir::testing::DrawVector3(angle, rng) * d2r;  // x, y, z
+      rotation = (Eigen::AngleAxisd(about.x(), Eigen::Vector3d::UnitX()) *
+                  Eigen::AngleAxisd(about.y(), Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(about.z(), Eigen::Vector3d::UnitZ()))
                      .toRotationMatrix();
       break;
+    }
     case Motion::kSpin:  // about the shaft through the tip, the shaft itself held still
       rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()) *
                  Eigen::AngleAxisd(turn(rng), kShaft);
@@ -56,7 +59,7 @@ Eigen::Isometry3d PoseAboutPivot(std::mt19937& rng, double noise_mm, Motion moti
   }
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.linear() = rotation;
-  pose.translation() = kPivot - rotation * kTip + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  pose.translation() = kPivot - rotation * kTip + nir::testing::DrawVector3(noise, rng);
   return pose;
 }
 

@@ -14,10 +14,12 @@ function(nir_add_library name)
   target_compile_definitions(${name} PUBLIC NIR_RESOURCES_DIR="${NIR_RESOURCES_DIR}")
 endfunction()
 
-# nir_add_tests(NAME SOURCES ... LINKS ...): the stage's *_test.cc files as one GoogleTest executable,
-# each test registered with CTest (label unit).
+# nir_add_tests(NAME SOURCES ... LINKS ... [SHARED_SETUP_SUITES suite...]): the stage's *_test.cc files
+# as one GoogleTest executable, each test registered with CTest (label unit). A suite in
+# SHARED_SETUP_SUITES computes its data once in SetUpTestSuite: it is registered as one CTest test
+# (one process), so that the setup runs once and not once per test.
 function(nir_add_tests name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LINKS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINKS;SHARED_SETUP_SUITES" ${ARGN})
   _nir_declare_sources(${ARG_SOURCES})
   if(NOT NIR_BUILD_TESTS)
     return()
@@ -26,7 +28,18 @@ function(nir_add_tests name)
   target_link_libraries(${name} PRIVATE ${ARG_LINKS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE NIR_TEST_TMP_DIR="${CMAKE_BINARY_DIR}/test-tmp"
     NIR_TEST_DATA_DIR="${NIR_SOURCE_DIR}/Testing/Data")  # real files from other projects (Testing/Data/README.md)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  set(filter "")
+  foreach(suite ${ARG_SHARED_SETUP_SUITES})
+    add_test(NAME ${suite} COMMAND ${name} --gtest_filter=${suite}.*)
+    set_tests_properties(${suite} PROPERTIES LABELS unit)
+    string(APPEND filter ":${suite}.*")
+  endforeach()
+  if(filter)
+    string(SUBSTRING "${filter}" 1 -1 filter)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${filter}" PROPERTIES LABELS unit)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
 endfunction()
 
 # nir_add_benchmarks(NAME SOURCES ... LINKS ...): the stage's *_benchmark.cc files as one Google

@@ -7,6 +7,10 @@
 # Without the SDK folder it says so and exits 0 (the Slicer layer is then not tested).
 #   NIR_SLICER_SDK        the slicer-sdk folder (default: ../shared/slicer-sdk beside the project)
 #   NIR_SLICER_BUILD_DIR  build folder (default: build/slicer-mrml)
+#   NIR_SLICER_REUSE_BUILD=1  NIR_SLICER_BUILD_DIR is an existing build of the project (scripts/test.sh
+#                         passes its own): add the MRML libraries to it instead of configuring afresh
+#   NIR_SLICER_LIBRARIES_ONLY=1  only build (or find) the MRML libraries, then stop (scripts/test.sh
+#                         starts this early in the background; NICE sets build-mrml.sh's niceness)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 start=$(date +%s)
@@ -39,10 +43,22 @@ if [[ "$mrml_arg" != -DSlicerMRML_DIR=* ]]; then
   exit 1
 fi
 
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$mrml_arg" \
-  -DNIR_BUILD_TESTS=OFF -DNIR_BUILD_BENCHMARKS=OFF -DNIR_BUILD_WIDGETS=OFF >"$build/configure.log" 2>&1 \
+if [[ "${NIR_SLICER_LIBRARIES_ONLY:-0}" = 1 ]]; then
+  echo "test-slicer: MRML libraries ready in $(( $(date +%s) - start )) s ($mrml_arg)"
+  exit 0
+fi
+
+if [[ "${NIR_SLICER_REUSE_BUILD:-0}" = 1 ]]; then
+  # The main suite's build folder (scripts/test.sh): only SlicerMRML_DIR is added to its settings, so
+  # its libraries are reused as built and only the module's logic and tests are compiled here.
+  configure=(cmake -S "$here" -B "$build" "$mrml_arg")
+else
+  launcher=()
+  if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+  configure=(cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$mrml_arg"
+             -DNIR_BUILD_TESTS=OFF -DNIR_BUILD_BENCHMARKS=OFF -DNIR_BUILD_WIDGETS=OFF)
+fi
+"${configure[@]}" >"$build/configure.log" 2>&1 \
   || { tail -n 30 "$build/configure.log" >&2; echo "test-slicer: FAILED: configure" >&2; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target vtkSlicerNIRTrackerModuleLogic qSlicerNIRTrackerModuleCxxTests \
   >"$build/build.log" 2>&1 \

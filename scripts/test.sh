@@ -1,20 +1,51 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh Debian machine: installs what it needs, builds, runs every test
-# (C++ unit tests, Python protocol-peer and end-to-end tests) through CTest.
+# (C++ unit tests, Python protocol-peer and end-to-end tests) through CTest, then the Slicer module
+# against real Slicer MRML libraries (scripts/test-slicer.sh).
+#
+# NIR_HARDENING=1 (what .ci/run sets) adds the hardening stage (scripts/test-hardening.sh,
+# docs/reliability.md): libFuzzer on every parser, the same suite under AddressSanitizer +
+# UndefinedBehaviorSanitizer, the threaded tests under ThreadSanitizer, and a 3-minute soak of this
+# build's nirtrack. The unit and Python tests then run once, in the sanitizer build, which checks
+# everything this build would and more; this build keeps what needs optimised code: nirtrack for the
+# soak, the module's logic, and the three tests that time or calibrate (bench, calibration, charuco).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+suite_start=$(date +%s)
+step() { echo "== test: $* ($(( $(date +%s) - suite_start )) s)"; }
+step "install-deps.sh"
 bash "$here/scripts/install-deps.sh"
 build="${NIR_BUILD_DIR:-$here/build/test}"
-cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build" -j "$(nproc)"
-cd "$build"
-ctest --output-on-failure -j "$(nproc)" --timeout 600
+hardening="${NIR_HARDENING:-0}"
+optimised_only='^python_(bench|calibration|charuco)$'
+mkdir -p "$build"
+# Slicer's MRML libraries (built once per machine, about 10 minutes; found in seconds after that) build
+# in the background at nice 19, on what the compilers and tests below leave idle; the Slicer step at
+# the end waits for them.
+NIR_SLICER_BUILD_DIR="$build" NICE=19 NIR_SLICER_LIBRARIES_ONLY=1 bash "$here/scripts/test-slicer.sh" \
+  >"$build/mrml-prebuild.log" 2>&1 &
+mrml_prebuild=$!
+trap 'kill "$mrml_prebuild" 2>/dev/null || true' EXIT
+# Unity builds (16 sources per compiler run) take about a third less time on 2 cores; sources that
+# cannot share a compiler run are listed in the top-level CMakeLists.txt.
+step "optimised build"
+cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=16
+if [ "$hardening" = 1 ]; then
+  cmake --build "$build" -j "$(nproc)" --target nirtrack
+  (cd "$build" && ctest --output-on-failure -j "$(nproc)" --timeout 600 -R "$optimised_only")
+else
+  cmake --build "$build" -j "$(nproc)"
+  (cd "$build" && ctest --output-on-failure -j "$(nproc)" --timeout 600)
+fi
+if [ "$hardening" = 1 ]; then
+  step "hardening stage"
+  NIR_HARDENING_SKIP_PYTEST="$optimised_only" NIR_SOAK_NIRTRACK="$build/Apps/nirtrack/nirtrack" \
+    bash "$here/scripts/test-hardening.sh"
+fi
 # The Slicer module against real Slicer 5.2.2 MRML libraries and headers (skipped, with a message,
 # where the slicer-sdk folder is absent).
-bash "$here/scripts/test-slicer.sh"
-# NIR_HARDENING=1: then the hardening stage (fuzzing, ASan+UBSan, TSan) and a
-# 3-minute soak of the program just built (docs/reliability.md).
-if [ "${NIR_HARDENING:-0}" = 1 ]; then
-  bash "$here/scripts/test-hardening.sh"
-  NIRTRACK="$build/Apps/nirtrack/nirtrack" bash "$here/scripts/soak.sh" --minutes "${NIR_SOAK_MINUTES:-3}"
-fi
+step "Slicer module"
+wait "$mrml_prebuild" || { cat "$build/mrml-prebuild.log" >&2; echo "test: the Slicer MRML libraries did not build" >&2; exit 1; }
+cat "$build/mrml-prebuild.log"
+NIR_SLICER_BUILD_DIR="$build" NIR_SLICER_REUSE_BUILD=1 bash "$here/scripts/test-slicer.sh"
+step "done"

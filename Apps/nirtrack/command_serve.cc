@@ -260,6 +260,9 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
                              "0: never (default)"),
        &nir::ServeConfig::give_up_after);
   Bind(*args, app.add_flag("--loop", c.loop, "Replay: start again after the last frame"), &nir::ServeConfig::loop);
+  Bind(*args, app.add_flag("--preload", c.preload,
+                           "Replay: decode every frame at start and replay from memory (camera rates; at most 2 GB)"),
+       &nir::ServeConfig::preload);
   Bind(*args, app.add_flag("--exit-at-end", c.exit_at_end, "Exit once a finite source has ended and its frames are sent"),
        &nir::ServeConfig::exit_at_end);
   Bind(*args, app.add_option("--max-frames", c.max_frames, "Stop the source after this many frames (0: no limit)"),

@@ -1,4 +1,5 @@
 // nirtrack: the NIRTracker pipeline without Slicer. Subcommands live in command_*.cc.
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -9,6 +10,8 @@
 #include "command_registry.h"
 
 int main(int argc, char** argv) {
+  // Every message goes to stderr: stdout carries data (`track` and `detect` write JSON Lines there).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("nirtrack"));
   CLI::App app{"nirtrack: near-infrared stereo optical tracker (NIRTracker)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "nirtrack 0.1.0");

@@ -16,7 +16,7 @@
 namespace nir {
 namespace {
 
-constexpr const char* kSpec = "charuco:10x7:50:30";  // the size of checkerboard:9x6:50, 54 corners
+constexpr const char* kBoardSpec = "charuco:10x7:50:30";  // the size of checkerboard:9x6:50, 54 corners
 
 std::string ParseError(const std::string& spec) {
   try {
@@ -110,7 +110,7 @@ TEST(CharucoDetection, CornersFoundWhereTheLensProjectsThem) {
   // board, as the checkerboard detector on the same poses (0.030-0.070 px, worst 0.14 px); OpenCV
   // 4.6's own interpolated corners are off by (+0.5, +0.5) px.
   const StereoRig rig = PaperRig();
-  const CalibrationTarget target = ParseCalibrationTarget(kSpec);
+  const CalibrationTarget target = ParseCalibrationTarget(kBoardSpec);
   BoardSequenceOptions options;
   options.board = SimulatedBoardFor(target);
   options.views = 4;
@@ -146,7 +146,7 @@ TEST(CharucoDetection, PartlyVisibleBoardYieldsTheCornersInView) {
   // The board hangs over the left image's border: the corners in view come with their ids, in place.
   const StereoRig rig = PaperRig();
   const CameraModel& camera = rig.left;
-  const CalibrationTarget target = ParseCalibrationTarget(kSpec);
+  const CalibrationTarget target = ParseCalibrationTarget(kBoardSpec);
   const PlanarBoard board = SimulatedBoardFor(target);
   Eigen::Isometry3d camera_from_board = Eigen::Isometry3d::Identity();
   camera_from_board.linear() =

@@ -9,6 +9,7 @@
 
 #include "Calibration/pose_input_filter.h"
 #include "Calibration/stylus_test_poses.h"
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -47,8 +48,7 @@ std::vector<Eigen::Isometry3d> PivotingPoses(int count, double max_tilt_deg, dou
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = rotation;
     // The tip stays at the pivot: R p_tool + t = p_pivot.
-    pose.translation() = kPivot - rotation * kTipInTool +
-                         Eigen::Vector3d(noise(random), noise(random), noise(random));
+    pose.translation() = kPivot - rotation * kTipInTool + testing::DrawVector3(noise, random);
     poses.push_back(pose);
   }
   return poses;
@@ -316,8 +316,8 @@ TEST(PivotCalibration, TenPercentGrossOutliers) {
   std::mt19937 random(8);
   std::uniform_real_distribution<double> slip(10.0, 20.0), unit(-1.0, 1.0);
   for (int i = 3; i < 200; i += 10) {
-    poses[i].translation() +=
-        slip(random) * Eigen::Vector3d(unit(random), unit(random), unit(random)).normalized();
+    const Eigen::Vector3d direction = testing::DrawVector3(unit, random).normalized();
+    poses[i].translation() += slip(random) * direction;
   }
   EXPECT_GT((CalibratePivot(poses).tip_in_tool - testing::kStylusTip).norm(), 0.3);
   for (PivotMethod method : {PivotMethod::kIterativeThreeSigma, PivotMethod::kRansac}) {

@@ -140,7 +140,12 @@ LoadedPoses LoadPoses(const std::string& path, const std::string& tool_name) {
     if (tool_name.empty()) {
       throw PoseFileError(path + ": a JSON Lines tracking output needs the tool's name (--tool)");
     }
-    const std::vector<TrackedFrame> frames = ReadTrackedFrames(path);
+    std::vector<TrackedFrame> frames;
+    try {
+      frames = ReadTrackedFrames(path);
+    } catch (const std::runtime_error& e) {  // names the file and line already
+      throw PoseFileError(e.what());
+    }
     bool tool_seen = false;
     for (const auto& frame : frames) {
       for (const auto& tool : frame.tools) {

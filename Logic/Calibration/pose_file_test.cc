@@ -81,6 +81,20 @@ TEST(PoseFile, ReadsFolderCsvAndJsonLines) {
   EXPECT_THROW(LoadPoses((dir / "missing.csv").string()), PoseFileError);
 }
 
+// Found by fuzz_pivot_input (regressions/fuzz_pivot_input/jsonl_control_character.bin): a malformed
+// JSON Lines line escaped LoadPoses as a plain std::runtime_error instead of its PoseFileError.
+TEST(PoseFile, AMalformedJsonLinesLineIsAPoseFileErrorNamingTheLine) {
+  const fs::path file = TempDir("malformed_jsonl") / "poses.jsonl";
+  WriteText(file, "{\"frame\":\"0\",\"tools\":[{\"name\":\"ToolA\",\"visible\":false}]}\n"
+                  "{\"frame\":\"1\",\"tools\":[{\"name\":\"ToolA\",\"matrix\x1a\":[]}]}\n");
+  try {
+    LoadPoses(file.string(), "ToolA");
+    FAIL() << "accepted " << file;
+  } catch (const PoseFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("poses.jsonl:2"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PoseFile, ReadsPlusSequences) {
   const fs::path dir = TempDir("plus");
   // Two tools; Stylus MISSING in frame 1 (with a matrix that must not be used).

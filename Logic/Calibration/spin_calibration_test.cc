@@ -16,7 +16,7 @@ using testing::kStylusTip;
 using testing::SpinPosesWithMarkerNoise;
 using testing::StylusShaft;
 
-CalibrationOutcome OutcomeOf(const std::vector<Eigen::Isometry3d>& poses,
+CalibrationOutcome SpinOutcomeOf(const std::vector<Eigen::Isometry3d>& poses,
                              const SpinOptions& options = {}) {
   try {
     CalibrateSpin(poses, options, kStylusTip);
@@ -88,21 +88,21 @@ INSTANTIATE_TEST_SUITE_P(SpinCalibration, SpinNoise,
 
 TEST(SpinCalibration, Refusals) {
   const Eigen::Vector3d shaft = StylusShaft();
-  EXPECT_EQ(OutcomeOf(SpinPosesWithMarkerNoise(9, 180.0, 0.0, 3, shaft, kStylusTip)),
+  EXPECT_EQ(SpinOutcomeOf(SpinPosesWithMarkerNoise(9, 180.0, 0.0, 3, shaft, kStylusTip)),
             CalibrationOutcome::kNotEnoughPoints);
-  EXPECT_EQ(OutcomeOf(SpinPosesWithMarkerNoise(30, 14.0, 0.0, 3, shaft, kStylusTip)),
+  EXPECT_EQ(SpinOutcomeOf(SpinPosesWithMarkerNoise(30, 14.0, 0.0, 3, shaft, kStylusTip)),
             CalibrationOutcome::kNotEnoughVariation);
-  EXPECT_EQ(OutcomeOf(SpinPosesWithMarkerNoise(30, 16.0, 0.0, 3, shaft, kStylusTip)),
+  EXPECT_EQ(SpinOutcomeOf(SpinPosesWithMarkerNoise(30, 16.0, 0.0, 3, shaft, kStylusTip)),
             CalibrationOutcome::kSuccess);
   auto poses = SpinPosesWithMarkerNoise(30, 90.0, 0.0, 3, shaft, kStylusTip);
   poses[5].linear()(0, 0) = std::nan("");
-  EXPECT_EQ(OutcomeOf(poses), CalibrationOutcome::kInvalidInput);
+  EXPECT_EQ(SpinOutcomeOf(poses), CalibrationOutcome::kInvalidInput);
   SpinOptions strict;
   strict.max_error = 1e-5;
   const auto noisy = SpinPosesWithMarkerNoise(50, 180.0, 1.0, 3, shaft, kStylusTip);
-  EXPECT_EQ(OutcomeOf(noisy, strict), CalibrationOutcome::kHighError);
+  EXPECT_EQ(SpinOutcomeOf(noisy, strict), CalibrationOutcome::kHighError);
   strict.max_error = 1.0;
-  EXPECT_EQ(OutcomeOf(noisy, strict), CalibrationOutcome::kSuccess);
+  EXPECT_EQ(SpinOutcomeOf(noisy, strict), CalibrationOutcome::kSuccess);
 }
 
 TEST(SpinCalibration, FlipTurnsTheShaftAboutTheSecondaryAxis) {

@@ -12,6 +12,7 @@
 
 #include "Geometry/rigid_fit.h"
 #include "Geometry/tool_definition.h"
+#include "Testing/random_draws.h"
 
 namespace nir::testing {
 
@@ -32,7 +33,7 @@ inline Eigen::Isometry3d Measured(const Eigen::Isometry3d& truth, double sigma_m
   std::normal_distribution<double> noise(0.0, sigma_mm);
   std::vector<Eigen::Vector3d> seen;
   for (const auto& m : markers) {
-    seen.push_back(truth * m + Eigen::Vector3d(noise(random), noise(random), noise(random)));
+    seen.push_back(truth * m + testing::DrawVector3(noise, random));
   }
   return FitRigid(markers, seen).target_from_source;
 }
@@ -59,9 +60,10 @@ inline std::vector<Eigen::Isometry3d> PivotPosesWithMarkerNoise(int count, doubl
     const double angle = unit(random) * M_PI;
     const Eigen::Vector3d axis = std::cos(angle) * across + std::sin(angle) * across2;
     Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
-    truth.linear() =
-        Eigen::AngleAxisd(std::abs(unit(random)) * max_tilt_deg * M_PI / 180.0, axis) *
-        Eigen::AngleAxisd(unit(random) * 30.0 * M_PI / 180.0, shaft) * nominal;
+    const double spin = unit(random);  // drawn before the tilt (random_draws.h)
+    const double tilt = std::abs(unit(random));
+    truth.linear() = Eigen::AngleAxisd(tilt * max_tilt_deg * M_PI / 180.0, axis) *
+                     Eigen::AngleAxisd(spin * 30.0 * M_PI / 180.0, shaft) * nominal;
     truth.translation() = kStylusPivot - truth.linear() * kStylusTip;
     poses.push_back(Measured(truth, sigma_mm, random));
   }

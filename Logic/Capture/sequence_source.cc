@@ -15,6 +15,25 @@ SequenceSource::SequenceSource(const std::string& folder, SequenceSourceOptions 
   if (reader_.size() == 0) throw SourceError(NoFramesMessage(folder));
   if (!(options_.rate_hz >= 0.0) || !std::isfinite(options_.rate_hz))
     throw SourceError("replay rate must be >= 0 Hz");
+  if (!options_.preload) return;
+  preloaded_.resize(reader_.size());
+  std::size_t bytes = 0;
+  bool any = false;
+  for (std::size_t i = 0; i < reader_.size(); ++i) {
+    try {
+      StereoFrame frame = reader_.Read(i);
+      bytes += frame.left.total() * frame.left.elemSize() + frame.right.total() * frame.right.elemSize();
+      if (bytes > kMaxPreloadBytes)
+        throw SourceError(reader_.folder() + ": too large to preload (more than " +
+                          std::to_string(kMaxPreloadBytes >> 20) + " MB of images by frame " + frame.name + ")");
+      preloaded_[i] = std::move(frame);
+      any = true;
+    } catch (const SequenceError& e) {
+      ++skipped_;
+      spdlog::warn("{} (frame skipped)", e.what());
+    }
+  }
+  if (!any) throw SourceError(reader_.folder() + ": no frame of the sequence can be read");
 }
 
 // A frame that cannot be read (missing, truncated or unreadable image) is skipped with a one-line
@@ -43,13 +62,23 @@ std::optional<StereoFrame> SequenceSource::Next() {
       if (deadline > now) std::this_thread::sleep_until(deadline);
     }
     StereoFrame frame;
-    try {
-      frame = reader_.Read(next_);
-    } catch (const SequenceError& e) {
-      ++skipped_;
-      spdlog::warn("{} (frame skipped)", e.what());
-      ++next_;
-      continue;
+    if (options_.preload) {
+      if (!preloaded_[next_]) {  // unreadable: reported when preloading
+        ++next_;
+        continue;
+      }
+      frame = *preloaded_[next_];
+      frame.left = frame.left.clone();  // each delivery owns its pixels, as a camera's would
+      frame.right = frame.right.clone();
+    } else {
+      try {
+        frame = reader_.Read(next_);
+      } catch (const SequenceError& e) {
+        ++skipped_;
+        spdlog::warn("{} (frame skipped)", e.what());
+        ++next_;
+        continue;
+      }
     }
     if (!pass_first_) pass_first_.emplace(next_, frame.timestamp());
     pass_last_.emplace(next_, frame.timestamp());
@@ -66,6 +95,7 @@ std::string SequenceSource::Describe() const {
   std::string text = "sequence " + reader_.folder() + " (" + std::to_string(reader_.size()) + " frames";
   if (options_.rate_hz > 0.0) text += ", " + std::to_string(options_.rate_hz) + " Hz";
   if (options_.loop) text += ", looping";
+  if (options_.preload) text += ", preloaded";
   return text + ")";
 }
 

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "Capture/frame_source.h"
 #include "Sequence/sequence_folder.h"
@@ -16,7 +17,12 @@ namespace nir {
 struct SequenceSourceOptions {
   double rate_hz = 0.0;  // 0: as fast as the consumer pulls; > 0: one frame every 1/rate_hz seconds
   bool loop = false;     // start again after the last frame (timestamps keep increasing)
+  // Decode every frame once when the source opens and replay from memory, so that a looping replay can
+  // be paced at camera rates (PNG decoding alone limits a 1280x1024 pair to about 50 Hz here). A frame
+  // that cannot be read is reported and counted once, at start. At most kMaxPreloadBytes of images.
+  bool preload = false;
 };
+inline constexpr std::size_t kMaxPreloadBytes = std::size_t{2} << 30;
 
 class SequenceSource : public FrameSource {
  public:
@@ -38,6 +44,7 @@ class SequenceSource : public FrameSource {
   // (index, timestamp) of the first and last frame read in this pass: the loop's time step.
   std::optional<std::pair<std::size_t, double>> pass_first_, pass_last_;
   std::optional<std::chrono::steady_clock::time_point> start_;
+  std::vector<std::optional<StereoFrame>> preloaded_;  // by frame; empty where unreadable (preload)
 };
 
 }  // namespace nir

@@ -78,6 +78,31 @@ TEST(SequenceSource, SkipsTruncatedAndMissingImagesAndKeepsLooping) {
   EXPECT_EQ(source.frames_skipped(), 4u);
 }
 
+// Preloaded: the same frames, pixels and timestamps as reading each pass from disk; a bad image is
+// reported and counted once, at start; each delivery owns its pixels.
+TEST(SequenceSource, PreloadedReplayDeliversWhatTheFilesHold) {
+  const std::string folder = WriteSequence("preload", 4);
+  std::ofstream(std::filesystem::path(folder) / "right" / "000002.png") << "not a png";
+  SequenceSource from_disk(folder, {0.0, true});
+  SequenceSourceOptions options;
+  options.loop = true;
+  options.preload = true;
+  SequenceSource preloaded(folder, options);
+  EXPECT_EQ(preloaded.frames_skipped(), 1u);
+  for (int i = 0; i < 6; ++i) {
+    const StereoFrame a = *from_disk.Next();
+    StereoFrame b = *preloaded.Next();
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.index, b.index);
+    EXPECT_DOUBLE_EQ(a.timestamp(), b.timestamp());
+    EXPECT_EQ(cv::norm(a.left, b.left, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(a.right, b.right, cv::NORM_INF), 0.0);
+    b.right.setTo(0);  // must not reach the next pass's copy (compared with the disk's above)
+  }
+  EXPECT_EQ(preloaded.frames_skipped(), 1u);
+  EXPECT_NE(preloaded.Describe().find("preloaded"), std::string::npos);
+}
+
 TEST(SequenceSource, AnUnreadableSequenceIsAnErrorNotASpin) {
   const std::string folder = WriteSequence("unreadable", 2);
   for (const char* name : {"000000.png", "000001.png"})

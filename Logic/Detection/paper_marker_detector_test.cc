@@ -10,6 +10,7 @@
 
 #include "Testing/test_marker_image.h"
 #include "Geometry/stereo_rig.h"
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -52,7 +53,8 @@ TEST(FitEllipseDirect, AgreesWithOpenCVOnNoisyEdgePoints) {
   std::vector<cv::Point2f> cv_points;
   for (int i = 0; i < 60; ++i) {
     const double t = 2.0 * M_PI * i / 60.0;
-    points.emplace_back(200.0 + 8.0 * std::cos(t) + noise(rng), 300.0 + 7.0 * std::sin(t) + noise(rng));
+    const Eigen::Vector2d n = testing::DrawVector2(noise, rng);
+    points.emplace_back(200.0 + 8.0 * std::cos(t) + n.x(), 300.0 + 7.0 * std::sin(t) + n.y());
     cv_points.emplace_back(static_cast<float>(points.back().x()), static_cast<float>(points.back().y()));
   }
   const auto conic = FitEllipseDirect(points);

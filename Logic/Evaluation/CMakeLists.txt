@@ -8,4 +8,5 @@ nir_add_library(nir_evaluation
   PRIVATE opencv_imgcodecs opencv_imgproc spdlog::spdlog fmt::fmt)
 nir_add_tests(nir_evaluation_tests
   SOURCES evaluation_test.cc
-  LINKS nir_evaluation opencv_imgcodecs)
+  LINKS nir_evaluation opencv_imgcodecs
+  SHARED_SETUP_SUITES ReducedEvaluation)

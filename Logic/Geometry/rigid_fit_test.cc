@@ -7,17 +7,19 @@
 #include <string>
 
 #include <random>
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
 
 Eigen::Isometry3d RandomMotion(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  const Eigen::Vector4d wxyz = testing::DrawVector4(n, rng);
+  Eigen::Quaterniond q(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
   q.normalize();
   Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
   m.linear() = q.toRotationMatrix();
-  m.translation() = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 500.0;
+  m.translation() = testing::DrawVector3(n, rng) * 500.0;
   return m;
 }
 
@@ -28,7 +30,7 @@ TEST(RigidFit, RecoversRandomMotionsExactly) {
     const Eigen::Isometry3d truth = RandomMotion(rng);
     std::vector<Eigen::Vector3d> source, target;
     for (int i = 0; i < 3 + trial % 6; ++i) {
-      source.emplace_back(u(rng), u(rng), u(rng));
+      source.push_back(testing::DrawVector3(u, rng));
       target.push_back(truth * source.back());
     }
     const RigidFitResult fit = FitRigid(source, target);
@@ -118,8 +120,8 @@ TEST(RigidFitTriangle, EqualsTheSvdFitOnNoisyTriangles) {
     const Eigen::Isometry3d motion = RandomMotion(rng);
     std::array<Eigen::Vector3d, 3> source, target;
     for (int i = 0; i < 3; ++i) {
-      source[i] = Eigen::Vector3d(coordinate(rng), coordinate(rng), coordinate(rng));
-      target[i] = motion * source[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      source[i] = testing::DrawVector3(coordinate, rng);
+      target[i] = motion * source[i] + testing::DrawVector3(noise, rng);
     }
     if (trial % 50 == 0) {  // a half turn about the triangle's normal, and one about an in-plane axis
       Eigen::Isometry3d half = Eigen::Isometry3d::Identity();

@@ -3,11 +3,17 @@
 #include "Geometry/stereo_rig.h"
 
 #include <Eigen/SVD>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <fstream>
+#include <memory>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <sstream>
+#include <thread>
 
 #include "Geometry/triangulation.h"
 
@@ -138,6 +144,18 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 namespace {
 // The reading, once the file is open; OpenCV asserts (cv::Exception) on a file whose top level is not
 // a map of keys (fuzz_rig_yaml): LoadRig turns that into a RigFileError too.
+// A string value OpenCV can write back: FileStorage takes a value starting with {, }, [ or ] for the
+// start or end of a structure (SaveRig failed on the serial "}"), and control characters do not survive
+// its YAML.
+std::string ReadWritableString(const cv::FileNode& n, const std::string& path, const std::string& key) {
+  const std::string value = static_cast<std::string>(n);
+  if (!value.empty() && std::string("{}[]").find(value.front()) != std::string::npos)
+    throw RigFileError(path, key, "'" + value + "': a value may not start with {, }, [ or ]");
+  for (const char c : value)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) throw RigFileError(path, key, "holds a control character");
+  return value;
+}
+
 StereoRig ReadRig(cv::FileStorage& fs, const std::string& path, RigLoadReport* report) {
   const int width = ReadPositiveInt(fs["image_width"], path, "image_width");
   const int height = ReadPositiveInt(fs["image_height"], path, "image_height");
@@ -179,13 +197,13 @@ StereoRig ReadRig(cv::FileStorage& fs, const std::string& path, RigLoadReport* r
   }
   if (cv::FileNode n = fs["calibrated_at"]; !n.empty() && !n.isNone()) {
     if (!n.isString()) throw RigFileError(path, "calibrated_at", "expected an ISO date string");
-    rig.calibrated_at = static_cast<std::string>(n);
+    rig.calibrated_at = ReadWritableString(n, path, "calibrated_at");
   }
   if (cv::FileNode n = fs["camera_serials"]; !n.empty() && !n.isNone()) {
     if (!n.isSeq() || n.size() != 2) throw RigFileError(path, "camera_serials", "expected [left, right]");
     for (int i = 0; i < 2; ++i) {
       if (n[i].isString()) {
-        rig.camera_serials.push_back(static_cast<std::string>(n[i]));
+        rig.camera_serials.push_back(ReadWritableString(n[i], path, "camera_serials"));
       } else if (n[i].isInt()) {
         rig.camera_serials.push_back(std::to_string(static_cast<int>(n[i])));
       } else {
@@ -195,6 +213,99 @@ StereoRig ReadRig(cv::FileStorage& fs, const std::string& path, RigLoadReport* r
   }
   return rig;
 }
+
+// OpenCV 4.6's YAML parser loops forever on some malformed files (found by fuzz_rig_yaml; kept in
+// Testing/Fuzz/regressions/fuzz_rig_yaml/opencv_yaml_parser_loop.yml). So the file is parsed on a
+// thread of its own, and a parse that has not finished within kParseDeadline is this file's error. A
+// looping parse cannot be stopped: its thread is left to spin until the process exits, a cost only
+// such a file incurs. A rig file of any real size parses in milliseconds.
+constexpr std::chrono::seconds kParseDeadline{2};
+
+// The loops found by the fuzzer, each refused here before OpenCV sees the file (the deadline above stays
+// as a backstop):
+// - A control character (a NUL in a comment: opencv_yaml_parser_loop_nul_in_comment.yml) sends
+//   OpenCV's line reader round forever. YAML 1.2 (section 5.1) and JSON (RFC 8259, section 7) allow none but TAB, LF and CR
+//   outside escapes, so a rig file of any format holding one is refused.
+// - OpenCV's YAML parser ends the root collection early when a later line is indented less than the
+//   root's first key, then scans on from there for another document and never advances past a '-'. A
+//   rig file is one document whose keys start at the left margin, so a YAML file laid out otherwise is
+//   refused.
+void CheckRigFileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  bool yaml = !EndsWith(path, ".json") && !EndsWith(path, ".xml");
+  bool in_document = false;
+  for (int number = 1; std::getline(in, line); ++number) {
+    for (const char c : line) {
+      const auto byte = static_cast<unsigned char>(c);
+      if ((byte < 0x20 && byte != '\t' && byte != '\r') || byte == 0x7F) {
+        const char* hex = "0123456789ABCDEF";
+        throw RigFileError(path, "", "line " + std::to_string(number) + ": control character 0x" + hex[byte >> 4] +
+                                         hex[byte & 15] + " (a rig file is text)");
+      }
+    }
+    if (!yaml) continue;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t first = line.find_first_not_of(' ');
+    if (first == std::string::npos || line[first] == '#') continue;
+    if (!in_document) {
+      if (line[0] == '%') continue;  // directives
+      if (line.rfind("---", 0) == 0) {  // the document start, alone on its line (a second loop otherwise)
+        const std::size_t rest = line.find_first_not_of(' ', 3);
+        if (rest != std::string::npos && line[rest] != '#')
+          throw RigFileError(path, "", "line " + std::to_string(number) + ": nothing may follow '---'");
+        continue;
+      }
+      if (line[first] == '{' || line[first] == '<') {  // JSON or XML: another parser, no layout rules
+        in_document = true;
+        yaml = false;
+        continue;
+      }
+      if (first != 0)
+        throw RigFileError(path, "", "line " + std::to_string(number) +
+                                         ": the first key must start at the left margin");
+      in_document = true;
+    } else if (line.rfind("---", 0) == 0 || line.rfind("...", 0) == 0) {
+      throw RigFileError(path, "", "line " + std::to_string(number) + ": a rig file holds one YAML document");
+    }
+  }
+}
+
+std::unique_ptr<cv::FileStorage> OpenWithDeadline(const std::string& path) {
+  struct Parse {
+    std::mutex mutex;
+    std::condition_variable finished;
+    bool done = false;
+    bool opened = false;
+    std::unique_ptr<cv::FileStorage> storage;
+    std::exception_ptr error;
+  };
+  auto parse = std::make_shared<Parse>();
+  std::thread([parse, path] {
+    auto storage = std::make_unique<cv::FileStorage>();
+    bool opened = false;
+    std::exception_ptr error;
+    try {
+      opened = storage->open(path, cv::FileStorage::READ);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    std::lock_guard<std::mutex> lock(parse->mutex);
+    parse->storage = std::move(storage);
+    parse->opened = opened;
+    parse->error = error;
+    parse->done = true;
+    parse->finished.notify_all();
+  }).detach();
+  std::unique_lock<std::mutex> lock(parse->mutex);
+  if (!parse->finished.wait_for(lock, kParseDeadline, [&] { return parse->done; })) {
+    throw RigFileError(path, "", "cannot parse rig file: OpenCV's parser did not finish within " +
+                                     std::to_string(kParseDeadline.count()) + " s (malformed YAML)");
+  }
+  if (parse->error) std::rethrow_exception(parse->error);
+  if (!parse->opened) throw RigFileError(path, "", "cannot parse rig file");
+  return std::move(parse->storage);
+}
 }  // namespace
 
 StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
@@ -202,16 +313,18 @@ StereoRig LoadRig(const std::string& path, RigLoadReport* report) {
     std::ifstream probe(path);
     if (!probe) throw RigFileError(path, "", "cannot open rig file");
   }
-  cv::FileStorage fs;
+  // OpenCV's parser reports most malformed files as cv::Exception, but some (a mangled key before a
+  // matrix) escape it as std::length_error or std::bad_alloc: every one is this file's error.
   try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw RigFileError(path, "", "cannot parse rig file");
+    CheckRigFileText(path);
+    const std::unique_ptr<cv::FileStorage> fs = OpenWithDeadline(path);
+    return ReadRig(*fs, path, report);
+  } catch (const RigFileError&) {
+    throw;
   } catch (const cv::Exception& e) {
     throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
-  }
-  try {
-    return ReadRig(fs, path, report);
-  } catch (const cv::Exception& e) {
-    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.err);
+  } catch (const std::exception& e) {
+    throw RigFileError(path, "", std::string("cannot parse rig file: ") + e.what());
   }
 }
 

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <regex>
 
 namespace nir {
@@ -39,6 +41,16 @@ void ExpectRejected(const std::string& text, const std::string& key, const std::
   } catch (const RigFileError& e) {
     EXPECT_EQ(e.key(), key) << e.what();
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+// LoadRig refuses the file at `path` with an error holding `message`.
+void ExpectRefusedWith(const std::string& path, const std::string& message) {
+  try {
+    LoadRig(path);
+    ADD_FAILURE() << "accepted " << path;
+  } catch (const RigFileError& e) {
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
   }
 }
 
@@ -110,15 +122,78 @@ TEST(StereoRig, SlightlyNonOrthonormalRotationIsRepairedWithAWarning) {
 
 // Found by fuzz_rig_yaml: OpenCV asserts (cv::Exception) reading keys of a file whose top level is not
 // a map; LoadRig must say so as a RigFileError naming the file.
+// Found by fuzz_rig_yaml: a top level that is not a map made OpenCV assert (cv::Exception), and an
+// empty key inside a matrix made its parser throw std::length_error; both escaped LoadRig.
 TEST(StereoRig, AFileOpenCvCannotReadKeysFromIsARigFileError) {
+  for (const char* name : {"top_level_not_a_map.yml", "empty_key_length_error.yml"}) {
+    const std::string path =
+        std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/" + name;
+    try {
+      LoadRig(path);
+      ADD_FAILURE() << "accepted " << path;
+    } catch (const RigFileError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Found by fuzz_rig_json: the serial "}" loaded, then SaveRig threw (OpenCV writes a value starting
+// with a bracket as a structure mark). Such values are refused when the file is read.
+TEST(StereoRig, AValueOpenCvCannotWriteBackIsRefusedOnLoad) {
   const std::string path =
-      std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/top_level_not_a_map.yml";
+      std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_json/serial_opencv_cannot_write.json";
   try {
     LoadRig(path);
     FAIL() << "accepted " << path;
   } catch (const RigFileError& e) {
-    EXPECT_NE(std::string(e.what()).find("top_level_not_a_map.yml"), std::string::npos) << e.what();
+    EXPECT_EQ(e.key(), "camera_serials") << e.what();
   }
+}
+
+// Found by fuzz_rig_yaml: OpenCV 4.6's YAML parser never returns on this 18-byte file (its root starts
+// indented, a later line is indented less). LoadRig refuses the layout before OpenCV parses it.
+TEST(StereoRig, AFileOpenCvsParserLoopsOnIsRefusedAtOnce) {
+  const std::string path =
+      std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/opencv_yaml_parser_loop.yml";
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    LoadRig(path);
+    FAIL() << "accepted " << path;
+  } catch (const RigFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 2: the first key must start at the left margin"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+  // Also found by fuzz_rig_yaml: text after '---' on its line made OpenCV loop as well. The kept input's
+  // line 2 holds NUL bytes too (the control-character rule below is met first).
+  ExpectRefusedWith(std::string(NIR_RESOURCES_DIR) +
+                        "/../Testing/Fuzz/regressions/fuzz_rig_yaml/opencv_yaml_parser_loop_after_document_start.yml",
+                    "line 2: ");
+  ExpectRefusedWith(Write("text_after_document_start.yml",
+                          "%YAML:1.0\n--- the rig\n" + PaperRigText().substr(PaperRigText().find('\n') + 1)),
+                    "line 2: nothing may follow '---'");
+  // Also found by fuzz_rig_yaml: a NUL byte in a comment line. No control character is text, in any format.
+  ExpectRefusedWith(std::string(NIR_RESOURCES_DIR) +
+                        "/../Testing/Fuzz/regressions/fuzz_rig_yaml/opencv_yaml_parser_loop_nul_in_comment.yml",
+                    "line 2: control character 0x00");
+  const std::string json_rig = TempPath("control_character_rig.json");
+  SaveRig(PaperRig(), json_rig);
+  std::string json_text = ReadText(json_rig);
+  json_text.insert(json_text.find('\n') + 1, std::string("\x01", 1));
+  ExpectRefusedWith(Write("control_character_rig.json", json_text), "line 2: control character 0x01");
+  // CRLF line ends are text.
+  std::string crlf_text;
+  for (const char c : PaperRigText()) crlf_text += (c == '\n') ? std::string("\r\n") : std::string(1, c);
+  EXPECT_NO_THROW(LoadRig(Write("crlf_rig.yml", crlf_text)));
+  // The shipped rig and a second document.
+  EXPECT_NO_THROW(LoadRig(std::string(NIR_RESOURCES_DIR) + "/Rigs/paper_rig.yml"));
+  const fs::path two = fs::path(NIR_TEST_TMP_DIR) / "two_documents.yml";
+  std::ofstream(two) << PaperRigText() << "---\nimage_width: 640\n";
+  EXPECT_THROW(LoadRig(two.string()), RigFileError);
+  // The layout rules are YAML's: a JSON rig is not held to them.
+  const fs::path json = fs::path(NIR_TEST_TMP_DIR) / "layout_rig.json";
+  SaveRig(PaperRig(), json.string());
+  EXPECT_NO_THROW(LoadRig(json.string()));
 }
 
 TEST(StereoRig, RejectsMalformedFiles) {

@@ -18,6 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+constexpr double kMaxToolCoordinateMm = 10000.0;
+
 Eigen::Vector3d ReadPoint(const json& value, const std::string& source, const std::string& key) {
   if (!value.is_array() || value.size() != 3) {
     throw ToolFileError(source, "'" + key + "' must be [x, y, z]");
@@ -28,6 +30,11 @@ Eigen::Vector3d ReadPoint(const json& value, const std::string& source, const st
     p[i] = value[i].get<double>();
   }
   if (!p.allFinite()) throw ToolFileError(source, "'" + key + "' is not finite");
+  // A tool is held in a hand: a coordinate beyond 10 m is a typo or a unit mistake, and at 1e19 mm the
+  // geometry checks lose every digit (found by fuzz_tool_definition).
+  if (p.cwiseAbs().maxCoeff() > kMaxToolCoordinateMm)
+    throw ToolFileError(source, "'" + key + "' lies beyond " + std::to_string(static_cast<int>(kMaxToolCoordinateMm)) +
+                                    " mm of the tool's origin");
   return p;
 }
 

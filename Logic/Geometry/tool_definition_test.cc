@@ -163,5 +163,24 @@ TEST(ToolDefinition, ANumberBeyondDoubleRangeIsAFileError) {
   }
 }
 
+// Found by fuzz_tool_definition (regressions/fuzz_tool_definition/coordinate_beyond_10_m.json): a
+// marker at z = 1.1e19 mm loaded, then the symmetry check's rigid fit threw "collinear or coincident"
+// out of CheckToolSet. Coordinates beyond 10 m are the file's error; the symmetry check also skips a
+// triple that rounding has made degenerate instead of throwing.
+TEST(ToolDefinition, ACoordinateBeyondTenMetresIsAFileError) {
+  const std::string path = std::string(NIR_RESOURCES_DIR) +
+                           "/../Testing/Fuzz/regressions/fuzz_tool_definition/coordinate_beyond_10_m.json";
+  try {
+    LoadToolDefinition(path);
+    FAIL() << "accepted " << path;
+  } catch (const ToolFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("markers[0]' lies beyond 10000 mm"), std::string::npos) << e.what();
+  }
+  fs::create_directories(NIR_TEST_TMP_DIR "/tools");
+  const std::string ok = NIR_TEST_TMP_DIR "/tools/far_but_fine.json";
+  std::ofstream(ok) << R"({"name": "Probe", "markers": [[0,0,9999],[50,0,9999],[5,60,9999],[30,30,9959]]})";
+  EXPECT_NO_THROW(LoadToolDefinition(ok));
+}
+
 }  // namespace
 }  // namespace nir

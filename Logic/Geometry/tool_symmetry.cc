@@ -73,7 +73,12 @@ std::vector<RigidCoincidence> FindRigidCoincidences(const ToolDefinition& first,
             std::abs(dist(q[j], q[k]) - d12) > side_tolerance) {
           continue;
         }
-        RigidFitResult triple = FitRigid({p[base[0]], p[base[1]], p[base[2]]}, {q[i], q[j], q[k]});
+        // A triple that is degenerate in floating point (BaseTriple picks the best-spread one; this
+        // guards what rounding leaves of it) cannot place the tool: no coincidence there.
+        const std::optional<RigidFitResult> fitted =
+            TryFitRigid({p[base[0]], p[base[1]], p[base[2]]}, {q[i], q[j], q[k]}, {}, nullptr);
+        if (!fitted) continue;
+        const RigidFitResult& triple = *fitted;
         // Every marker must land on a distinct marker of the second tool.
         std::vector<int> permutation(n, -1);
         std::vector<bool> used(n, false);
@@ -91,7 +96,9 @@ std::vector<RigidCoincidence> FindRigidCoincidences(const ToolDefinition& first,
         if (!ok || !seen.insert(permutation).second) continue;
         std::vector<Eigen::Vector3d> target(n);
         for (int a = 0; a < n; ++a) target[a] = q[permutation[a]];
-        RigidFitResult fit = FitRigid(p, target);
+        const std::optional<RigidFitResult> full = TryFitRigid(p, target, {}, nullptr);
+        if (!full) continue;
+        const RigidFitResult& fit = *full;
         double worst = 0.0;
         for (double r : fit.residuals) worst = std::max(worst, r);
         if (worst > tolerance_mm) continue;

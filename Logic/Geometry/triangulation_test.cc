@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -54,8 +55,8 @@ TEST(Triangulation, UnbiasedAndConsistentWithHalfTenthPixelNoise) {
   double max_disagreement = 0.0;
   double sum_sq_z = 0.0;
   for (int trial = 0; trial < kTrials; ++trial) {
-    const Eigen::Vector2d l = view.left + Eigen::Vector2d(noise(rng), noise(rng)) / f;
-    const Eigen::Vector2d r = view.right + Eigen::Vector2d(noise(rng), noise(rng)) / f;
+    const Eigen::Vector2d l = view.left + testing::DrawVector2(noise, rng) / f;
+    const Eigen::Vector2d r = view.right + testing::DrawVector2(noise, rng) / f;
     std::vector<Eigen::Vector3d> results;
     for (int m = 0; m < 4; ++m) {
       results.push_back(Triangulate(l, r, rig.right_from_left, kMethods[m]).point_left);

@@ -10,6 +10,7 @@
 #include "Geometry/rigid_fit.h"
 #include "Testing/recognition_test_scenes.h"
 #include "Recognition/stereo_candidates.h"
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -521,7 +522,7 @@ TEST_F(DefaultRecognizerTest, ManyGeneralTools) {
     tool.name = "T" + std::to_string(t);
     const int count = t == 0 ? 3 : (t == 1 ? 20 : 4 + t % 5);
     while (static_cast<int>(tool.markers.size()) < count) {
-      const Eigen::Vector3d p(coordinate(rng), coordinate(rng), 0.4 * coordinate(rng));
+      const Eigen::Vector3d p = testing::DrawVector3(coordinate, rng).cwiseProduct(Eigen::Vector3d(1.0, 1.0, 0.4));
       bool far = true;
       for (const auto& q : tool.markers) far = far && (p - q).norm() > 25.0;
       if (far) tool.markers.push_back(p);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -26,8 +27,8 @@ TEST(StereoCandidates, PredictedCovarianceMatchesTriangulationUnderPixelNoise) {
     for (int k = 0; k < trials; ++k) {
       ViewDetections left, right;
       MarkerObservation l, r;
-      l.pixel = *left_pixel + Eigen::Vector2d(noise(rng), noise(rng));
-      r.pixel = *right_pixel + Eigen::Vector2d(noise(rng), noise(rng));
+      l.pixel = *left_pixel + testing::DrawVector2(noise, rng);
+      r.pixel = *right_pixel + testing::DrawVector2(noise, rng);
       l.normalized = *rig.left.PixelToNormalized(l.pixel);
       r.normalized = *rig.right.PixelToNormalized(r.pixel);
       l.sigma_px = r.sigma_px = sigma_px;

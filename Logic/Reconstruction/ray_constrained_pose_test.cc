@@ -10,6 +10,7 @@
 #include <random>
 
 #include "Geometry/tool_definition.h"
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -102,12 +103,14 @@ TEST(RayConstrainedPose, PredictedTipCovarianceMatchesMonteCarlo) {
     Observations o = exact;
     for (auto& p : o.points) {
       const Eigen::Matrix3d l = p.covariance.llt().matrixL();
-      p.point += l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+      p.point += l * testing::DrawVector3(normal, rng);
     }
     for (auto& r : o.rays) {
       const Eigen::Vector3d across1 = r.direction.unitOrthogonal();
       const Eigen::Vector3d across2 = r.direction.cross(across1);
-      r.direction = (r.direction + r.sigma_rad * (normal(rng) * across1 + normal(rng) * across2)).normalized();
+      const double along2 = normal(rng);  // the second first (random_draws.h)
+      const double along1 = normal(rng);
+      r.direction = (r.direction + r.sigma_rad * (along1 * across1 + along2 * across2)).normalized();
     }
     const auto fit = FitPoseWithRays(o.points, o.rays, truth);
     ASSERT_TRUE(fit.has_value());

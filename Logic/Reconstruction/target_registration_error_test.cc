@@ -11,6 +11,7 @@
 
 #include "Geometry/rigid_fit.h"
 #include "Geometry/tool_definition.h"
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -41,7 +42,7 @@ Eigen::Matrix3d EmpiricalTipCovariance(const ToolDefinition& tool, const std::ve
     std::vector<Eigen::Vector3d> measured;
     for (std::size_t i = 0; i < fitted.size(); ++i) {
       const Eigen::Matrix3d l = covariances[i].llt().matrixL();
-      measured.push_back(fitted[i] + l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+      measured.push_back(fitted[i] + l * testing::DrawVector3(normal, rng));
     }
     const Eigen::Vector3d e = FitRigid(tool.markers, measured, weights).target_from_source * *tool.tip - tip;
     empirical += e * e.transpose();

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -54,7 +55,7 @@ TEST(ToolPoseEstimation, RigidFitIsMoreAccurateThanThePaperFrameUnderNoise) {
   double rigid_sq = 0.0, paper_sq = 0.0;
   for (int trial = 0; trial < 200; ++trial) {
     ToolMatch match = MatchOf(tool, truth);
-    for (auto& m : match.markers) *m.point += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    for (auto& m : match.markers) *m.point += testing::DrawVector3(noise, rng);
     PoseOptions rigid, paper;
     paper.method = PoseMethod::kPaperFrame;
     const ToolPose a = EstimateToolPose(tool, match, rigid), b = EstimateToolPose(tool, match, paper);
@@ -266,7 +267,7 @@ TEST(ToolPoseEstimation, APreciseOutlierIsDroppedByTheOutlierTest) {
   ToolMatch match = MatchWithCovariances(tool, truth);
   for (auto& m : match.markers) {
     const Eigen::Matrix3d l = m.covariance.llt().matrixL();
-    *m.point += l * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    *m.point += l * testing::DrawVector3(normal, rng);
   }
   const ToolPose good = EstimateToolPose(tool, match);
   ASSERT_TRUE(good.visible);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "Sequence/tracking_jsonl.h"
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -38,7 +39,7 @@ void WriteText(const std::string& path, const std::string& text) {
   out << text;
 }
 
-std::string ErrorOf(const std::string& path) {
+std::string ReadErrorOf(const std::string& path) {
   try {
     PlusSequenceToTrackedFrames(ReadPlusSequence(path));
   } catch (const PlusSequenceError& e) {
@@ -61,10 +62,11 @@ std::vector<TrackedFrame> RandomFrames(int count) {
       ToolPose pose;
       pose.name = name;
       pose.visible = !(i % 3 == 1 && std::string(name) == "Ref");
-      Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));
+      const Eigen::Vector4d wxyz = testing::DrawVector4(normal, rng);
+      Eigen::Quaterniond q(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
       q.normalize();
       pose.tracker_from_tool.linear() = q.toRotationMatrix();
-      pose.tracker_from_tool.translation() = Eigen::Vector3d(normal(rng), normal(rng), normal(rng) + 1500.0);
+      pose.tracker_from_tool.translation() = testing::DrawVector3(normal, rng) + Eigen::Vector3d(0, 0, 1500.0);
       if (pose.visible) {
         pose.fre_mm = std::abs(normal(rng)) / 1000.0;
         if (std::string(name) == "Stylus") {
@@ -76,7 +78,7 @@ std::vector<TrackedFrame> RandomFrames(int count) {
         if (m == i % 4)
           pose.markers.emplace_back(std::nullopt);
         else
-          pose.markers.emplace_back(Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+          pose.markers.emplace_back(testing::DrawVector3(normal, rng));
       }
       frame.tools.push_back(pose);
     }
@@ -279,7 +281,7 @@ TEST(PlusSequenceFile, BadFilesGiveOneLineNamingTheField) {
 
   const std::string truncated = TempPath("truncated.igs.mha");
   WriteText(truncated, text.substr(0, text.size() / 2));
-  EXPECT_NE(ErrorOf(truncated).find("ElementDataFile: missing"), std::string::npos) << ErrorOf(truncated);
+  EXPECT_NE(ReadErrorOf(truncated).find("ElementDataFile: missing"), std::string::npos) << ReadErrorOf(truncated);
 
   auto replaced = [&](const std::string& from, const std::string& to, const std::string& name) {
     std::string changed = text;
@@ -288,7 +290,7 @@ TEST(PlusSequenceFile, BadFilesGiveOneLineNamingTheField) {
     changed.replace(at, from.size(), to);
     const std::string path = TempPath(name);
     WriteText(path, changed);
-    return ErrorOf(path);
+    return ReadErrorOf(path);
   };
   const std::string stylus_line = "Seq_Frame0001_StylusToTrackerTransform = ";
   const auto start = text.find(stylus_line);
@@ -311,8 +313,8 @@ TEST(PlusSequenceFile, BadFilesGiveOneLineNamingTheField) {
 
   const std::string png = TempPath("binary.igs.mha");
   WriteText(png, std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16));
-  EXPECT_NE(ErrorOf(png).find("expected 'name = value'"), std::string::npos) << ErrorOf(png);
-  EXPECT_NE(ErrorOf(TempPath("absent.igs.mha")).find("cannot open"), std::string::npos);
+  EXPECT_NE(ReadErrorOf(png).find("expected 'name = value'"), std::string::npos) << ReadErrorOf(png);
+  EXPECT_NE(ReadErrorOf(TempPath("absent.igs.mha")).find("cannot open"), std::string::npos);
   // A tool the file does not have: the message lists the transforms it has.
   try {
     PlusSequenceToTrackedFrames(ReadPlusSequence(good), {"Probe"});
@@ -323,7 +325,7 @@ TEST(PlusSequenceFile, BadFilesGiveOneLineNamingTheField) {
               std::string::npos)
         << e.what();
   }
-  for (const std::string& message : {ErrorOf(truncated), ErrorOf(png)})
+  for (const std::string& message : {ReadErrorOf(truncated), ReadErrorOf(png)})
     EXPECT_EQ(message.find('\n'), std::string::npos) << message;
 }
 

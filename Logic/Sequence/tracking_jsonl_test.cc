@@ -77,7 +77,7 @@ TEST(TrackingJsonl, RoundTripsThroughAFile) {
   ASSERT_EQ(got.stray_markers.size(), 1u);
 }
 
-std::string ErrorOf(const std::string& line) {
+std::string ErrorOfLine(const std::string& line) {
   try {
     TrackedFrameFromJson(nlohmann::json::parse(line));
   } catch (const std::runtime_error& e) {
@@ -87,25 +87,25 @@ std::string ErrorOf(const std::string& line) {
 }
 
 TEST(TrackingJsonl, ErrorsNameTheKey) {
-  EXPECT_NE(ErrorOf(R"({"tools": []})").find("frame"), std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"frame": "1"})").find("tools"), std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"frame": "1", "tools": [{"name": "A"}]})").find("tools[0].visible"),
+  EXPECT_NE(ErrorOfLine(R"({"tools": []})").find("frame"), std::string::npos);
+  EXPECT_NE(ErrorOfLine(R"({"frame": "1"})").find("tools"), std::string::npos);
+  EXPECT_NE(ErrorOfLine(R"({"frame": "1", "tools": [{"name": "A"}]})").find("tools[0].visible"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"frame": "1", "tools": [{"name": "A", "visible": true}]})").find("tools[0].matrix"),
+  EXPECT_NE(ErrorOfLine(R"({"frame": "1", "tools": [{"name": "A", "visible": true}]})").find("tools[0].matrix"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"frame": "1", "tools": [{"name": "A", "visible": true,
+  EXPECT_NE(ErrorOfLine(R"({"frame": "1", "tools": [{"name": "A", "visible": true,
       "matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,0]]}]})")
                 .find("4x4"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"frame": "1", "tools": [{"name": "A", "visible": true,
+  EXPECT_NE(ErrorOfLine(R"({"frame": "1", "tools": [{"name": "A", "visible": true,
       "matrix": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]})")
                 .find("rotation"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"frame": "1", "tools": [{"name": "A", "visible": false,
+  EXPECT_NE(ErrorOfLine(R"({"frame": "1", "tools": [{"name": "A", "visible": false,
       "markers": [[1, 2]]}]})")
                 .find("tools[0].markers[0]"),
             std::string::npos);
-  EXPECT_EQ(ErrorOf(R"({"frame": "1", "tools": []})"), "");
+  EXPECT_EQ(ErrorOfLine(R"({"frame": "1", "tools": []})"), "");
 }
 
 TEST(TrackingJsonl, FileErrorsNameFileAndLine) {

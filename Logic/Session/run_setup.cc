@@ -86,6 +86,7 @@ RunRequest RunRequestFromServeConfig(const ServeConfig& config) {
   request.tools = config.tools;
   request.rate_hz = config.rate;
   request.loop = config.loop;
+  request.preload = config.preload;
   request.seed = config.seed;
   request.capture = CaptureOptionsFromServeConfig(config);
   request.processor = MakeProcessorOptions(config.detector, config.recognizer, config.pose_method,
@@ -128,6 +129,7 @@ RunSetup OpenRun(const RunRequest& r) {
     SequenceSourceOptions options;
     options.rate_hz = r.rate_hz;
     options.loop = r.loop;
+    options.preload = r.preload;
     auto source = std::make_unique<SequenceSource>(r.input, options);
     s.rig = ResolveSequenceRig(r.rig, source->reader());
     s.tools = ResolveSequenceTools(r.tools, source->reader());

@@ -38,6 +38,7 @@ struct RunRequest {
   std::vector<std::string> tools;    // tool files or folders; the source's own when empty
   double rate_hz = 60.0;             // 0: as fast as possible (sequence and simulation)
   bool loop = false;                 // replay: start again after the last frame
+  bool preload = false;              // replay: decode every frame at start, replay from memory
   std::optional<std::uint64_t> seed; // simulation: override the scene's seed
   FrameProcessorOptions processor;   // detector, recognizer, pose method and gates, reference tool
   // Cameras: pixel format, exposure, gain, frame rate (unset: the camera's own; rate_hz is the

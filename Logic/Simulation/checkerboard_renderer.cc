@@ -19,7 +19,7 @@ namespace {
 struct CheckerboardShading {
   const Checkerboard& board;
 
-  int ShadeAt(const Eigen::Vector2d& p) const { return board.ShadeAt(p.x(), p.y()); }
+  int ShadeAt(double x, double y) const { return board.ShadeAt(x, y); }
 
   std::optional<int> Uniform(const Eigen::Vector2d& p00, const Eigen::Vector2d& p10,
                              const Eigen::Vector2d& p01, const Eigen::Vector2d& p11) const {
@@ -34,7 +34,7 @@ struct CheckerboardShading {
                                  static_cast<int>(std::floor(p.y() / board.square_mm)));
     };
     const auto c = cell(p00);
-    if (cell(p10) == c && cell(p01) == c && cell(p11) == c) return ShadeAt(p00);
+    if (cell(p10) == c && cell(p01) == c && cell(p11) == c) return ShadeAt(p00.x(), p00.y());
     return std::nullopt;
   }
 };
@@ -44,7 +44,7 @@ struct CheckerboardShading {
 struct TexturedShading {
   const TexturedBoard& board;
 
-  int ShadeAt(const Eigen::Vector2d& p) const { return board.ShadeAt(p.x(), p.y()); }
+  int ShadeAt(double x, double y) const { return board.ShadeAt(x, y); }
 
   std::optional<int> Uniform(const Eigen::Vector2d& p00, const Eigen::Vector2d& p10,
                              const Eigen::Vector2d& p01, const Eigen::Vector2d& p11) const {
@@ -65,21 +65,27 @@ cv::Mat RenderPlanar(const CameraModel& camera, const std::vector<Eigen::Vector3
   const Eigen::Vector3d normal = camera_from_board.linear().col(2);    // board z, camera frame
   const double plane_offset = normal.dot(origin);
 
-  // Board coordinates (x, y) where each pixel corner's ray meets the plane; NaN on a miss.
+  // Board coordinates (x, y) where each pixel corner's ray meets the plane; NaN on a miss. The pixel
+  // loops below are written on scalars: they run for every pixel of every rendered view, and Eigen's
+  // small-vector temporaries are not inlined in the sanitizer builds (ten times slower there).
+  const double r00 = board_from_camera_rotation(0, 0), r01 = board_from_camera_rotation(0, 1),
+               r02 = board_from_camera_rotation(0, 2), r10 = board_from_camera_rotation(1, 0),
+               r11 = board_from_camera_rotation(1, 1), r12 = board_from_camera_rotation(1, 2);
   std::vector<Eigen::Vector2d> hits(corner_rays.size());
   std::vector<double> hit_distance(corner_rays.size(), 0.0);
   cv::parallel_for_(cv::Range(0, height + 1), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {
       for (int u = 0; u < w; ++u) {
         const std::size_t k = static_cast<std::size_t>(v) * w + u;
-        const Eigen::Vector3d ray = corner_rays[k].cast<double>();
-        const double denominator = normal.dot(ray);
+        const double rx = corner_rays[k].x(), ry = corner_rays[k].y(), rz = corner_rays[k].z();
+        const double denominator = normal.x() * rx + normal.y() * ry + normal.z() * rz;
         const double lambda = denominator != 0.0 ? plane_offset / denominator : -1.0;
-        if (ray.isZero() || !(lambda > 0.0)) {
+        if ((rx == 0.0 && ry == 0.0 && rz == 0.0) || !(lambda > 0.0)) {
           hits[k] = Eigen::Vector2d::Constant(std::nan(""));
           continue;
         }
-        hits[k] = (board_from_camera_rotation * (lambda * ray - origin)).head<2>();
+        const double dx = lambda * rx - origin.x(), dy = lambda * ry - origin.y(), dz = lambda * rz - origin.z();
+        hits[k] = Eigen::Vector2d(r00 * dx + r01 * dy + r02 * dz, r10 * dx + r11 * dy + r12 * dz);
         hit_distance[k] = lambda;
       }
     }
@@ -87,6 +93,7 @@ cv::Mat RenderPlanar(const CameraModel& camera, const std::vector<Eigen::Vector3
 
   const double black = exposure.black_reflectance;
   const int n = std::max(1, exposure.supersampling);
+  const auto finite = [](const Eigen::Vector2d& p) { return std::isfinite(p.x()) && std::isfinite(p.y()); };
   cv::Mat signal(height, width, CV_32FC1, cv::Scalar(0));
   cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {
@@ -98,33 +105,39 @@ cv::Mat RenderPlanar(const CameraModel& camera, const std::vector<Eigen::Vector3
         const Eigen::Vector2d& p10 = hits[k10];
         const Eigen::Vector2d& p01 = hits[k01];
         const Eigen::Vector2d& p11 = hits[k11];
-        if (!p00.allFinite() || !p10.allFinite() || !p01.allFinite() || !p11.allFinite()) continue;
+        if (!finite(p00) || !finite(p10) || !finite(p01) || !finite(p11)) continue;
         double reflectance;
         const auto value = [&](int shade) { return shade < 0 ? 0.0 : (shade == 0 ? black : 1.0); };
         if (const std::optional<int> uniform = shading.Uniform(p00, p10, p01, p11)) {
           reflectance = value(*uniform);
         } else {
+          // Bilinear samples of the footprint at the centres of an n x n grid.
           double sum = 0.0;
           for (int b = 0; b < n; ++b) {
             const double t = (b + 0.5) / n;
             for (int a = 0; a < n; ++a) {
               const double s = (a + 0.5) / n;
-              const Eigen::Vector2d p = (1 - t) * ((1 - s) * p00 + s * p10) +
-                                        t * ((1 - s) * p01 + s * p11);
-              sum += value(shading.ShadeAt(p));
+              const double x = (1 - t) * ((1 - s) * p00.x() + s * p10.x()) + t * ((1 - s) * p01.x() + s * p11.x());
+              const double y = (1 - t) * ((1 - s) * p00.y() + s * p10.y()) + t * ((1 - s) * p01.y() + s * p11.y());
+              sum += value(shading.ShadeAt(x, y));
             }
           }
           reflectance = sum / (n * n);
         }
         if (reflectance <= 0.0) continue;
         // Lambertian under co-located light: cos(incidence) / distance^2, at the pixel centre.
-        const Eigen::Vector3d centre_ray =
-            (corner_rays[k00] + corner_rays[k10] + corner_rays[k01] + corner_rays[k11])
-                .cast<double>()
-                .normalized();
+        const Eigen::Vector3f& c00 = corner_rays[k00];
+        const Eigen::Vector3f& c10 = corner_rays[k10];
+        const Eigen::Vector3f& c01 = corner_rays[k01];
+        const Eigen::Vector3f& c11 = corner_rays[k11];
+        const double cx = static_cast<double>(c00.x() + c10.x() + c01.x() + c11.x());
+        const double cy = static_cast<double>(c00.y() + c10.y() + c01.y() + c11.y());
+        const double cz = static_cast<double>(c00.z() + c10.z() + c01.z() + c11.z());
+        const double centre_norm = std::sqrt(cx * cx + cy * cy + cz * cz);
         const double distance =
             0.25 * (hit_distance[k00] + hit_distance[k10] + hit_distance[k01] + hit_distance[k11]);
-        const double cosine = std::abs(normal.dot(centre_ray));
+        const double cosine =
+            centre_norm > 0.0 ? std::abs(normal.x() * cx + normal.y() * cy + normal.z() * cz) / centre_norm : 0.0;
         const double falloff = std::pow(exposure.reference_distance_mm / distance, 2);
         out[u] = static_cast<float>(exposure.white_electrons * reflectance * cosine * falloff);
       }

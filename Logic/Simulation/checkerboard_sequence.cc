@@ -74,8 +74,13 @@ std::vector<Eigen::Isometry3d> SampleBoardPoses(const StereoRig& rig,
                                                       (stratum + unit(random)) / strata;
       // A partial view's centre may lie beyond the image border, so that the board hangs over it.
       const double reach = kind == 3 ? 0.25 : 0.0;
-      const Eigen::Vector2d pixel(((1.0 + 2.0 * reach) * unit(random) - reach) * camera.width(),
-                                  ((1.0 + 2.0 * reach) * unit(random) - reach) * camera.height());
+      // Two draws in separate statements: the order of evaluation of function arguments is unspecified
+      // (GCC goes right to left, Clang left to right), and a seed must give the same boards with
+      // every compiler. The row is drawn first, as GCC builds always did, so seeds keep their boards.
+      const double row_draw = unit(random);
+      const double column_draw = unit(random);
+      const Eigen::Vector2d pixel(((1.0 + 2.0 * reach) * column_draw - reach) * camera.width(),
+                                  ((1.0 + 2.0 * reach) * row_draw - reach) * camera.height());
       const auto ray = camera.PixelToRay(pixel);
       if (!ray || ray->z() <= 0.0) continue;
       const Eigen::Vector3d centre = *ray * (depth / ray->z());

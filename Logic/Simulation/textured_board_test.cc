@@ -12,7 +12,7 @@
 namespace nir {
 namespace {
 
-CameraModel PinholeCamera() {
+CameraModel BoardCamera() {
   Eigen::Matrix3d k;
   k << 1000, 0, 320, 0, 1000, 240, 0, 0, 1;
   return CameraModel(k, {}, 640, 480);
@@ -58,7 +58,7 @@ TEST(TexturedBoard, ShadesTexelsAndTellsUniformBoxes) {
 TEST(TexturedBoard, RendersAsTheAnalyticCheckerboard) {
   // The same board shaded analytically and sampled from its image (4 texels per mm, edges on texel
   // boundaries) must give the same signal: same footprints, same area coverage, same shading.
-  const CameraModel camera = PinholeCamera();
+  const CameraModel camera = BoardCamera();
   const CheckerboardRenderer renderer(camera);
   const Checkerboard board{4, 3, 20.0, 20.0};
   const TexturedBoard textured = TextureOf(board, 80);
@@ -105,7 +105,7 @@ TEST(TexturedBoard, EdgePixelsIntegrateCoverage) {
   cv::Mat image(40, 80, CV_8UC1, cv::Scalar(255));
   image(cv::Rect(0, 0, 40, 40)).setTo(0);  // x < 0 black (texels of 0.5 mm, origin x = -20)
   const TexturedBoard board(image, 0.5, Eigen::Vector2d(-20.0, -10.0), {}, "test", "");
-  const CameraModel camera = PinholeCamera();
+  const CameraModel camera = BoardCamera();
   const CheckerboardRenderer renderer(camera);
   CheckerboardExposure exposure;
   exposure.blur_sigma_px = 0.0;

@@ -207,6 +207,7 @@ void LiveRecorder::WriterLoop(std::string folder) {
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mutex_);
       write_error_ = e.what();
+      dropped_ += queue_.size() + 1;  // the frame that failed and those queued behind it are lost
       queue_.clear();
       spdlog::error("recording stopped writing: {}", write_error_);
       break;

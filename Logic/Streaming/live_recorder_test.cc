@@ -118,8 +118,15 @@ TEST(LiveRecorder, AFullQueueDropsAndCountsWithoutBlocking) {
   const fs::path root = FreshRoot("drops");
   LiveRecorder recorder(root.string(), PaperRig(), Tools(), /*queue_frames=*/2);
   recorder.Start("burst");
-  // 100 PNG pairs of 512x512 take far longer to write than to offer: most find the queue full.
-  for (int i = 0; i < 100; ++i) recorder.Offer(Stereo(i, 512), Tracked(1.76e9 + i, true));
+  // 100 PNG pairs of 512x512 take far longer to write than to offer: most find the queue full. The
+  // frames are made first, so that the offers come back to back even in a slow (sanitizer) build.
+  std::vector<StereoFrame> stereo;
+  std::vector<TrackedFrame> tracked;
+  for (int i = 0; i < 100; ++i) {
+    stereo.push_back(Stereo(i, 512));
+    tracked.push_back(Tracked(1.76e9 + i, true));
+  }
+  for (int i = 0; i < 100; ++i) recorder.Offer(stereo[i], tracked[i]);
   const RecordingSummary summary = recorder.Stop();
   EXPECT_GT(summary.frames_dropped, 0u);
   EXPECT_EQ(summary.frames_written + summary.frames_dropped, 100u);

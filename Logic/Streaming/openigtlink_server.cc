@@ -715,8 +715,10 @@ CommandResult OpenIGTLinkServer::Recording(const PlusCommand& command) {
   } catch (const RecordingError& e) {
     return Fail(failed, base + "Failed to finalize file: " + e.what());
   }
-  if (!summary.error.empty())
-    return Fail(failed, base + "Failed to finalize file: " + summary.folder + " (" + summary.error + ")");
+  if (!summary.error.empty())  // the frames before the error stay a readable recording; the rest are lost
+    return Fail(failed, base + "Failed to finalize file: " + summary.folder + " (" + summary.error + "); " +
+                            std::to_string(summary.frames_written) + " frames written, " +
+                            std::to_string(summary.frames_dropped) + " lost");
   return Succeed(base + "Recording " + std::to_string(summary.frames_written) + " frames successful to file " +
                      summary.folder,
                  {{"FramesDropped", std::to_string(summary.frames_dropped)}});

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include "Testing/random_draws.h"
 
 namespace nir {
 
@@ -22,7 +23,10 @@ std::vector<ToolDefinition> TimingTools(int count) {
     tool.facing = Eigen::Vector3d::UnitZ();
     tool.min_visible_markers = 4;
     while (tool.markers.size() < 6) {
-      const Eigen::Vector3d p(xy(rng), xy(rng), z(rng));
+      const double pz = z(rng);  // drawn last coordinate first (random_draws.h)
+      const double py = xy(rng);
+      const double px = xy(rng);
+      const Eigen::Vector3d p(px, py, pz);
       bool far = p.head<2>().norm() < 75.0;
       for (const auto& q : tool.markers) far = far && (p - q).norm() >= 20.0;
       if (far) tool.markers.push_back(p);
@@ -79,8 +83,9 @@ std::vector<SyntheticFrame> MakeTimingFrames(const StereoRig& rig, const std::ve
     }
     for (int s = 0; s < options.loose_spheres; ++s) {
       const double z = options.min_depth_mm + unit(rng) * (options.max_depth_mm - options.min_depth_mm);
-      const auto normalized = rig.left.PixelToNormalized(
-          Eigen::Vector2d(unit(rng) * rig.left.width(), unit(rng) * rig.left.height()));
+      const Eigen::Vector2d draw = testing::DrawVector2(unit, rng);
+      const auto normalized =
+          rig.left.PixelToNormalized(Eigen::Vector2d(draw.x() * rig.left.width(), draw.y() * rig.left.height()));
       if (normalized) scene.loose_spheres.push_back(z * normalized->homogeneous());
     }
     frames.push_back(MakeSyntheticFrame(rig, tools, scene, synthetic, rng));

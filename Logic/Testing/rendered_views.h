@@ -10,6 +10,7 @@
 
 #include "Geometry/camera_model.h"
 #include "Simulation/sphere_renderer.h"
+#include "Testing/random_draws.h"
 
 namespace nir::testing {
 
@@ -53,8 +54,9 @@ inline std::vector<RenderSphere> SphereGrid(const CameraModel& camera, double de
   std::vector<RenderSphere> spheres;
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < columns; ++c) {
-      const Eigen::Vector2d pixel(inset_px + c * (camera.width() - 2 * inset_px) / std::max(1, columns - 1) + jitter(rng),
-                                  inset_px + r * (camera.height() - 2 * inset_px) / std::max(1, rows - 1) + jitter(rng));
+      const Eigen::Vector2d shift = DrawVector2(jitter, rng);
+      const Eigen::Vector2d pixel(inset_px + c * (camera.width() - 2 * inset_px) / std::max(1, columns - 1) + shift.x(),
+                                  inset_px + r * (camera.height() - 2 * inset_px) / std::max(1, rows - 1) + shift.y());
       const auto centre = PointAtPixel(camera, pixel, depth_mm);
       if (!centre) continue;
       RenderSphere sphere;
@@ -84,7 +86,8 @@ inline std::vector<RenderSphere> RegionSpheres(const CameraModel& camera, double
     for (int i = -1; i <= 1; ++i) {
       for (int j = -1; j <= 1; ++j) {
         if (region == 1 && (i + j + 2) % 2 != 0) continue;  // 5 per corner
-        const Eigen::Vector2d pixel = anchor + Eigen::Vector2d(i * 40.0 + offset(rng), j * 40.0 + offset(rng));
+        const Eigen::Vector2d shift = DrawVector2(offset, rng);
+        const Eigen::Vector2d pixel = anchor + Eigen::Vector2d(i * 40.0 + shift.x(), j * 40.0 + shift.y());
         const auto centre = PointAtPixel(camera, pixel, depth_mm);
         if (!centre) continue;
         RenderSphere sphere;

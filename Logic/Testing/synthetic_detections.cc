@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include "Testing/random_draws.h"
 
 namespace nir {
 namespace {
@@ -98,7 +99,7 @@ SyntheticFrame MakeSyntheticFrame(const StereoRig& rig, const std::vector<ToolDe
     std::vector<DetectionOwner>& owners = view == 0 ? frame.left_owner : frame.right_owner;
     for (const Projected& p : kept) {
       MarkerObservation observation;
-      observation.pixel = p.pixel + Eigen::Vector2d(noise(rng), noise(rng));
+      observation.pixel = p.pixel + testing::DrawVector2(noise, rng);
       const auto normalized = camera.PixelToNormalized(observation.pixel);
       if (!normalized) continue;
       observation.normalized = *normalized;
@@ -138,7 +139,8 @@ Eigen::Isometry3d RandomFacingPose(const StereoRig& rig, const ToolDefinition& t
   for (int attempt = 0; attempt < 1000; ++attempt) {
     const double z = min_depth_mm + unit(rng) * (max_depth_mm - min_depth_mm);
     // A point of the left image's central region, pushed to depth z; the image test below decides.
-    const Eigen::Vector2d pixel(unit(rng) * rig.left.width(), unit(rng) * rig.left.height());
+    const Eigen::Vector2d draw = testing::DrawVector2(unit, rng);
+    const Eigen::Vector2d pixel(draw.x() * rig.left.width(), draw.y() * rig.left.height());
     const auto normalized = rig.left.PixelToNormalized(pixel);
     if (!normalized) continue;
     const Eigen::Vector3d position = z * normalized->homogeneous();

@@ -89,15 +89,19 @@ TEST(Pipeline, UtcCaptureTimestampsAreTheHostClockWhenTheFrameLeftItsSource) {
   ASSERT_TRUE(pipeline.WaitFinished(std::chrono::seconds(20)));
   pipeline.Stop();
   const double after = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  ASSERT_EQ(utc.size(), 20u);
+  // The source is not paced, so a slow machine (or a sanitizer build) may drop frames between it and
+  // the processing thread: every frame that is published is checked, in order.
+  ASSERT_EQ(utc.size(), pipeline.metrics().Total().frames_processed);
+  ASSERT_FALSE(utc.empty());
+  EXPECT_EQ(names.back(), "19");  // the last frame is never dropped
   for (std::size_t i = 0; i < utc.size(); ++i) {
     EXPECT_GE(utc[i], before - 1e-3);
     EXPECT_LE(utc[i], after + 1e-3);
     EXPECT_NEAR(utc[i], expected[i], 1e-3);  // one offset, measured again here
     if (i > 0) {
       EXPECT_GT(utc[i], utc[i - 1]);
+      EXPECT_GT(std::stoi(names[i]), std::stoi(names[i - 1]));
     }
-    EXPECT_EQ(names[i], std::to_string(i));
   }
 }
 

@@ -34,7 +34,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   if (!j.is_object()) throw ServeConfigError((source.empty() ? "" : source + ": ") + "a serve config is a JSON object");
   static const std::set<std::string> known = {
       "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer",
-      "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "exit_at_end", "max_frames", "wait_clients",
+      "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "preload", "exit_at_end", "max_frames", "wait_clients",
       "metrics_interval", "client_queue", "keepalive", "stale_after", "send_invalid", "max_clients", "recordings", "seed", "json",
       "pixel_format", "exposure", "gain", "trigger", "trigger_source", "give_up_after"};
   for (const auto& item : j.items())
@@ -71,6 +71,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "trigger_source", c.trigger_source, source);
   Read(j, "give_up_after", c.give_up_after, source);
   Read(j, "loop", c.loop, source);
+  Read(j, "preload", c.preload, source);
   Read(j, "exit_at_end", c.exit_at_end, source);
   Read(j, "max_frames", c.max_frames, source);
   Read(j, "wait_clients", c.wait_clients, source);
@@ -104,7 +105,7 @@ nlohmann::json ServeConfigToJson(const ServeConfig& c) {
           {"tools", c.tools}, {"reference", c.reference}, {"detector", c.detector},
           {"recognizer", c.recognizer}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error},
           {"marker_allowance", c.marker_allowance}, {"host", c.host},
-          {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"exit_at_end", c.exit_at_end},
+          {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"preload", c.preload}, {"exit_at_end", c.exit_at_end},
           {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},
           {"metrics_interval", c.metrics_interval}, {"client_queue", c.client_queue},
           {"keepalive", c.keepalive}, {"stale_after", c.stale_after}, {"send_invalid", c.send_invalid},

@@ -38,6 +38,7 @@ struct ServeConfig {
   int port = 18944;                  // 0: any free port (the bound port is printed)
   double rate = 60.0;                // frames per second of the simulated scene / replay pacing, (0, 210]
   bool loop = false;                 // replay: start again after the last frame
+  bool preload = false;              // replay: decode every frame at start, replay from memory
   bool exit_at_end = false;          // finite source: exit once every frame is sent
   std::int64_t max_frames = 0;       // 0: no limit
   int wait_clients = 0;              // start the source once this many clients are connected

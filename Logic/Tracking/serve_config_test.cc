@@ -35,6 +35,7 @@ TEST(ServeConfig, RoundTripsEveryKey) {
   c.send_invalid = true;
   c.max_clients = 3;
   c.recordings = "/data/recordings";
+  c.preload = true;
   c.pixel_format = "Mono12";
   c.exposure = 1500;
   c.gain = 2.5;
@@ -48,6 +49,7 @@ TEST(ServeConfig, RoundTripsEveryKey) {
   EXPECT_TRUE(back.send_invalid);
   EXPECT_EQ(back.max_clients, 3u);
   EXPECT_EQ(back.recordings, "/data/recordings");
+  EXPECT_TRUE(back.preload);
 }
 
 TEST(ServeConfig, ErrorsNameTheKeyAndFile) {

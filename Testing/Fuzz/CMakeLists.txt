@@ -1,8 +1,19 @@
 # libFuzzer harnesses, one per parser and per byte stream that comes from outside (docs/reliability.md).
-# Built with -DNIR_FUZZ=ON (clang): every library is compiled with -fsanitize=fuzzer-no-link (coverage),
-# usually together with -DNIR_SANITIZE=address,undefined. scripts/test-hardening.sh fuzzes each one for a
-# bounded time; CTest replays every seed and every kept finding (regressions/) once per harness.
+# Built with -DNIR_FUZZ=ON (clang), usually together with -DNIR_SANITIZE=address,undefined.
+# scripts/test-hardening.sh fuzzes each one for a bounded time; CTest replays every seed and every kept
+# finding (regressions/) once per harness.
 set(NIR_FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Coverage instrumentation (libFuzzer's guidance) where the harnesses parse: the stages that read files
+# and bytes from outside, and the scene parser. Not in the compute-heavy stages (rendering, detection,
+# recognition, evaluation): its comparison tracing made their tests in the same ASan+UBSan build four
+# times slower, and no harness needs guidance there (ASan and UBSan still check them).
+foreach(lib nir_geometry nir_sequence nir_streaming nir_tracking nir_calibration)
+  target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
+endforeach()
+# A source with its own options is compiled outside the unity batches.
+set_source_files_properties(${NIR_SOURCE_DIR}/Logic/Simulation/scene.cc ${NIR_SOURCE_DIR}/Logic/Simulation/scene_motion.cc
+  DIRECTORY ${NIR_SOURCE_DIR}/Logic/Simulation PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 
 # nir_add_fuzzer(NAME SOURCE LIBRARIES... [DEFINE D]): harness NAME, its seeds corpus/NAME, its kept
 # findings regressions/NAME, its dictionary dict/NAME.dict (when there is one).
@@ -11,6 +22,7 @@ function(nir_add_fuzzer name source)
   add_executable(${name} ${source})
   target_include_directories(${name} PRIVATE ${NIR_FUZZ_DIR})
   target_link_libraries(${name} PRIVATE ${ARG_UNPARSED_ARGUMENTS})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link)  # the harness's own splitting too
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   if(ARG_DEFINE)
     target_compile_definitions(${name} PRIVATE ${ARG_DEFINE})
@@ -34,7 +46,9 @@ nir_add_fuzzer(fuzz_sequence_images fuzz_sequence_images.cc nir_sequence nir_det
 nir_add_fuzzer(fuzz_timestamps_csv fuzz_timestamps_csv.cc nir_sequence)
 nir_add_fuzzer(fuzz_tracking_jsonl fuzz_tracking_jsonl.cc nir_sequence)
 nir_add_fuzzer(fuzz_pivot_input fuzz_pivot_input.cc nir_calibration)
-nir_add_fuzzer(fuzz_igtl_messages fuzz_igtl_messages.cc nir_streaming)
+nir_add_fuzzer(fuzz_igtl_messages fuzz_igtl_messages.cc nir_streaming ${OpenIGTLink_LIBRARIES})
+# It unpacks message contents with libopenigtlink itself, whose headers nir_streaming keeps private.
+target_include_directories(fuzz_igtl_messages PRIVATE ${OpenIGTLink_INCLUDE_DIRS})
 nir_add_fuzzer(fuzz_serve_client fuzz_serve_client.cc nir_streaming)
 
 get_property(nir_fuzzers GLOBAL PROPERTY NIR_FUZZERS)

@@ -18,7 +18,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   nir::StereoRig rig;
   try {
     rig = nir::LoadRig(path.string());
-  } catch (const nir::RigFileError&) {
+  } catch (const nir::RigFileError& e) {
+    // LoadRig's deadline is a backstop for OpenCV's parser loops; an input that needs it got past the
+    // text checks (CheckRigFileText in Geometry/stereo_rig.cc), and the loop it left spinning would also
+    // be a leak.
+    if (std::string(e.what()).find("did not finish") != std::string::npos)
+      nir::fuzz::Broken("OpenCV's parser looped on a file the text checks let through");
     return 0;  // the expected outcome for most inputs: a one-line error naming file and key
   }
   if (rig.left.width() <= 0 || rig.left.height() <= 0 || rig.right.width() <= 0 || rig.right.height() <= 0)

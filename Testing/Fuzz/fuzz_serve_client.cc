@@ -9,7 +9,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <memory>
 #include <thread>
 
@@ -62,10 +64,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(server.port()));
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) nir::fuzz::Broken("cannot connect");
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    // libFuzzer's timeout alarm (SIGALRM) can interrupt connect; the connection then completes on its
+    // own, and its outcome is read once the socket is writable.
+    int error = errno;
+    if (error == EINTR) {
+      pollfd p{fd, POLLOUT, 0};
+      while (::poll(&p, 1, 5000) < 0 && errno == EINTR) {
+      }
+      socklen_t length = sizeof error;
+      ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &error, &length);
+    }
+    if (error != 0) nir::fuzz::Broken(std::string("cannot connect: ") + std::strerror(error));
+  }
   std::size_t sent = 0;
   while (sent < stream.size()) {
     const ssize_t n = ::send(fd, stream.data() + sent, stream.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;  // the server already dropped us as garbage
     sent += static_cast<std::size_t>(n);
   }
@@ -78,8 +93,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (std::chrono::steady_clock::now() > deadline) nir::fuzz::Broken("the server did not close within 5 s");
     if (::poll(&p, 1, 100) <= 0) continue;
     const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;  // closed (or reset after garbage)
   }
+  // Closed with a reset: an orderly close would leave this side's port in TIME_WAIT for a minute, and
+  // at a thousand inputs a second the harness ran out of local ports ("cannot connect").
+  const linger reset{1, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_LINGER, &reset, sizeof reset);
   ::close(fd);
   for (int i = 0; server.client_count() != 0; ++i) {
     if (i > 500) nir::fuzz::Broken("a client is still counted after its connection closed");

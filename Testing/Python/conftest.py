@@ -33,6 +33,12 @@ def scratch(tmp_path_factory, request) -> pathlib.Path:
     return tmp_path_factory.mktemp(request.node.name)
 
 
+def sanitized() -> bool:
+    """nirtrack is the AddressSanitizer build (scripts/test-hardening.sh): several times slower, and its
+    resident memory holds ASan's quarantine, so speed and memory bounds do not apply."""
+    return "ASAN_OPTIONS" in os.environ
+
+
 def run(nirtrack: str, *args: str, timeout: float = 120, check: bool = False) -> subprocess.CompletedProcess:
     result = subprocess.run([nirtrack, *map(str, args)], capture_output=True, text=True, timeout=timeout)
     if check and result.returncode != 0:

@@ -17,8 +17,9 @@ import numpy as np
 import pyigtl
 import pytest
 
-from conftest import run
-from serve_helpers import HEADER_SIZE, Server, StreamReader, transforms, v2_hello
+from conftest import run, sanitized
+from serve_helpers import (HEADER_SIZE, Server, StreamReader, command_message, is_type, next_matching,
+                           parse_rts_command, slicer_hello, transforms, v2_hello)
 
 FRAMES = 8
 
@@ -42,32 +43,34 @@ def copy_sequence(seq, where):
     return where
 
 
-def frame_of(timestamp, truth):
-    """The truth frame a replayed (possibly looped) timestamp belongs to."""
-    t0 = truth[0]["timestamp"]
-    interval = (truth[-1]["timestamp"] - t0) / (len(truth) - 1)
-    index = int(round((timestamp - t0) / interval)) % len(truth)
-    return truth[index]
+def pose_error(matrix, expected):
+    expected = np.asarray(expected)
+    error_mm = float(np.linalg.norm(matrix[:3, 3] - expected[:3, 3]))
+    cos = (np.trace(expected[:3, :3].T @ matrix[:3, :3]) - 1) / 2
+    return error_mm, float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
 
 
-def assert_valid_poses_match_truth(messages, truth, tol_mm=2.0, tol_deg=1.0):
+def assert_valid_poses_match_truth(messages, order, exact, tol_mm=2.0, tol_deg=1.0):
     """Every TRANSFORM sent as valid (v1: sent at all; v2: TransformValid 1) is the true pose; with
-    --send-invalid, every other one is the identity."""
+    --send-invalid, every other one is the identity. The wire's timestamps are the host's capture times,
+    so a message is matched to its truth frame by its header-v2 MESSAGE_ID (the n-th published frame,
+    `order` being the frames in the order the source gives them) when the pipeline dropped no frame
+    (`exact`); otherwise it must be the true pose of some frame in which the tool was visible."""
     checked = 0
     for m in transforms(messages):
-        if m.device_name.endswith("ToTracker") and "Tip" not in m.device_name:
-            if m.header_version >= 2 and m.metadata.get("TransformValid") != "1":
-                np.testing.assert_allclose(m.matrix, np.eye(4), atol=0)  # invalid: identity, never stale
-                continue
-            frame = frame_of(m.timestamp, truth)
-            tool = next(t for t in frame["tools"] if t["name"] + "ToTracker" == m.device_name)
-            expected = np.asarray(tool["matrix"])
-            error_mm = np.linalg.norm(m.matrix[:3, 3] - expected[:3, 3])
-            cos = (np.trace(expected[:3, :3].T @ m.matrix[:3, :3]) - 1) / 2
-            error_deg = np.degrees(np.arccos(np.clip(cos, -1, 1)))
-            assert error_mm < tol_mm and error_deg < tol_deg, (
-                f"valid {m.device_name} at {m.timestamp}: {error_mm:.2f} mm, {error_deg:.2f} deg from truth")
-            checked += 1
+        if not m.device_name.endswith("ToTracker") or "Tip" in m.device_name:
+            continue
+        if m.header_version >= 2 and m.metadata.get("TransformValid") != "1":
+            np.testing.assert_allclose(m.matrix, np.eye(4), atol=0)  # invalid: identity, never stale
+            continue
+        candidates = [order[(m.message_id - 1) % len(order)]] if exact else order
+        errors = [pose_error(m.matrix, tool["matrix"]) for frame in candidates for tool in frame["tools"]
+                  if tool["name"] + "ToTracker" == m.device_name and tool["visible"]]
+        assert errors, f"valid {m.device_name} (message {m.message_id}) for a frame where the tool is not visible"
+        error_mm, error_deg = min(errors)
+        assert error_mm < tol_mm and error_deg < tol_deg, (
+            f"valid {m.device_name} (message {m.message_id}): {error_mm:.2f} mm, {error_deg:.2f} deg from truth")
+        checked += 1
     return checked
 
 
@@ -101,6 +104,10 @@ def test_track_leaves_out_truncated_and_unreadable_images_and_keeps_the_rest(nir
     clean = {f["frame"]: f for f in tracked}
     for frame in lines:
         assert frame == clean[frame["frame"]]
+    # Without --out the frames go to stdout and the errors to stderr: stdout stays JSON Lines.
+    to_stdout = run(nirtrack, "track", "--input", bad, timeout=600)
+    assert to_stdout.returncode == 1 and "000002.png" in to_stdout.stderr
+    assert [json.loads(line) for line in to_stdout.stdout.splitlines()] == lines
 
 
 def test_a_missing_partner_image_is_a_one_line_error_at_start(nirtrack, sequence, scratch):
@@ -118,7 +125,7 @@ def test_serve_replay_skips_bad_images_keeps_serving_and_sends_only_true_poses(n
     bad = copy_sequence(seq, scratch / "seq")
     png = bad / "left" / "000004.png"
     png.write_bytes(png.read_bytes()[:100])
-    with Server(nirtrack, "--input", bad, "--loop", "--rate", 60, "--json", "--send-invalid") as server:
+    with Server(nirtrack, "--input", bad, "--loop", "--rate", 30, "--json", "--send-invalid") as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
         messages = read_for(client, 2.5)
@@ -126,10 +133,11 @@ def test_serve_replay_skips_bad_images_keeps_serving_and_sends_only_true_poses(n
         client.close()
         assert server.stop() == 0, server.stderr
     assert "000004.png" in server.stderr and "frame skipped" in server.stderr
-    assert assert_valid_poses_match_truth(messages, truth) > 0
-    # The unreadable frame is never sent: no TRANSFORM carries its timestamp (modulo the loop).
-    assert all(frame_of(m.timestamp, truth)["frame"] != "000004" for m in transforms(messages)
-               if m.device_name.endswith("ToTracker") and "Tip" not in m.device_name)
+    # The unreadable frame is never published: the n-th frame sent is the n-th of the other seven
+    # (a frame 000004 sent in its place would shift every later one, and the tools move between frames).
+    order = [f for f in truth if f["frame"] != "000004"]
+    exact = summary_of(server)["frames_dropped"] == 0
+    assert assert_valid_poses_match_truth(messages, order, exact) > 0
 
 
 def test_rig_and_tool_files_changed_and_deleted_while_serving(nirtrack, sequence, scratch):
@@ -138,7 +146,7 @@ def test_rig_and_tool_files_changed_and_deleted_while_serving(nirtrack, sequence
     shutil.copy(seq / "rig.yml", rig)
     tools = scratch / "tools"
     shutil.copytree(seq / "tools", tools)
-    with Server(nirtrack, "--input", seq, "--loop", "--rate", 60, "--rig", rig, "--tools", tools) as server:
+    with Server(nirtrack, "--input", seq, "--loop", "--rate", 30, "--json", "--rig", rig, "--tools", tools) as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
         before = read_for(client, 1.0)
@@ -149,8 +157,9 @@ def test_rig_and_tool_files_changed_and_deleted_while_serving(nirtrack, sequence
         client.close()
         assert server.stop() == 0, server.stderr
     # The files were read at start; the run goes on unchanged and correct.
-    assert assert_valid_poses_match_truth(before, truth) > 0
-    assert assert_valid_poses_match_truth(after, truth) > 0
+    exact = summary_of(server)["frames_dropped"] == 0
+    assert assert_valid_poses_match_truth(before, truth, exact) > 0
+    assert assert_valid_poses_match_truth(after, truth, exact) > 0
 
 
 # ---- clients --------------------------------------------------------------------------------------
@@ -210,8 +219,10 @@ def test_stalled_clients_do_not_delay_others_and_memory_stays_bounded(nirtrack):
     # The reader got the frames the tracker produced in those 3 s, in order (ToolA is visible in most).
     assert len(stamps) > 0.5 * summary["processed_fps"] * 3, (len(stamps), summary["processed_fps"])
     assert stamps == sorted(stamps)
-    assert summary["server"]["frames_dropped"] > 0   # the stalled clients' oldest frames, counted
-    assert rss1 - rss0 < 20 * 1024, f"RSS grew {rss1 - rss0} kB with 20 stalled clients (queues are bounded)"
+    # (Whether the stalled clients' frames were dropped yet depends on the kernel's socket buffers, which
+    # absorb a few seconds at this rate; the count is checked by the soak and openigtlink_server_test.)
+    if not sanitized():  # ASan's quarantine keeps freed memory resident
+        assert rss1 - rss0 < 20 * 1024, f"RSS grew {rss1 - rss0} kB with 20 stalled clients (queues are bounded)"
 
 
 def igtl_header(type_name=b"GET_STATUS", version=1, body_size=0, crc=0, device=b"Client"):
@@ -304,7 +315,7 @@ def test_port_taken_by_another_server_is_a_one_line_error(nirtrack):
         result = run(nirtrack, "serve", "--port", first.port, timeout=60)
         assert result.returncode == 1
         assert f"port {first.port}" in result.stderr and "already in use" in result.stderr
-        assert len([l for l in result.stderr.splitlines() if "error" in l.lower()]) == 1
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
         assert first.stop() == 0
 
 
@@ -339,23 +350,22 @@ def test_sigint_mid_track_keeps_whole_lines(nirtrack, sequence, scratch):
 
 
 # ---- clock step ----------------------------------------------------------------------------------------
-def test_source_clock_step_is_passed_through_and_poses_stay_true(nirtrack, sequence, scratch):
-    """The tracker times everything with the steady clock (grep: no system_clock in Logic/ but a
-    calibration date); the only clock it takes from outside is the source's. Here that clock steps back
-    by 1000 s half way and forward by an hour later: every frame is still sent, once, with the source's
-    own timestamp, and every valid pose is the true one."""
+def test_source_clock_step_is_passed_over_and_poses_stay_true(nirtrack, sequence, scratch):
+    """The tracker times everything with the steady clock (no wall clock in Logic/ but a calibration date
+    and the one steady-to-UTC offset taken at start), so a wall-clock step changes nothing. The clock it
+    takes from outside is the source's: here `timestamps.csv` steps back by 1000 s half way and forward
+    by an hour later. Every frame is still sent once, in order, with the host's capture time (increasing),
+    and every valid pose is the true one."""
     seq, truth, _ = sequence
     stepped = copy_sequence(seq, scratch / "seq")
     lines = (stepped / "timestamps.csv").read_text().splitlines()
     header, rows = lines[0], [l.split(",") for l in lines[1:]]
     offsets = [1000.0 if i < 3 else (0.0 if i < 6 else 3600.0) for i in range(len(rows))]
-    stamps = {}
     for row, off in zip(rows, offsets):
         row[1] = f"{float(row[1]) + off:.9f}"
         row[2] = f"{float(row[2]) + off:.9f}"
-        stamps[row[0]] = round((float(row[1]) + float(row[2])) / 2, 4)
     (stepped / "timestamps.csv").write_text(header + "\n" + "".join(",".join(r) + "\n" for r in rows))
-    with Server(nirtrack, "--input", stepped, "--rate", 30, "--wait-clients", 2, "--exit-at-end",
+    with Server(nirtrack, "--input", stepped, "--rate", 20, "--wait-clients", 2, "--exit-at-end", "--json",
                 "--send-invalid") as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
@@ -364,18 +374,13 @@ def test_source_clock_step_is_passed_through_and_poses_stay_true(nirtrack, seque
         messages = client.all_until_closed(60)
         starter.close()
         assert server.wait(60) == 0, server.stderr
-    sent = {}
-    for m in transforms(messages):
-        if m.device_name == "ToolAToTracker" and m.metadata.get("TransformStatus") != "MISSING":
-            sent.setdefault(round(m.timestamp, 4), []).append(m)
-    assert sorted(sent) == sorted(stamps.values()), "a frame was lost or duplicated across the clock step"
-    by_stamp = {stamps[f["frame"]]: f for f in truth}
-    for stamp, ms in sent.items():
-        assert len(ms) == 1
-        m = ms[0]
-        if m.metadata.get("TransformValid") == "1":
-            tool = next(t for t in by_stamp[stamp]["tools"] if t["name"] == "ToolA")
-            assert np.linalg.norm(m.matrix[:3, 3] - np.asarray(tool["matrix"])[:3, 3]) < 2.0
+    tool_a = [m for m in transforms(messages) if m.device_name == "ToolAToTracker"
+              and m.metadata.get("TransformStatus") != "MISSING"]
+    assert [m.message_id for m in tool_a] == list(range(1, FRAMES + 1)), "a frame was lost or duplicated"
+    stamps = [m.timestamp for m in tool_a]
+    assert stamps == sorted(stamps) and abs(stamps[-1] - time.time()) < 60
+    exact = summary_of(server)["frames_dropped"] == 0
+    assert assert_valid_poses_match_truth(messages, truth, exact) > 0
 
 
 # ---- disk full ------------------------------------------------------------------------------------------
@@ -397,8 +402,10 @@ def test_disk_full_while_simulate_records_keeps_a_readable_sequence(nirtrack, sm
     out = small_disk / "seq"
     result = run(nirtrack, "simulate", "--out", out, "--frames", 400, timeout=600)
     assert result.returncode == 1
-    assert "cannot write" in result.stderr and "No space left on device" in result.stderr or "disk full" in result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1
+    ours = [l for l in result.stderr.splitlines() if l.startswith("nirtrack")]
+    assert len(ours) == 1 and "cannot write" in ours[0] and ("No space left on device" in ours[0] or "disk full" in ours[0]), result.stderr
+    # Besides ours, only libpng's own report of the failed write (it prints to stderr itself).
+    assert all(l.startswith(("nirtrack", "libpng")) for l in result.stderr.strip().splitlines()), result.stderr
     # What was recorded is a readable sequence: every image has its partner, every timestamps line is
     # whole, truth lines are whole, and `nirtrack track` reads it to the end.
     copy = scratch / "copy"
@@ -434,3 +441,41 @@ def test_disk_full_while_track_writes_keeps_whole_lines(nirtrack, sequence, smal
         frame = json.loads(line)
         assert frame == clean[frame["frame"]]
     assert f"the {len(lines)} frames before it are kept" in result.stderr
+
+
+def test_disk_full_while_serve_records_reports_the_loss_and_keeps_a_readable_recording(nirtrack, small_disk, scratch):
+    """PlusServer's StopRecording, disk full half way: the reply is FAIL naming the error, the stream goes
+    on, and what was written is a sequence `nirtrack track` reads to the end, one frame per whole line of
+    tracking.jsonl."""
+    with Server(nirtrack, "--rate", 30, "--recordings", small_disk, "--json") as server:
+        client = StreamReader(server.port)
+        client.send_raw(slicer_hello())
+        assert next_matching(client, is_type("TRANSFORM", "ToolAToTracker"), 30) is not None, server.stderr
+        client.send_raw(command_message(1, "StartRecording", '<Command Name="StartRecording" OutputFilename="Full" />'))
+        deadline = time.time() + 20
+        while time.time() < deadline and "recording stopped writing" not in server.stderr:
+            client.next(0.2)
+        assert "recording stopped writing" in server.stderr, "the 2 MiB disk did not fill in 20 s"
+        client.send_raw(command_message(2, "StopRecording", '<Command Name="StopRecording" />'))
+        reply = next_matching(client, lambda m: isinstance(m, tuple) and m[0] == "RTS_COMMAND"
+                              and parse_rts_command(m)["id"] == 2, 30)
+        assert reply is not None
+        stop = parse_rts_command(reply)
+        assert stop["metadata"]["Status"] == "FAIL", stop
+        error = stop["metadata"]["Error"]
+        assert "Failed to finalize file" in error and "disk full" in error, stop
+        written, lost = (int(error.split("; ")[-1].split(" frames written, ")[0]),
+                         int(error.split(" frames written, ")[1].split(" lost")[0]))
+        assert written > 0 and lost > 0, error
+        assert next_matching(client, is_type("TRANSFORM", "ToolAToTracker"), 10) is not None  # the stream goes on
+        client.close()
+        assert server.stop() == 0, server.stderr
+    copy = scratch / "Full"
+    shutil.copytree(small_disk / "Full", copy)
+    lines = (copy / "tracking.jsonl").read_text().splitlines()
+    whole = [json.loads(line) for line in lines]  # every line whole
+    assert whole, "nothing was recorded before the disk filled"
+    tracked = scratch / "tracked.jsonl"
+    run(nirtrack, "track", "--input", copy, "--out", tracked, check=True, timeout=600)
+    assert len(whole) == written
+    assert len(tracked.read_text().splitlines()) == len(whole)

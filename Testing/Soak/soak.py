@@ -46,6 +46,26 @@ def proc_sample(pid):
     return int(status["VmRSS"].split()[0]), int(status["Threads"]), len(os.listdir(f"/proc/{pid}/fd"))
 
 
+def steady_baseline(port, pid, timeout=30.0):
+    """Threads and open files of the serving process with no client, once it is streaming: a first
+    client reads one message and leaves (the pipeline's threads may start after the port opens), then
+    the counts must hold still for a second."""
+    probe = StreamReader(port)
+    first = probe.next(timeout)
+    probe.close()
+    if first is None:
+        raise SystemExit(f"soak: the server sent nothing within {timeout:g} s")
+    deadline = time.time() + timeout
+    sample = proc_sample(pid)
+    while time.time() < deadline:
+        time.sleep(1.0)
+        again = proc_sample(pid)
+        if again[1:] == sample[1:]:
+            return again
+        sample = again
+    return sample
+
+
 class Checker(threading.Thread):
     """The v2 client that checks every pose against the truth and counts frames and gaps."""
 
@@ -53,9 +73,13 @@ class Checker(threading.Thread):
         super().__init__(daemon=True)
         self.reader = StreamReader(port)
         self.reader.send(v2_hello("SoakChecker"))
-        self.truth = truth
-        self.t0 = truth[0]["timestamp"]
-        self.interval = (truth[-1]["timestamp"] - self.t0) / (len(truth) - 1)
+        poses = {}
+        for frame in truth:
+            for tool in frame["tools"]:
+                poses.setdefault(tool["name"] + "ToTracker", [])
+                if tool["visible"]:
+                    poses[tool["name"] + "ToTracker"].append(np.asarray(tool["matrix"]))
+        self.visible = {name: np.stack(m) if m else np.zeros((0, 4, 4)) for name, m in poses.items()}
         self.stop = threading.Event()
         self.frames = 0
         self.gaps = 0
@@ -64,7 +88,7 @@ class Checker(threading.Thread):
         self.wrong = []
         self.max_error_mm = 0.0
         self.max_error_deg = 0.0
-        self.last_index = None
+        self.last_id = None
         self.out_of_order = 0
 
     def run(self):
@@ -78,32 +102,41 @@ class Checker(threading.Thread):
                 continue
             if m.metadata.get("TransformStatus") == "MISSING":
                 continue
-            index = int(round((m.timestamp - self.t0) / self.interval))
-            if m.device_name == "ToolAToTracker":  # one per frame: count frames and gaps
+            if m.device_name == "ToolAToTracker":  # one per frame (--send-invalid): count frames and gaps
                 self.frames += 1
-                if self.last_index is not None:
-                    if index <= self.last_index:
+                if self.last_id is not None:
+                    if m.message_id <= self.last_id:
                         self.out_of_order += 1
                     else:
-                        self.gaps += index - self.last_index - 1
-                self.last_index = index
+                        self.gaps += m.message_id - self.last_id - 1
+                self.last_id = m.message_id
             if m.metadata.get("TransformValid") != "1":
                 self.invalid += 1
                 if not np.array_equal(m.matrix, np.eye(4)):
-                    self.wrong.append(f"invalid {m.device_name} at {m.timestamp} not the identity")
+                    self.wrong.append(f"invalid {m.device_name} (message {m.message_id}) not the identity")
                 continue
-            frame = self.truth[index % len(self.truth)]
-            tool = next(t for t in frame["tools"] if t["name"] + "ToTracker" == m.device_name)
-            expected = np.asarray(tool["matrix"])
-            error_mm = float(np.linalg.norm(m.matrix[:3, 3] - expected[:3, 3]))
-            cos = (np.trace(expected[:3, :3].T @ m.matrix[:3, :3]) - 1) / 2
-            error_deg = float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+            # The wire carries the host's capture time and the n-th processed frame's id; with frames
+            # dropped at 210 Hz neither names the source frame, so a valid pose must be the true pose of
+            # some frame in which that tool is visible (the tools move between frames: a misrecognised
+            # or mistriangulated pose matches none).
+            error_mm, error_deg = self.nearest_error(m.matrix, self.visible[m.device_name])
             self.max_error_mm = max(self.max_error_mm, error_mm)
             self.max_error_deg = max(self.max_error_deg, error_deg)
             self.checked_valid += 1
-            if not tool["visible"] or error_mm > 2.0 or error_deg > 1.0:
-                self.wrong.append(f"valid {m.device_name} at {m.timestamp}: {error_mm:.2f} mm, {error_deg:.2f} deg, "
-                                  f"truth visible {tool['visible']}")
+            if error_mm > 2.0 or error_deg > 1.0:
+                self.wrong.append(f"valid {m.device_name} (message {m.message_id}): {error_mm:.2f} mm, "
+                                  f"{error_deg:.2f} deg from the nearest true pose")
+
+    @staticmethod
+    def nearest_error(matrix, truths):
+        """Translation (mm) and rotation (deg) error to the nearest of the true poses (n x 4 x 4)."""
+        if len(truths) == 0:
+            return float("inf"), float("inf")
+        error_mm = np.linalg.norm(truths[:, :3, 3] - matrix[:3, 3], axis=1)
+        cos = (np.einsum("nij,ij->n", truths[:, :3, :3], matrix[:3, :3]) - 1) / 2  # trace(T^T M)
+        error_deg = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+        i = int(np.argmin(error_mm + error_deg))
+        return float(error_mm[i]), float(error_deg[i])
 
 
 def churn(port, stop, counts, rng):
@@ -166,10 +199,10 @@ def main():
 
     # --send-invalid: every tool every frame (invalid ones as the identity), so that the checker sees
     # every frame and checks that nothing invalid is marked valid.
-    server = Server(args.nirtrack, "--input", seq, "--loop", "--rate", args.rate, "--json",
+    server = Server(args.nirtrack, "--input", seq, "--loop", "--rate", args.rate, "--preload", "--json",
                     "--metrics-interval", args.interval, "--send-invalid")
     pid = server.proc.pid
-    base = proc_sample(pid)
+    base = steady_baseline(server.port, pid)
     checker = Checker(server.port, truth)
     checker.start()
     stop = threading.Event()
@@ -241,7 +274,10 @@ def main():
         failures.append(f"{len(checker.wrong)} wrong poses, first: {checker.wrong[0]}")
     if checker.checked_valid == 0:
         failures.append("no valid pose was checked")
-    if not growth_kb < 1024:
+    if len(after) < 6:
+        failures.append(f"too short to measure memory growth: {len(after)} samples after warm-up, 6 needed "
+                        f"(samples every {args.interval:g} s; soak a minute or more)")
+    elif not growth_kb < 1024:
         failures.append(f"resident memory grew {growth_kb:.0f} kB after warm-up")
     if not e2e["p99_ms"] < args.p99_bound_ms:
         failures.append(f"end-to-end p99 {e2e['p99_ms']:.2f} ms over the {args.p99_bound_ms} ms bound")
