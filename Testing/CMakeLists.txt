@@ -15,6 +15,10 @@ function(nir_add_pytest name file)
     TIMEOUT 600)
 endfunction()
 
+# The two longest (mostly waiting on servers and cameras) first: CTest starts tests in this order
+# when it has no timings yet, and they should not run alone at the end.
+nir_add_pytest(python_faults test_faults.py)
+nir_add_pytest(python_camera_supervision test_camera_supervision.py)
 nir_add_pytest(python_cli_tools test_cli_tools.py)
 nir_add_pytest(python_capture_commands test_capture_commands.py)
 nir_add_pytest(python_serve_protocol test_serve_protocol.py)
@@ -31,5 +35,3 @@ nir_add_pytest(python_bench test_bench.py)
 nir_add_pytest(python_charuco test_charuco_cli.py)
 nir_add_pytest(python_pivot_sksurgery test_pivot_sksurgery.py)
 nir_add_pytest(python_plus_formats test_plus_formats.py)
-nir_add_pytest(python_camera_supervision test_camera_supervision.py)
-nir_add_pytest(python_faults test_faults.py)

@@ -31,7 +31,9 @@ function(nir_add_tests name)
   set(filter "")
   foreach(suite ${ARG_SHARED_SETUP_SUITES})
     add_test(NAME ${suite} COMMAND ${name} --gtest_filter=${suite}.*)
-    set_tests_properties(${suite} PROPERTIES LABELS unit)
+    # COST: CTest starts it first where it has no timings yet (a fresh build), so that the longest
+    # test does not run alone at the end of a parallel run.
+    set_tests_properties(${suite} PROPERTIES LABELS unit COST 1000)
     string(APPEND filter ":${suite}.*")
   endforeach()
   if(filter)

@@ -244,7 +244,10 @@ def main():
         writer.writerows(rows)
 
     after = [r["rss_kb"] for r in rows if r["t_s"] >= warmup]
-    growth_kb = (np.mean(after[-3:]) - np.mean(after[:3])) if len(after) >= 6 else float("nan")
+    # Medians of the first and last few samples: a leak moves both windows' medians apart, while one
+    # sample caught as a client's buffers come or go (a 2 MB dip has been seen) moves neither.
+    window = min(5, len(after) // 2)
+    growth_kb = (np.median(after[-window:]) - np.median(after[:window])) if len(after) >= 6 else float("nan")
     e2e = summary["latency"]["end_to_end"]
     dropped_total = summary["frames_dropped"] + summary["server"]["frames_dropped"]
     result = {
