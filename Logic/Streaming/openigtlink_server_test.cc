@@ -151,8 +151,13 @@ ServerOptions TestOptions() {
 }
 
 void WaitForClients(const OpenIGTLinkServer& server, std::size_t n) {
-  for (int i = 0; i < 300 && server.client_count() != n; ++i) std::this_thread::sleep_for(10ms);
-  ASSERT_EQ(server.client_count(), n);
+  // One read decides: the count can change between the loop's read and a second one.
+  std::size_t count = server.client_count();
+  for (int i = 0; i < 300 && count != n; ++i) {
+    std::this_thread::sleep_for(10ms);
+    count = server.client_count();
+  }
+  ASSERT_EQ(count, n);
 }
 
 TEST(OpenIGTLinkServer, LibraryClientReceivesTipsThenTransformsOfVisibleTools) {
@@ -346,16 +351,20 @@ TEST(OpenIGTLinkServer, ReconnectingClientIsServedAgain) {
   OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
   server.Start();
   for (int round = 0; round < 3; ++round) {
-    LibraryClient client(server.port());
-    WaitForClients(server, 1);
-    ASSERT_TRUE(client.NextOfType("TRANSFORM"));  // the tip
-    server.Publish(Frame(round, true, false), round, SteadyClock::now());
-    auto m = client.NextOfType("TRANSFORM");
-    ASSERT_TRUE(m);
-    EXPECT_EQ(m->device, "ToolAToTracker");
-    EXPECT_NEAR(m->timestamp, round, 1e-6);
-  }  // each client closes here
-  WaitForClients(server, 0);
+    {
+      LibraryClient client(server.port());
+      WaitForClients(server, 1);
+      ASSERT_TRUE(client.NextOfType("TRANSFORM"));  // the tip
+      server.Publish(Frame(round, true, false), round, SteadyClock::now());
+      auto m = client.NextOfType("TRANSFORM");
+      ASSERT_TRUE(m);
+      EXPECT_EQ(m->device, "ToolAToTracker");
+      EXPECT_NEAR(m->timestamp, round, 1e-6);
+    }  // the client closes here
+    // The server must see it leave before the next one comes, or the next round's count of one
+    // could still be this client.
+    WaitForClients(server, 0);
+  }
   EXPECT_EQ(server.stats().clients_accepted, 3u);
 }
 
