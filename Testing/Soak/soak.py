@@ -9,7 +9,7 @@ and latest metrics line are sampled into samples.csv.
 Pass criteria (exit code 1 otherwise):
   - no valid pose farther than 2 mm / 1 degree from the truth;
   - resident memory after warm-up (the first quarter, at most 60 s) grows by less than 1 MiB
-    (mean of the last three samples minus mean of the first three after warm-up);
+    (median of the last five samples minus median of the first five after warm-up);
   - the end-to-end latency p99 of the whole run is under --p99-bound-ms;
   - every frame is accounted for: captured = processed + dropped (latest-frame buffer), every frame
     queued to a client is written or counted dropped, and the checking client's gaps (frames between
@@ -99,6 +99,12 @@ class Checker(threading.Thread):
                     break
                 continue
             if not isinstance(m, pyigtl.TransformMessage) or not m.device_name.endswith("ToTracker") or "Tip" in m.device_name:
+                continue
+            if m.header_version < 2:
+                # Frames published before the server has read this client's header-v2 greeting go out as
+                # header v1 (valid tools only, no metadata, no MESSAGE_ID); none may come after it.
+                if self.last_id is not None:
+                    self.wrong.append(f"header-v1 {m.device_name} after the client was served header v2")
                 continue
             if m.metadata.get("TransformStatus") == "MISSING":
                 continue
