@@ -142,8 +142,6 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 }  // namespace
 
 namespace {
-// The reading, once the file is open; OpenCV asserts (cv::Exception) on a file whose top level is not
-// a map of keys (fuzz_rig_yaml): LoadRig turns that into a RigFileError too.
 // A string value OpenCV can write back: FileStorage takes a value starting with {, }, [ or ] for the
 // start or end of a structure (SaveRig failed on the serial "}"), and control characters do not survive
 // its YAML.
@@ -156,6 +154,8 @@ std::string ReadWritableString(const cv::FileNode& n, const std::string& path, c
   return value;
 }
 
+// The reading, once the file is open; OpenCV asserts (cv::Exception) on a file whose top level is not
+// a map of keys (fuzz_rig_yaml): LoadRig turns that into a RigFileError too.
 StereoRig ReadRig(cv::FileStorage& fs, const std::string& path, RigLoadReport* report) {
   const int width = ReadPositiveInt(fs["image_width"], path, "image_width");
   const int height = ReadPositiveInt(fs["image_height"], path, "image_height");
@@ -276,23 +276,20 @@ std::unique_ptr<cv::FileStorage> OpenWithDeadline(const std::string& path) {
     std::mutex mutex;
     std::condition_variable finished;
     bool done = false;
-    bool opened = false;
     std::unique_ptr<cv::FileStorage> storage;
     std::exception_ptr error;
   };
   auto parse = std::make_shared<Parse>();
   std::thread([parse, path] {
     auto storage = std::make_unique<cv::FileStorage>();
-    bool opened = false;
     std::exception_ptr error;
     try {
-      opened = storage->open(path, cv::FileStorage::READ);
+      storage->open(path, cv::FileStorage::READ);
     } catch (...) {
       error = std::current_exception();
     }
     std::lock_guard<std::mutex> lock(parse->mutex);
     parse->storage = std::move(storage);
-    parse->opened = opened;
     parse->error = error;
     parse->done = true;
     parse->finished.notify_all();
@@ -303,7 +300,7 @@ std::unique_ptr<cv::FileStorage> OpenWithDeadline(const std::string& path) {
                                      std::to_string(kParseDeadline.count()) + " s (malformed YAML)");
   }
   if (parse->error) std::rethrow_exception(parse->error);
-  if (!parse->opened) throw RigFileError(path, "", "cannot parse rig file");
+  if (!parse->storage->isOpened()) throw RigFileError(path, "", "cannot parse rig file");
   return std::move(parse->storage);
 }
 }  // namespace

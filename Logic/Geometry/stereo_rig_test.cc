@@ -120,21 +120,11 @@ TEST(StereoRig, SlightlyNonOrthonormalRotationIsRepairedWithAWarning) {
   EXPECT_LT((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
 }
 
-// Found by fuzz_rig_yaml: OpenCV asserts (cv::Exception) reading keys of a file whose top level is not
-// a map; LoadRig must say so as a RigFileError naming the file.
 // Found by fuzz_rig_yaml: a top level that is not a map made OpenCV assert (cv::Exception), and an
 // empty key inside a matrix made its parser throw std::length_error; both escaped LoadRig.
 TEST(StereoRig, AFileOpenCvCannotReadKeysFromIsARigFileError) {
-  for (const char* name : {"top_level_not_a_map.yml", "empty_key_length_error.yml"}) {
-    const std::string path =
-        std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/" + name;
-    try {
-      LoadRig(path);
-      ADD_FAILURE() << "accepted " << path;
-    } catch (const RigFileError& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
-  }
+  for (const char* name : {"top_level_not_a_map.yml", "empty_key_length_error.yml"})
+    ExpectRefusedWith(std::string(NIR_RESOURCES_DIR) + "/../Testing/Fuzz/regressions/fuzz_rig_yaml/" + name, name);
 }
 
 // Found by fuzz_rig_json: the serial "}" loaded, then SaveRig threw (OpenCV writes a value starting
