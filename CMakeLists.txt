@@ -34,6 +34,12 @@ endif()
 
 # Optional layers.
 option(NIR_BUILD_WIDGETS "Build the Qt5 widgets (pivot calibration, tracker status)" ON)
+# The extension is the module: a Slicer build leaves nirtrack to the plain build unless asked.
+if(Slicer_DIR)
+  option(NIR_BUILD_APPS "Build the nirtrack command-line program" OFF)
+else()
+  option(NIR_BUILD_APPS "Build the nirtrack command-line program" ON)
+endif()
 option(NIR_WITH_ARAVIS "Build Aravis (GigE / USB3 Vision) camera capture" ON)
 option(NIR_BUILD_TESTS "Build unit tests" ON)
 option(NIR_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks" ON)
@@ -80,6 +86,13 @@ find_package(Threads REQUIRED)
 find_package(OpenIGTLink REQUIRED PATHS /usr/lib/openigtlink)
 find_package(VTK COMPONENTS CommonCore RenderingCore RenderingOpenGL2 InteractionStyle IOImage
   FiltersSources RenderingFreeType QUIET)
+# Debian's VTK::InteractionStyle links VTK::mpi, which names MPI::MPI_C: found here, at top level, so
+# that the target is visible in every folder below (in a Slicer build find_package(Slicer) has already
+# found it, with the C language Debian's ITK needs).
+if(VTK_FOUND AND NOT TARGET MPI::MPI_C)
+  enable_language(C)
+  find_package(MPI COMPONENTS C QUIET)
+endif()
 
 if(NIR_WITH_ARAVIS)
   find_package(PkgConfig REQUIRED)
@@ -106,7 +119,9 @@ set(NIR_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(NIR_RESOURCES_DIR ${CMAKE_CURRENT_SOURCE_DIR}/Resources)
 
 add_subdirectory(Logic)
-add_subdirectory(Apps)
+if(NIR_BUILD_APPS)
+  add_subdirectory(Apps)
+endif()
 
 if(NIR_BUILD_WIDGETS)
   find_package(Qt5 COMPONENTS Widgets Test QUIET)
@@ -120,6 +135,7 @@ endif()
 if(Slicer_DIR)
   add_subdirectory(TrackerModule)
   include(NirSlicerExtensionPackaging)  # cmake/: Aravis, OpenCV, ... into the extension package
+  nir_add_static_libraries_to_slicer_targets(${NIR_SOURCE_DIR}/Logic ${NIR_SOURCE_DIR}/Widgets)
   include(${Slicer_EXTENSION_GENERATE_CONFIG})
   include(${Slicer_EXTENSION_CPACK})
 elseif(SlicerMRML_DIR)
@@ -156,8 +172,8 @@ if(CMAKE_UNITY_BUILD AND NOT CMAKE_VERSION VERSION_LESS 3.18)
   endforeach()
 endif()
 
-if(NIR_BUILD_TESTS)
-  add_subdirectory(Testing)
+if(NIR_BUILD_TESTS AND NIR_BUILD_APPS)
+  add_subdirectory(Testing)  # drives nirtrack
 endif()
 if(NIR_FUZZ)
   add_subdirectory(Testing/Fuzz)

@@ -107,3 +107,20 @@ function(nir_check_stage_sources)
       "CMakeLists.txt (library, tests or benchmarks):\n  ${orphan_lines}")
   endif()
 endfunction()
+
+# Slicer_EXTENSION_GENERATE_CONFIG exports every target in the global Slicer_TARGETS list
+# (export(TARGETS ...), Slicer's CMake/SlicerExtensionGenerateConfig.cmake), and export() refuses a
+# target that links a library outside the set. The module's libraries link the project's static
+# libraries (Logic/, Widgets/), so those join the set; the libraries they import (OpenCV, Aravis, ...)
+# are named, not exported.
+function(nir_add_static_libraries_to_slicer_targets)
+  foreach(dir ${ARGN})
+    _nir_collect_targets(${dir} targets)
+    foreach(target ${targets})
+      get_target_property(type ${target} TYPE)
+      if(type STREQUAL "STATIC_LIBRARY")
+        set_property(GLOBAL APPEND PROPERTY Slicer_TARGETS ${target})
+      endif()
+    endforeach()
+  endforeach()
+endfunction()

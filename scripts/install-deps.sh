@@ -13,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-venv xvfb
   iproute2  # `ip netns`: the camera tests put a second fake camera on 127.0.0.2 in a namespace of their own
+  qtmultimedia5-dev  # the Slicer kit's application: CTK's Qt setup asks for Qt5Multimedia (scripts/test-slicer.sh)
   clang llvm libclang-rt-14-dev  # hardening stage: libFuzzer, ASan/UBSan/TSan runtimes (scripts/test-hardening.sh)
 )
 

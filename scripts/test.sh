@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh Debian machine: installs what it needs, builds, runs every test
 # (C++ unit tests, Python protocol-peer and end-to-end tests) through CTest, then the Slicer module
-# against real Slicer MRML libraries (scripts/test-slicer.sh).
+# against real Slicer 5.2.2 (scripts/test-slicer.sh: MRML with SlicerOpenIGTLink and SlicerIGT, and
+# the application with the extension and its package).
 #
 # NIR_HARDENING=1 (what .ci/run sets) adds the hardening stage (scripts/test-hardening.sh,
 # docs/reliability.md): libFuzzer on every parser, the same suite under AddressSanitizer +
@@ -19,13 +20,14 @@ build="${NIR_BUILD_DIR:-$here/build/test}"
 hardening="${NIR_HARDENING:-0}"
 optimised_only='^python_(bench|calibration|charuco)$'
 mkdir -p "$build"
-# Slicer's MRML libraries (built once per machine, about 10 minutes; found in seconds after that) build
-# in the background at nice 19, on what the compilers and tests below leave idle; the Slicer step at
-# the end waits for them.
-NIR_SLICER_BUILD_DIR="$build" NICE=19 NIR_SLICER_LIBRARIES_ONLY=1 bash "$here/scripts/test-slicer.sh" \
-  >"$build/mrml-prebuild.log" 2>&1 &
-mrml_prebuild=$!
-trap 'kill "$mrml_prebuild" 2>/dev/null || true' EXIT
+# The Slicer kit's MRML libraries, SlicerOpenIGTLink's and SlicerIGT's logic and a whole Slicer
+# application (built once per machine, about 50 minutes on an idle 2-core machine; found in seconds
+# after that) build in the background at nice 19, on what the compilers and tests below leave idle;
+# the Slicer step at the end waits for them.
+NIR_SLICER_BUILD_DIR="$build" NICE=19 NIR_SLICER_KITS_ONLY=1 bash "$here/scripts/test-slicer.sh" \
+  >"$build/slicer-kits.log" 2>&1 &
+slicer_kits=$!
+trap 'kill "$slicer_kits" 2>/dev/null || true' EXIT
 # Unity builds (16 sources per compiler run) take about a third less time on 2 cores; sources that
 # cannot share a compiler run are listed in the top-level CMakeLists.txt.
 step "optimised build"
@@ -42,10 +44,11 @@ if [ "$hardening" = 1 ]; then
   NIR_HARDENING_SKIP_PYTEST="$optimised_only" NIR_SOAK_NIRTRACK="$build/Apps/nirtrack/nirtrack" \
     bash "$here/scripts/test-hardening.sh"
 fi
-# The Slicer module against real Slicer 5.2.2 MRML libraries and headers (skipped, with a message,
-# where the slicer-sdk folder is absent).
+# The Slicer module against real Slicer 5.2.2: its MRML libraries with SlicerOpenIGTLink's and
+# SlicerIGT's logic, and the whole application (skipped, with a message, where the slicer-sdk folder
+# is absent).
 step "Slicer module"
-wait "$mrml_prebuild" || { cat "$build/mrml-prebuild.log" >&2; echo "test: the Slicer MRML libraries did not build" >&2; exit 1; }
-cat "$build/mrml-prebuild.log"
+wait "$slicer_kits" || { cat "$build/slicer-kits.log" >&2; echo "test: the Slicer kit did not build" >&2; exit 1; }
+cat "$build/slicer-kits.log"
 NIR_SLICER_BUILD_DIR="$build" NIR_SLICER_REUSE_BUILD=1 bash "$here/scripts/test-slicer.sh"
 step "done"

@@ -10,16 +10,12 @@ target_link_libraries(nirtrack PRIVATE nir_session nir_evaluation nir_testing ni
   nir_sequence nir_geometry opencv_core opencv_imgcodecs)
 install(TARGETS nirtrack RUNTIME DESTINATION bin)
 # nirtrack view (command_view.cc): the VTK 3D view, when VTK was found at top level. Only the modules
-# it uses are linked. Debian's VTK::InteractionStyle pulls in VTK::mpi, whose MPI::MPI_C needs the C
-# language and FindMPI.
+# it uses are linked. Debian's VTK::InteractionStyle pulls in VTK::mpi, whose MPI::MPI_C the
+# top-level CMakeLists.txt finds beside VTK (in Slicer's build, find_package(Slicer) already has).
 if(VTK_FOUND)
   set(nir_view_vtk_modules VTK::CommonCore VTK::FiltersSources VTK::IOImage VTK::RenderingCore
     VTK::RenderingFreeType VTK::RenderingOpenGL2)
-  enable_language(C)
-  find_package(MPI COMPONENTS C QUIET)
   if(TARGET MPI::MPI_C)
-    # VTK::mpi was imported at top level: it resolves MPI::MPI_C there.
-    set_target_properties(MPI::MPI_C PROPERTIES IMPORTED_GLOBAL TRUE)
     list(APPEND nir_view_vtk_modules VTK::InteractionStyle)
   endif()
   target_link_libraries(nirtrack PRIVATE ${nir_view_vtk_modules})

@@ -36,3 +36,9 @@ SlicerMacroBuildModuleLogic(
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_link_options(${KIT} PRIVATE "LINKER:--as-needed")
 endif()
+# nir_session lives inside this library and is no part of its interface: Slicer's macro links
+# transitively, and whatever linked the logic (the module, its tests) would then link nir_session's
+# own dependencies, Debian's OpenIGTLink among them, beside SlicerOpenIGTLink's.
+get_target_property(nir_logic_interface ${KIT} INTERFACE_LINK_LIBRARIES)
+list(REMOVE_ITEM nir_logic_interface nir_session)
+set_property(TARGET ${KIT} PROPERTY INTERFACE_LINK_LIBRARIES ${nir_logic_interface})

@@ -1,7 +1,7 @@
 /*==============================================================================
 
   NIRTracker: what the module's MRML tests share: a CHECK that names the failing line, tracked
-  frames built by hand, and the attribute reads SlicerIGT and OpenIGTLinkIF users do.
+  frames built by hand, and attribute reads.
 
 ==============================================================================*/
 
@@ -13,7 +13,6 @@
 #include <vtkMRMLNode.h>
 
 #include <cmath>
-#include <cstring>
 #include <iostream>
 #include <string>
 
@@ -56,20 +55,6 @@ inline std::string Attribute(vtkMRMLNode* node, const char* name)
 {
   const char* value = node ? node->GetAttribute(name) : nullptr;
   return value ? std::string(value) : std::string();
-}
-
-/// SlicerIGT's rule, verbatim (PivotCalibration/Logic/vtkSlicerPivotCalibrationLogic.cxx
-/// ProcessMRMLEvents, CollectPoints/Logic/vtkSlicerCollectPointsLogic.cxx): a sample is skipped only
-/// when "OpenIGTLink.TransformValid" exists and is not "1".
-inline bool SlicerIGTUsesSample(vtkMRMLNode* transformNode)
-{
-  const char* toolValidValue = transformNode->GetAttribute("OpenIGTLink.TransformValid");
-  // If the attribute is not present, assume the tool is valid.
-  if (toolValidValue && strcmp(toolValidValue, "1") != 0)
-  {
-    return false;
-  }
-  return true;
 }
 
 inline bool Near(double a, double b, double tolerance)

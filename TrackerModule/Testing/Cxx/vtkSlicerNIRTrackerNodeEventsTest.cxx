@@ -1,14 +1,14 @@
 /*==============================================================================
 
-  NIRTracker: the module's nodes read as SlicerIGT reads a PlusServer connection's.
-  - Pivot Calibration (SlicerIGT PivotCalibration/Logic/vtkSlicerPivotCalibrationLogic.cxx,
-    ProcessMRMLEvents) and Collect Points (CollectPoints/Logic/vtkSlicerCollectPointsLogic.cxx)
-    take a sample on each TransformModifiedEvent of the tool's node unless
-    "OpenIGTLink.TransformValid" exists and is not "1". Reproduced verbatim here: the samples they
-    collect must be exactly the visible poses, in order, each read as valid.
-  - Watchdog (Watchdog/MRML/vtkMRMLWatchdogNode.cxx, ProcessMRMLEvents) counts every ModifiedEvent
-    and TransformModifiedEvent of a watched node as an update: an invalid tool and a tool whose pose
-    did not change must fire none, so the Watchdog sees them go stale.
+  NIRTracker: the events the module's tool node fires, which is all SlicerIGT's modules and
+  OpenIGTLinkIF's connector react to (their real code runs on these nodes in
+  vtkSlicerNIRTrackerPivotCalibrationTest, vtkSlicerNIRTrackerWatchdogTest and
+  vtkSlicerNIRTrackerConnectorTest). Frames are built by hand, so each expectation is exact:
+  - a new visible pose is one TransformModifiedEvent, with "OpenIGTLink.TransformValid" already "1"
+    when it fires (the attributes are set before the matrix, in one StartModify/EndModify);
+  - an invalid or stale tool and an unchanged pose fire no TransformModifiedEvent at all, and a
+    status change is one ModifiedEvent, after which nothing fires (Watchdog counts every
+    ModifiedEvent and TransformModifiedEvent as an update, Watchdog/MRML/vtkMRMLWatchdogNode.cxx).
 
 ==============================================================================*/
 
@@ -38,7 +38,7 @@ namespace
 {
 struct Observed
 {
-  std::vector<double> pivotSamplesX;       // translation x of every sample Pivot Calibration takes
+  std::vector<double> matrixEventsX;       // translation x at every TransformModifiedEvent
   std::vector<std::string> validAtEvent;   // "OpenIGTLink.TransformValid" at each TransformModifiedEvent
   int watchdogUpdates = 0;                 // events Watchdog counts as an update
 };
@@ -54,18 +54,14 @@ void OnNodeEvent(vtkObject* caller, unsigned long event, void* clientData, void*
   if (event == vtkMRMLTransformNode::TransformModifiedEvent)
   {
     observed->validAtEvent.push_back(nirtest::Attribute(transformNode, "OpenIGTLink.TransformValid"));
-    if (!nirtest::SlicerIGTUsesSample(transformNode))
-    {
-      return;  // "Tool is not valid, do not use it for calibration"
-    }
     vtkNew<vtkMatrix4x4> toolToReferenceMatrix;
     transformNode->GetMatrixTransformToParent(toolToReferenceMatrix);
-    observed->pivotSamplesX.push_back(toolToReferenceMatrix->GetElement(0, 3));
+    observed->matrixEventsX.push_back(toolToReferenceMatrix->GetElement(0, 3));
   }
 }
 } // namespace
 
-int vtkSlicerNIRTrackerSlicerIGTReadTest(int vtkNotUsed(argc), char* vtkNotUsed(argv)[])
+int vtkSlicerNIRTrackerNodeEventsTest(int vtkNotUsed(argc), char* vtkNotUsed(argv)[])
 {
   vtkNew<vtkMRMLScene> scene;
   vtkNew<vtkSlicerNIRTrackerLogic> logic;
@@ -73,8 +69,8 @@ int vtkSlicerNIRTrackerSlicerIGTReadTest(int vtkNotUsed(argc), char* vtkNotUsed(
   nir::LatestPoseBuffer* buffer = logic->GetPoseBuffer();
   buffer->ClearError();
 
-  // First frame creates the node; observe it from then on, as a SlicerIGT module selected by the
-  // user would.
+  // First frame creates the node; observe it from then on, as a SlicerIGT module or the connector
+  // would.
   buffer->Put(Frame(true, 1.0));
   NIR_CHECK(logic->UpdateTransformNodes() == 1);
   vtkMRMLLinearTransformNode* node = logic->GetToolTransformNode("ToolA");
@@ -86,13 +82,13 @@ int vtkSlicerNIRTrackerSlicerIGTReadTest(int vtkNotUsed(argc), char* vtkNotUsed(
   node->AddObserver(vtkCommand::ModifiedEvent, callback);
   node->AddObserver(vtkMRMLTransformNode::TransformModifiedEvent, callback);
 
-  // A new visible pose: one sample.
+  // A new visible pose: one matrix event.
   buffer->Put(Frame(true, 2.0));
   logic->UpdateTransformNodes();
-  NIR_CHECK(observed.pivotSamplesX.size() == 1);
+  NIR_CHECK(observed.matrixEventsX.size() == 1);
   NIR_CHECK(observed.watchdogUpdates >= 1);
 
-  // The same pose read again by the timer (no new frame): no event, no duplicate sample.
+  // The same pose read again by the timer (no new frame): no event.
   int before = observed.watchdogUpdates;
   for (int i = 0; i < 5; ++i)
   {
@@ -112,8 +108,8 @@ int vtkSlicerNIRTrackerSlicerIGTReadTest(int vtkNotUsed(argc), char* vtkNotUsed(
   }
   NIR_CHECK(observed.watchdogUpdates == before);
 
-  // Visible again: a sample, read as valid although the previous state was invalid (the attributes
-  // are written before the matrix event fires).
+  // Visible again: a matrix event, read as valid although the previous state was invalid (the
+  // attributes are written before the matrix event fires).
   buffer->Put(Frame(true, 3.0));
   NIR_CHECK(logic->UpdateTransformNodes() == 1);
 
@@ -128,26 +124,17 @@ int vtkSlicerNIRTrackerSlicerIGTReadTest(int vtkNotUsed(argc), char* vtkNotUsed(
   buffer->Put(Frame(true, 4.0));
   NIR_CHECK(logic->UpdateTransformNodes() == 1);
 
-  // Pivot Calibration collected the visible poses, in order, and never an invisible one.
-  NIR_CHECK(observed.pivotSamplesX.size() == 3);
-  NIR_CHECK(Near(observed.pivotSamplesX[0], 2.0, 1e-12));
-  NIR_CHECK(Near(observed.pivotSamplesX[1], 3.0, 1e-12));
-  NIR_CHECK(Near(observed.pivotSamplesX[2], 4.0, 1e-12));
-  // Every matrix event carried "1": none was skipped, none fired while invalid.
+  // Matrix events came for the visible poses, in order, and never for an invisible one.
+  NIR_CHECK(observed.matrixEventsX.size() == 3);
+  NIR_CHECK(Near(observed.matrixEventsX[0], 2.0, 1e-12));
+  NIR_CHECK(Near(observed.matrixEventsX[1], 3.0, 1e-12));
+  NIR_CHECK(Near(observed.matrixEventsX[2], 4.0, 1e-12));
+  // Every matrix event carried "1": none fired while invalid.
   NIR_CHECK(observed.validAtEvent.size() == 3);
   for (const std::string& valid : observed.validAtEvent)
   {
     NIR_CHECK(valid == "1");
   }
-
-  // A node without the attribute is used (SlicerIGT: "If the attribute is not present, assume the
-  // tool is valid"): the module must therefore write it on every node it makes, invalid ones first.
-  vtkNew<vtkMRMLLinearTransformNode> bare;
-  NIR_CHECK(nirtest::SlicerIGTUsesSample(bare));
-  NIR_CHECK(nirtest::SlicerIGTUsesSample(node));
-  buffer->Put(Frame(false, 70.0));
-  logic->UpdateTransformNodes();
-  NIR_CHECK(!nirtest::SlicerIGTUsesSample(node));
 
   node->RemoveObserver(callback);
   return EXIT_SUCCESS;

@@ -45,7 +45,6 @@ int CheckValidTip(vtkSlicerNIRTrackerLogic* logic, const std::string& tool)
   NIR_CHECK(Attribute(tip, "OpenIGTLink.TransformValid") == "1");
   NIR_CHECK(Attribute(tip, "TransformStatus") == "OK");
   NIR_CHECK(Attribute(tip, "OpenIGTLink.TransformStatus") == "OK");
-  NIR_CHECK(nirtest::SlicerIGTUsesSample(tip));
   return EXIT_SUCCESS;
 }
 } // namespace
