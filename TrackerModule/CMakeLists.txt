@@ -63,5 +63,12 @@ slicerMacroBuildLoadableModule(
 
 #-----------------------------------------------------------------------------
 if(BUILD_TESTING)
+  # Slicer's generic module and widget tests create a Slicer application: headless, with Qt's
+  # offscreen platform, so that they run where no display is (CI).
+  foreach(generic_test qSlicer${MODULE_NAME}ModuleGenericTest qSlicer${MODULE_NAME}ModuleWidgetGenericTest)
+    if(TEST ${generic_test})
+      set_property(TEST ${generic_test} APPEND PROPERTY ENVIRONMENT QT_QPA_PLATFORM=offscreen)
+    endif()
+  endforeach()
   add_subdirectory(Testing)
 endif()

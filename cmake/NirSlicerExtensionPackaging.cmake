@@ -17,6 +17,11 @@ set(NIR_NOT_PACKAGED_REGEX
 if(NOT TARGET qSlicerNIRTrackerModule)
   return()
 endif()
+# The module's libraries find each other and the libraries copied beside them in the package from
+# their own folder, wherever the package is unpacked (an extension installed by Slicer's Extensions
+# Manager also has that folder on its library path; an unpacked package given as a module path has
+# only this).
+set_target_properties(qSlicerNIRTrackerModule vtkSlicerNIRTrackerModuleLogic PROPERTIES INSTALL_RPATH "$ORIGIN")
 install(CODE "
   file(GET_RUNTIME_DEPENDENCIES
     LIBRARIES \$<TARGET_FILE:qSlicerNIRTrackerModule> \$<TARGET_FILE:vtkSlicerNIRTrackerModuleLogic>

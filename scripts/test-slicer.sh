@@ -3,11 +3,11 @@
 #   1. MRML: the module logic and its Testing/Cxx tests against the kit's MRML libraries
 #      (build-mrml.sh), with SlicerOpenIGTLink's and SlicerIGT's real logic (igt/build-igt.sh, and
 #      -p 2024 for the newer Pivot Calibration): the connector serving the module's nodes to a pyigtl
-#      client, Pivot Calibration and Watchdog on them; the logic loads no OpenIGTLink library; every
-#      TrackerModule .cxx type-checks against Slicer's, CTK's and vtkAddon's headers.
+#      client, Pivot Calibration and Watchdog on them; the logic loads no OpenIGTLink library.
 #   2. Application: the extension built against a whole Slicer 5.2.2 application (app/build-slicer.sh)
 #      with Slicer's generic module tests, the module driven inside the running application
-#      (TrackerModule/Testing/App), and the extension package, unpacked and loaded on its own.
+#      (TrackerModule/Testing/App), and the extension package, unpacked and loaded on its own. Without
+#      the application in the SDK, the Qt classes are type-checked (check.sh) instead.
 # The kit's libraries and the application are built once per machine into the kit's cache (about
 # 10 + 8 + 4 + 26 minutes on an idle 2-core machine), then found in seconds.
 # Without the SDK folder it says so and exits 0 (the Slicer layer is then not tested).
@@ -128,13 +128,19 @@ mrml_part() {
   done
 
   (cd "$build" && ctest --output-on-failure --timeout 300 -R 'vtkSlicerNIRTracker')
-  (cd "$here" && "$sdk/check.sh" -q -I Logic -I Widgets TrackerModule)
 }
 
 # ---- 2. The application: the extension, its generic tests, the module running, the package --------
 app_part() {
   if [[ ! -s "$kit_args/app" ]]; then
-    say "skipped the application part: no app/build-slicer.sh in the SDK"
+    # Without the application, the Qt module, its widget and the application test module are only
+    # type-checked against Slicer's, CTK's and vtkAddon's headers.
+    say "no app/build-slicer.sh in the SDK: the Qt classes are type-checked instead of built"
+    local file
+    for file in TrackerModule/qSlicerNIRTrackerModule.cxx TrackerModule/qSlicerNIRTrackerModuleWidget.cxx \
+                TrackerModule/Testing/App/qSlicerNIRTrackerAppTestModule.cxx; do
+      (cd "$here" && "$sdk/check.sh" -q -I Logic -I Widgets -I TrackerModule/Logic "$file")
+    done
     return
   fi
   local app_args
@@ -149,7 +155,8 @@ app_part() {
     || { grep -E -A5 "error|FAILED" "$app_build.build.log" | head -n 60 >&2; fail "build (extension)"; }
   say "the NIRTracker extension built against $(grep -o 'Slicer_DIR=[^ ]*' "$kit_args/app")"
   # Slicer's generic module tests and the module inside the running application.
-  (cd "$app_build" && ctest --output-on-failure --timeout 300)
+  # A throw-away HOME: Slicer writes its settings there.
+  (cd "$app_build" && HOME="$(mktemp -d)" ctest --output-on-failure --timeout 300)
   # The package a user installs: unpacked alone, loaded with only its own folder as module path.
   (cd "$app_build" && cpack -G TGZ >"$app_build.cpack.log" 2>&1) || { tail -n 30 "$app_build.cpack.log" >&2; fail "cpack"; }
   local package unpacked modules

@@ -371,7 +371,8 @@ void qSlicerNIRTrackerAppTestModule::step()
   {
     d->StepTimer.stop();
     Say(d->Failed ? "exiting with 1" : "PASSED");
-    qSlicerApplication::application()->terminate(d->Failed ? EXIT_FAILURE : EXIT_SUCCESS);
+    // Slicer's exec() returns the code given to QCoreApplication::exit.
+    qSlicerApplication::exit(d->Failed ? EXIT_FAILURE : EXIT_SUCCESS);
   }
 }
 
