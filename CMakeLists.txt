@@ -21,8 +21,8 @@ if(Slicer_DIR)
   set(EXTENSION_CONTRIBUTORS "NIRTracker developers")
   set(EXTENSION_DESCRIPTION "Near-infrared stereo optical tracker for passive-marker tools: two monochrome cameras (Aravis GigE/USB3 Vision), a recorded sequence or a simulator; publishes <Tool>ToTracker and <Tool>TipTo<Tool> transforms with OpenIGTLinkIF's attributes, pivot calibration.")
   set(EXTENSION_ICONURL "${NIR_REPOSITORY_URL}/raw/main/TrackerModule/Resources/Icons/NIRTracker.png")
-  # Figures of the tracker's own output (docs/accuracy.md); no screenshot of the module panel exists yet.
-  set(EXTENSION_SCREENSHOTURLS "${NIR_REPOSITORY_URL}/raw/main/docs/images/accuracy_recognition.png ${NIR_REPOSITORY_URL}/raw/main/docs/images/accuracy_dynamic_error_vs_distance.png")
+  # The module panel in Slicer (docs/slicer.md), then figures of the tracker's own output.
+  set(EXTENSION_SCREENSHOTURLS "${NIR_REPOSITORY_URL}/raw/main/docs/images/slicer_module_panel.png ${NIR_REPOSITORY_URL}/raw/main/docs/images/pivot_calibration_widget.png ${NIR_REPOSITORY_URL}/raw/main/docs/images/accuracy_recognition.png")
   # OpenIGTLinkIF (SlicerOpenIGTLink) serves the module's transforms; SlicerIGT's modules use them.
   set(EXTENSION_DEPENDS "SlicerOpenIGTLink SlicerIGT")
   set(EXTENSION_BUILD_SUBDIRECTORY .)

@@ -213,7 +213,9 @@ bool qSlicerNIRTrackerAppTestModulePrivate::waitForTool()
       this->LastMatrix->DeepCopy(matrix);
     }
   }
-  if (this->Updates < kUpdatesWanted)
+  // A screenshot waits until the panel's rate line has been refreshed (every second).
+  const int shownForMs = this->Screenshot.isEmpty() ? 0 : 2500;
+  if (this->Updates < kUpdatesWanted || this->StepClock.elapsed() < shownForMs)
   {
     if (this->StepClock.elapsed() > kTrackingDeadlineMs)
     {
@@ -343,6 +345,11 @@ void qSlicerNIRTrackerAppTestModule::start()
 {
   Q_D(qSlicerNIRTrackerAppTestModule);
   Say("application started");
+  QMainWindow* window = qSlicerApplication::application()->mainWindow();
+  if (window && !d->Screenshot.isEmpty())
+  {
+    window->resize(1500, 950);  // room for the module panel's table
+  }
   d->StepClock.start();
   d->StepTimer.start();
 }

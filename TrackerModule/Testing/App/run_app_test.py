@@ -51,7 +51,8 @@ def main():
     home = tempfile.mkdtemp(prefix="nir-slicer-home-")
     env = dict(os.environ, HOME=home, NIRTRACKER_APP_TEST="track")
     env.pop("DISPLAY", None)
-    module_paths = [args.module_path] + ([args.test_module_path] if args.test_module_path else [])
+    # Absolute: Slicer's module factory loads a library it found on a relative path by its name only.
+    module_paths = [os.path.abspath(p) for p in [args.module_path, args.test_module_path] if p]
     command = [args.slicer, "--no-splash", "--verbose-module-discovery",
                "--additional-module-paths", *module_paths]
     if args.screenshot:
@@ -72,7 +73,8 @@ def main():
         run = subprocess.run(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                              text=True, timeout=150)
     except subprocess.TimeoutExpired as timeout:
-        print(timeout.output or "")
+        output = timeout.output or b""
+        print(output.decode(errors="replace") if isinstance(output, bytes) else output)
         print("run_app_test: FAILED: the application did not exit within 150 s")
         return 1
     lines = run.stdout.splitlines()
