@@ -45,6 +45,8 @@ target_compile_definitions(${KIT}CxxTests PRIVATE NIR_MODULE_TEST_DATA_DIR="${CM
 # As the logic (../../Logic/CMakeLists.txt): the project's static libraries list Debian's OpenIGTLink
 # for `nirtrack serve`; linked as needed, the tests load only SlicerOpenIGTLink's, as Slicer does
 # (scripts/test-slicer.sh checks the drivers' NEEDED libraries).
+# Each test file compiled alone: their file-local helpers may share names (unity builds, scripts/test.sh).
+set_target_properties(${KIT}CxxTests PROPERTIES UNITY_BUILD OFF)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_link_options(${KIT}CxxTests PRIVATE "LINKER:--as-needed")
 endif()

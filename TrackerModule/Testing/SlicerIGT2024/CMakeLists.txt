@@ -23,6 +23,8 @@ slicerMacroConfigureModuleCxxTestDriver(
   )
 target_compile_definitions(${KIT}CxxTests PRIVATE NIR_SLICERIGT_2024
   NIR_MODULE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../Cxx/Data")
+# Each test file compiled alone: their file-local helpers may share names (unity builds, scripts/test.sh).
+set_target_properties(${KIT}CxxTests PROPERTIES UNITY_BUILD OFF)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_link_options(${KIT}CxxTests PRIVATE "LINKER:--as-needed")  # as ../Cxx
 endif()
