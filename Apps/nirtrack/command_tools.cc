@@ -48,18 +48,14 @@ std::string Extension(const std::string& path) {
 }
 
 // A tool from another vendor's file: NDI .rom or Atracsys .ini. name: empty for the file's own (NDI:
-// the part number; Atracsys: the file name, letters and digits).
+// the part number; Atracsys: from the file name, AtracsysToolName).
 nir::ToolDefinition ImportTool(const std::string& path, const std::string& name) {
   const std::string ext = Extension(path);
   if (ext == ".rom") return nir::NdiRomToTool(nir::LoadNdiRom(path), name, path);
   if (ext == ".ini") {
-    std::string tool_name = name;
-    if (tool_name.empty()) {
-      for (char c : std::filesystem::path(path).stem().string())
-        if (std::isalnum(static_cast<unsigned char>(c))) tool_name += c;
-      if (tool_name.size() > 11) tool_name.resize(11);
-    }
-    return nir::AtracsysGeometryToTool(nir::LoadAtracsysGeometry(path), tool_name, path);
+    const nir::AtracsysGeometry geometry = nir::LoadAtracsysGeometry(path);
+    const std::string tool_name = name.empty() ? nir::AtracsysToolName(path, geometry.tip.has_value()) : name;
+    return nir::AtracsysGeometryToTool(geometry, tool_name, path);
   }
   throw nir::ToolFileError(path, "not a tool file this program imports (NDI .rom, Atracsys .ini)");
 }

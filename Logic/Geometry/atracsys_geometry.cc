@@ -2,6 +2,9 @@
 // every bad value reported instead of read as 0 by strtod).
 #include "Geometry/atracsys_geometry.h"
 
+#include <cctype>
+#include <filesystem>
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -127,6 +130,26 @@ ToolDefinition AtracsysGeometryToTool(const AtracsysGeometry& geometry, const st
     if (agree) j["facing"] = {mean.x(), mean.y(), mean.z()};
   }
   return ParseToolDefinition(j, source);
+}
+
+std::string AtracsysToolName(const std::string& path, bool has_tip) {
+  const std::size_t limit = has_tip ? 7 : 11;
+  std::vector<std::string> words(1);
+  for (char c : std::filesystem::path(path).stem().string()) {
+    if (std::isalnum(static_cast<unsigned char>(c))) words.back() += c;
+    else if (!words.back().empty()) words.emplace_back();
+  }
+  if (words.back().empty()) words.pop_back();
+  std::string joined;
+  for (const auto& w : words) joined += w;
+  const auto fits = [&](const std::string& name) { return name.size() <= limit && IsValidToolName(name); };
+  if (fits(joined)) return joined;
+  for (auto w = words.rbegin(); w != words.rend(); ++w)
+    if (fits(*w)) return *w;
+  if (fits(joined.substr(0, limit))) return joined.substr(0, limit);
+  throw ToolFileError(path, "the file name makes no tool name: give --name (letters and digits, starting with a "
+                            "letter, at most " + std::to_string(limit) + " characters" +
+                            (has_tip ? " for a tool with a tip" : "") + ")");
 }
 
 }  // namespace nir

@@ -30,4 +30,10 @@ AtracsysGeometry LoadAtracsysGeometry(const std::string& path);
 ToolDefinition AtracsysGeometryToTool(const AtracsysGeometry& geometry, const std::string& name,
                                       const std::string& source = "");
 
+// A tool name from a geometry file's name: its letters and digits when they fit the name rules
+// (ParseToolDefinition: at most 7 characters with a tip, 11 without), else its last word that fits
+// ("atracsys-stylus.ini" -> "stylus"), else the letters and digits cut to the limit. Throws
+// ToolFileError saying which --name to give when none of these is a legal name.
+std::string AtracsysToolName(const std::string& path, bool has_tip);
+
 }  // namespace nir

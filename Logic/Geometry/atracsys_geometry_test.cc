@@ -31,6 +31,27 @@ TEST(AtracsysGeometry, StylusWithPivotBecomesAToolWithATip) {
   EXPECT_FALSE(tool.facing);  // no normals in this file
 }
 
+TEST(AtracsysGeometry, NamesFromFileNamesFitTheNameRules) {
+  // A tool with a tip: at most 7 characters ("<Tool>TipTo<Tool>" in 20).
+  EXPECT_EQ(AtracsysToolName("/x/atracsys-stylus.ini", true), "stylus");
+  EXPECT_EQ(AtracsysToolName("/x/atracsys-stylus.ini", false), "stylus");  // 14 letters joined: too long
+  EXPECT_EQ(AtracsysToolName("/x/geometry101.ini", false), "geometry101");
+  EXPECT_EQ(AtracsysToolName("/x/geometry101.ini", true), "geometr");
+  EXPECT_EQ(AtracsysToolName("/x/my_probe.ini", true), "myprobe");
+  for (const char* path : {"/x/2024.ini", "/x/---.ini"}) {
+    try {
+      AtracsysToolName(path, true);
+      ADD_FAILURE() << path << " made a name";
+    } catch (const ToolFileError& e) {
+      EXPECT_NE(std::string(e.what()).find("give --name"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("at most 7"), std::string::npos) << e.what();
+    }
+  }
+  // The derived name is accepted by the tool definition it names.
+  const AtracsysGeometry geometry = LoadAtracsysGeometry(kIni + "stylus.ini");
+  EXPECT_EQ(AtracsysGeometryToTool(geometry, AtracsysToolName("atracsys-stylus.ini", true)).name, "stylus");
+}
+
 TEST(AtracsysGeometry, NormalsGiveTheFacingSideAndDivotsAreNotTips) {
   const AtracsysGeometry geometry = LoadAtracsysGeometry(kIni + "geometry101.ini");
   ASSERT_EQ(geometry.fiducials.size(), 3u);

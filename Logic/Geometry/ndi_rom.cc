@@ -1,6 +1,10 @@
 // NDI .rom reader: byte layout of jhu-saw/sawNDITracker's ROM format notes (see ndi_rom.h).
 #include "Geometry/ndi_rom.h"
 
+#include <Eigen/Geometry>
+
+#include "Geometry/axis_pose.h"
+
 #include <cctype>
 #include <charconv>
 #include <cstdio>
@@ -106,7 +110,14 @@ NdiRom LoadNdiRom(const std::string& path) {
   return ParseNdiRom(bytes, path);
 }
 
+bool IsPassiveNdiMarkerType(int type) { return type == 41 || type == 49 || type == 57; }
+
 ToolDefinition NdiRomToTool(const NdiRom& rom, const std::string& name, const std::string& source) {
+  if (!IsPassiveNdiMarkerType(rom.marker_type))
+    throw ToolFileError(source, "NDI .rom: marker type (byte 655) is " + std::to_string(rom.marker_type) +
+                                    ", not a passive type (41 sphere, 49 disc, 57 Radix lens): an active-marker "
+                                    "(IRED) tool is lit by NDI's system in its firing sequence and cannot be "
+                                    "tracked here as retro-reflective spheres; refused");
   std::string tool_name = name;
   if (tool_name.empty()) {
     tool_name = Alnum(rom.part_number);
@@ -116,19 +127,28 @@ ToolDefinition NdiRomToTool(const NdiRom& rom, const std::string& name, const st
     if (!IsValidToolName(tool_name))
       throw ToolFileError(source, "part number \"" + rom.part_number + "\" makes no tool name: give one (--name)");
   }
+  // Markers on one line: a 5-DOF tool, brought into the frame with the line as Z (axis_pose.h).
+  const std::optional<Eigen::Isometry3d> file_from_axis = AxisFrameOfCollinear(rom.markers);
+  const Eigen::Isometry3d axis_from_file = file_from_axis ? file_from_axis->inverse() : Eigen::Isometry3d::Identity();
   nlohmann::json j;
   j["name"] = tool_name;
+  if (file_from_axis) j["dof"] = 5;
   j["markers"] = nlohmann::json::array();
-  for (const auto& m : rom.markers) j["markers"].push_back({m.x(), m.y(), m.z()});
-  // The facing side: the mean of the given normals, if they agree.
+  for (const auto& m : rom.markers) {
+    Eigen::Vector3d p = axis_from_file * m;
+    if (file_from_axis) p.head<2>().setZero();  // on the axis by construction; float32 noise removed
+    j["markers"].push_back({p.x(), p.y(), p.z()});
+  }
+  // The facing side: the mean of the given normals, if they agree (for a 5-DOF tool, only along its axis).
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> given;
   for (const auto& n : rom.normals)
     if (n.norm() > 1e-6) given.push_back(n.normalized()), sum += n.normalized();
   if (!given.empty() && sum.norm() > 1e-6) {
-    const Eigen::Vector3d mean = sum.normalized();
+    const Eigen::Vector3d mean = axis_from_file.linear() * sum.normalized();
     bool agree = true;
-    for (const auto& n : given) agree = agree && n.dot(mean) > 0.0;
+    for (const auto& n : given) agree = agree && (axis_from_file.linear() * n).dot(mean) > 0.0;
+    if (file_from_axis) agree = agree && std::abs(mean.z()) >= std::cos(M_PI / 180.0);
     if (agree) j["facing"] = {mean.x(), mean.y(), mean.z()};
   }
   j["min_visible_markers"] = std::max(3, rom.min_marker_count);

@@ -43,10 +43,16 @@ std::string NdiMarkerTypeName(int type);
 // The 16-bit checksum a .rom file stores at byte 4: sum of bytes 6 to the end.
 std::uint16_t NdiRomChecksum(const std::vector<unsigned char>& bytes);
 
-// The tool: markers as given; facing = the mean marker normal when the file gives normals that agree
+// Whether a marker type is one this tracker sees: the passive types of sawNDITracker's notes (41, 49,
+// 57). Any other value (active IRED markers, which NDI's system fires in sequence) is refused.
+bool IsPassiveNdiMarkerType(int type);
+
+// The tool: markers as given (collinear ones, within kCollinearToleranceMm: a "dof": 5 tool, moved so
+// that the line is its Z axis, Geometry/axis_pose.h AxisFrameOfCollinear); facing = the mean marker normal when the file gives normals that agree
 // (every given normal within 90 degrees of their mean); min_visible_markers = the file's minimum marker
 // count (at least 3). name: empty for the part number made a tool name (letters and digits; prefixed by
-// the manufacturer when it starts with a digit). Validated as any tool definition (ToolFileError).
+// the manufacturer when it starts with a digit). Validated as any tool definition (ToolFileError);
+// refused (ToolFileError naming byte 655) when the marker type is not passive.
 ToolDefinition NdiRomToTool(const NdiRom& rom, const std::string& name = "", const std::string& source = "");
 
 }  // namespace nir

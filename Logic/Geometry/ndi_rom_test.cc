@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
@@ -57,7 +58,7 @@ TEST(NdiRom, ProbeMatchesNdisPublishedGeometryAndTheHandTypedTool) {
   EXPECT_EQ(ToolDefinitionToJson(imported), ToolDefinitionToJson(typed));
 }
 
-TEST(NdiRom, CollinearToolIsReadButRefusedAsATrackableTool) {
+TEST(NdiRom, CollinearToolImportsAsFiveDof) {
   const NdiRom rom = LoadNdiRom(kRoms + "8700248.rom");
   ASSERT_EQ(rom.marker_count, 3);
   EXPECT_EQ(rom.min_marker_count, 3);
@@ -66,11 +67,38 @@ TEST(NdiRom, CollinearToolIsReadButRefusedAsATrackableTool) {
   EXPECT_EQ(rom.markers[1], Eigen::Vector3d(0, 0, 50));
   EXPECT_EQ(rom.markers[2], Eigen::Vector3d(0, 0, 105));
   for (const auto& n : rom.normals) EXPECT_EQ(n, Eigen::Vector3d::Zero());
+  const ToolDefinition tool = NdiRomToTool(rom, "", "8700248.rom");
+  EXPECT_EQ(tool.dof, 5);
+  EXPECT_EQ(tool.name, "NDI8700248");
+  EXPECT_EQ(tool.markers, rom.markers);  // already on Z: kept as they are
+  EXPECT_FALSE(tool.facing);
+  // The same markers along a tilted line: brought onto Z with their spacing kept.
+  auto bytes = Bytes("8700248.rom");
+  const float tilted[3][3] = {{10, 0, 0}, {10 + 30, 40, 0}, {10 + 63, 84, 0}};  // 50 and 105 mm along (0.6, 0.8, 0)
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) std::memcpy(&bytes[72 + 12 * i + 4 * k], &tilted[i][k], 4);
+  FixChecksum(&bytes);
+  const ToolDefinition moved = NdiRomToTool(ParseNdiRom(bytes), "Tilted");
+  ASSERT_EQ(moved.dof, 5);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(moved.markers[i].head<2>().norm(), 0.0, 1e-6) << i;
+  EXPECT_NEAR(moved.markers[1].z() - moved.markers[0].z(), 50.0, 1e-4);
+  EXPECT_NEAR(moved.markers[2].z() - moved.markers[0].z(), 105.0, 1e-4);
+}
+
+TEST(NdiRom, ActiveMarkerToolsAreRefusedWithTheReason) {
+  for (const char* name : {"8700339.rom", "8700248.rom", "P4_001.rom"})
+    EXPECT_TRUE(IsPassiveNdiMarkerType(LoadNdiRom(kRoms + name).marker_type)) << name;
+  auto bytes = Bytes("8700339.rom");
+  bytes[655] = 1;  // not one of the passive types
+  FixChecksum(&bytes);
+  const NdiRom rom = ParseNdiRom(bytes, "active.rom");  // still read: the file is well formed
   try {
-    NdiRomToTool(rom, "", "8700248.rom");
-    FAIL() << "a collinear tool cannot be oriented";
+    NdiRomToTool(rom, "", "active.rom");
+    FAIL() << "an active-marker tool was imported";
   } catch (const ToolFileError& e) {
-    EXPECT_NE(std::string(e.what()).find("collinear"), std::string::npos) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("active.rom: NDI .rom: marker type (byte 655) is 1"), std::string::npos) << what;
+    EXPECT_NE(what.find("active-marker"), std::string::npos) << what;
   }
 }
 

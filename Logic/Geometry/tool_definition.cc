@@ -3,6 +3,8 @@
 // followed by an upper-case letter).
 #include "Geometry/tool_definition.h"
 
+#include "Geometry/axis_pose.h"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
@@ -102,19 +104,21 @@ ToolDefinition ParseToolDefinition(const json& j, const std::string& source) {
       }
     }
   }
+  if (j.contains("dof")) {
+    if (!j["dof"].is_number_integer() || (j["dof"].get<int>() != 5 && j["dof"].get<int>() != 6))
+      throw ToolFileError(source, "'dof' must be 5 (markers on one axis, no roll) or 6");
+    tool.dof = j["dof"].get<int>();
+  }
   // Non-collinear: some marker must lie off the line through the two farthest-apart ones.
-  {
-    std::size_t ia = 0, ib = 1;
-    double best = 0.0;
-    for (std::size_t a = 0; a < tool.markers.size(); ++a)
-      for (std::size_t b = a + 1; b < tool.markers.size(); ++b)
-        if (double d = (tool.markers[a] - tool.markers[b]).norm(); d > best) best = d, ia = a, ib = b;
-    const Eigen::Vector3d axis = (tool.markers[ib] - tool.markers[ia]).normalized();
-    double off_line = 0.0;
-    for (const auto& m : tool.markers) {
-      off_line = std::max(off_line, (m - tool.markers[ia]).cross(axis).norm());
-    }
-    if (off_line < 1.0) throw ToolFileError(source, "'markers' are collinear: a tool needs a triangle");
+  const double off_line = OffLineDistance(tool.markers);
+  if (tool.dof == 6 && off_line < kCollinearToleranceMm)
+    throw ToolFileError(source, "'markers' are collinear: a tool needs a triangle (or \"dof\": 5, markers on its Z axis)");
+  if (tool.dof == 5) {
+    for (std::size_t i = 0; i < tool.markers.size(); ++i)
+      if (tool.markers[i].head<2>().norm() > kCollinearToleranceMm)
+        throw ToolFileError(source, "\"dof\": 5 needs every marker on the Z axis (x = y = 0 within " +
+                                        std::to_string(kCollinearToleranceMm) + " mm); " + PointKey(i) + " is " +
+                                        std::to_string(tool.markers[i].head<2>().norm()) + " mm off it");
   }
   if (j.contains("tip") && !j["tip"].is_null()) tool.tip = ReadPoint(j["tip"], source, "tip");
   if (tool.tip && tool.name.size() > 7) {
@@ -134,10 +138,16 @@ ToolDefinition ParseToolDefinition(const json& j, const std::string& source) {
     }
     tool.tip_orientation = r;
   }
+  if (tool.dof == 5 && tool.tip && tool.tip->head<2>().norm() > kCollinearToleranceMm)
+    throw ToolFileError(source, "'tip' of a \"dof\": 5 tool must lie on its Z axis (its roll is unknown)");
+  if (tool.dof == 5 && tool.tip_orientation)
+    throw ToolFileError(source, "'tip_orientation' is undefined for a \"dof\": 5 tool (its roll is unknown)");
   if (j.contains("facing") && !j["facing"].is_null()) {
     Eigen::Vector3d f = ReadPoint(j["facing"], source, "facing");
     if (f.norm() < 1e-9) throw ToolFileError(source, "'facing' must not be the zero vector");
     tool.facing = f.normalized();
+    if (tool.dof == 5 && std::abs(tool.facing->z()) < std::cos(M_PI / 180.0))
+      throw ToolFileError(source, "'facing' of a \"dof\": 5 tool must run along its Z axis (its roll is unknown)");
   }
   const int count = static_cast<int>(tool.markers.size());
   tool.min_visible_markers = std::min(count, std::max(3, std::min(4, count)));
@@ -182,6 +192,7 @@ json ToolDefinitionToJson(const ToolDefinition& tool) {
   }
   j["marker_diameter"] = tool.marker_diameter_mm;
   if (tool.facing) j["facing"] = {tool.facing->x(), tool.facing->y(), tool.facing->z()};
+  if (tool.dof != 6) j["dof"] = tool.dof;
   const int count = static_cast<int>(tool.markers.size());
   if (tool.min_visible_markers != std::min(count, std::max(3, std::min(4, count)))) {
     j["min_visible_markers"] = tool.min_visible_markers;

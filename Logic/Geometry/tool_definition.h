@@ -25,6 +25,9 @@ struct ToolDefinition {
   // Fewest markers that may identify the tool (extension key "min_visible_markers"); defaults to
   // min(4, markers) for tools of 4+ markers, never below 3.
   int min_visible_markers = 3;
+  // Extension key "dof": 6 (default) or 5: markers on the tool frame's Z axis, pose without roll
+  // (Geometry/axis_pose.h); a tip, if any, on that axis; "facing" along it; no "tip_orientation".
+  int dof = 6;
   std::string source_path;                // where it was loaded from, for messages
 };
 
@@ -37,8 +40,8 @@ class ToolFileError : public std::runtime_error {
 // Parses and validates. Rules: name follows PLUS frame rules (letters and digits, starting with a
 // letter, no "To" followed by an upper-case letter or digit, not ending in "To"), at most 11 characters
 // so that "<Tool>ToTracker" fits OpenIGTLink's 20-character device names, at most 7 with a tip
-// ("<Tool>TipTo<Tool>"); 3..100 markers, finite, not all collinear, no two closer than one marker
-// diameter; tip finite; facing non-zero. Throws ToolFileError naming the file and the key.
+// ("<Tool>TipTo<Tool>"); 3..100 markers, finite, not all collinear (unless "dof": 5, which needs them
+// on the Z axis), no two closer than one marker diameter; tip finite; facing non-zero. Throws ToolFileError naming the file and the key.
 ToolDefinition ParseToolDefinition(const nlohmann::json& json, const std::string& source = "");
 ToolDefinition LoadToolDefinition(const std::string& path);
 nlohmann::json ToolDefinitionToJson(const ToolDefinition& tool);

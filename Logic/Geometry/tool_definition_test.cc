@@ -129,6 +129,26 @@ TEST(ToolDefinition, RejectsMalformedDefinitions) {
   ExpectRejected(R"({"name": "Probe", "min_visible_markers": 9, )" + markers + "}", "'min_visible_markers'");
 }
 
+TEST(ToolDefinition, FiveDofToolsHaveTheirMarkersOnZ) {
+  const ToolDefinition needle = ParseToolDefinition(nlohmann::json::parse(
+      R"({"name": "Guide", "dof": 5, "markers": [[0,0,0],[0,0,50],[0,0,105]], "tip": [0,0,-120], "facing": [0,0,1]})"));
+  EXPECT_EQ(needle.dof, 5);
+  EXPECT_EQ(ParseToolDefinition(ToolDefinitionToJson(needle)).dof, 5);
+  EXPECT_EQ(ToolDefinitionToJson(needle)["dof"], 5);
+  EXPECT_FALSE(ToolDefinitionToJson(PaperTool('A')).contains("dof"));  // 6 is the default, not written
+  ExpectRejected(R"({"name": "Guide", "markers": [[0,0,0],[0,0,50],[0,0,105]]})", "\"dof\": 5");
+  ExpectRejected(R"({"name": "Guide", "dof": 5, "markers": [[0,0,0],[50,0,0],[105,0,0]]})", "on the Z axis");
+  ExpectRejected(R"({"name": "Guide", "dof": 5, "markers": [[0,0,0],[0,0,50],[0,40,105]]})", "markers[2]");
+  ExpectRejected(R"({"name": "Guide", "dof": 4, "markers": [[0,0,0],[0,0,50],[0,0,105]]})", "'dof'");
+  ExpectRejected(R"({"name": "Guide", "dof": "5", "markers": [[0,0,0],[0,0,50],[0,0,105]]})", "'dof'");
+  ExpectRejected(R"({"name": "Guide", "dof": 5, "tip": [10,0,-50], "markers": [[0,0,0],[0,0,50],[0,0,105]]})",
+                 "'tip'");
+  ExpectRejected(R"({"name": "Guide", "dof": 5, "facing": [1,0,0], "markers": [[0,0,0],[0,0,50],[0,0,105]]})",
+                 "'facing'");
+  ExpectRejected(R"({"name": "Guide", "dof": 5, "tip": [0,0,-50], "tip_orientation": [[1,0,0],[0,1,0],[0,0,1]],
+                     "markers": [[0,0,0],[0,0,50],[0,0,105]]})", "'tip_orientation'");
+}
+
 TEST(ToolDefinition, FileErrorsNameTheFile) {
   fs::create_directories(NIR_TEST_TMP_DIR "/tools");
   const std::string broken = NIR_TEST_TMP_DIR "/tools/broken.json";

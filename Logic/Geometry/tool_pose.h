@@ -19,6 +19,9 @@ struct ToolPose {
   // triangulation errors), mm; 0 when unknown (no tip, or the recognizer gives no covariances).
   double tip_error_mm = 0.0;
   std::vector<std::optional<Eigen::Vector3d>> markers;                  // tracker frame, definition order
+  // 5 for a tool with its markers on one axis (Geometry/axis_pose.h): tracker_from_tool's Z is that
+  // axis and its roll follows AxisRotation's rule, not the tool; 6 otherwise.
+  int dof = 6;
 };
 
 struct TrackedFrame {

@@ -10,6 +10,8 @@
 #include <limits>
 #include <set>
 
+#include <Eigen/Geometry>
+
 #include "Geometry/rigid_fit.h"
 
 namespace nir {
@@ -48,12 +50,76 @@ double DirectedSeparation(const std::vector<double>& from, const std::vector<dou
   return worst;
 }
 
+// Facing fields of a coincidence under second_from_first.
+void SetFacing(const ToolDefinition& first, const ToolDefinition& second, RigidCoincidence* c) {
+  if (first.facing && second.facing) {
+    const Eigen::Vector3d moved_facing = c->second_from_first.linear() * *first.facing;
+    c->facing_angle_deg = std::acos(std::clamp(moved_facing.dot(*second.facing), -1.0, 1.0)) * kRadToDeg;
+    c->facing_distinguishes = c->facing_angle_deg > 90.0;
+  } else {
+    c->facing_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+// A 5-DOF tool (markers on its Z axis, axis_pose.h) coincides with another tool wherever its markers
+// land on distinct markers of the other with the first one on some marker q_i and the farthest on
+// some q_j: the line q_i q_j then carries the whole tool, whatever the roll. The other tool may have
+// more markers (the 5-DOF tool is seen in a line of a larger tool) but not fewer.
+std::vector<RigidCoincidence> FindAxisCoincidences(const ToolDefinition& first, const ToolDefinition& second,
+                                                   double tolerance_mm, bool exclude_identity) {
+  std::vector<RigidCoincidence> found;
+  const auto& p = first.markers;
+  const auto& q = second.markers;
+  const int m = static_cast<int>(p.size()), n = static_cast<int>(q.size());
+  if (m < 2 || n < m || (second.dof == 5 && n != m)) return found;
+  int far = 0;
+  for (int a = 1; a < m; ++a)
+    if (std::abs(p[a].z() - p[0].z()) > std::abs(p[far].z() - p[0].z())) far = a;
+  const double span = p[far].z() - p[0].z();
+  std::set<std::vector<int>> seen;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      if (i == j || std::abs((q[j] - q[i]).norm() - std::abs(span)) > 2.0 * tolerance_mm) continue;
+      const Eigen::Vector3d direction = (q[j] - q[i]).normalized() * (span < 0 ? -1.0 : 1.0);
+      Eigen::Isometry3d second_from_first = Eigen::Isometry3d::Identity();
+      second_from_first.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), direction).toRotationMatrix();
+      second_from_first.translation() = q[i] - second_from_first.linear() * Eigen::Vector3d(0, 0, p[0].z());
+      std::vector<int> permutation(m, -1);
+      std::vector<bool> used(n, false);
+      double worst = 0.0, sum_sq = 0.0;
+      for (int a = 0; a < m && worst <= tolerance_mm; ++a) {
+        const Eigen::Vector3d moved = second_from_first * Eigen::Vector3d(0, 0, p[a].z());
+        int nearest = -1;
+        double nearest_distance = std::numeric_limits<double>::infinity();
+        for (int b = 0; b < n; ++b)
+          if (double d = (moved - q[b]).norm(); !used[b] && d < nearest_distance) nearest_distance = d, nearest = b;
+        worst = std::max(worst, nearest_distance);
+        if (nearest >= 0) permutation[a] = nearest, used[nearest] = true, sum_sq += nearest_distance * nearest_distance;
+      }
+      if (worst > tolerance_mm || !seen.insert(permutation).second) continue;
+      bool identity = n == m;
+      for (int a = 0; a < m; ++a) identity = identity && permutation[a] == a;
+      if (exclude_identity && identity) continue;
+      RigidCoincidence c;
+      c.first = first.name;
+      c.second = second.name;
+      c.second_from_first = second_from_first;
+      c.permutation = permutation;
+      c.rms_mm = std::sqrt(sum_sq / m);
+      SetFacing(first, second, &c);
+      found.push_back(c);
+    }
+  return found;
+}
+
 }  // namespace
 
 std::vector<RigidCoincidence> FindRigidCoincidences(const ToolDefinition& first,
                                                     const ToolDefinition& second,
                                                     double tolerance_mm, bool exclude_identity) {
+  if (first.dof == 5) return FindAxisCoincidences(first, second, tolerance_mm, exclude_identity);
   std::vector<RigidCoincidence> found;
+  if (second.dof == 5) return found;  // a triangle never lies on a line (the other order finds the reverse)
   const auto& p = first.markers;
   const auto& q = second.markers;
   if (p.size() != q.size() || p.size() < 3) return found;
@@ -111,13 +177,7 @@ std::vector<RigidCoincidence> FindRigidCoincidences(const ToolDefinition& first,
         c.second_from_first = fit.target_from_source;
         c.permutation = permutation;
         c.rms_mm = fit.rms_mm;
-        if (first.facing && second.facing) {
-          const Eigen::Vector3d moved_facing = fit.target_from_source.linear() * *first.facing;
-          c.facing_angle_deg = std::acos(std::clamp(moved_facing.dot(*second.facing), -1.0, 1.0)) * kRadToDeg;
-          c.facing_distinguishes = c.facing_angle_deg > 90.0;
-        } else {
-          c.facing_angle_deg = std::numeric_limits<double>::quiet_NaN();
-        }
+        SetFacing(first, second, &c);
         found.push_back(c);
       }
     }
@@ -132,6 +192,9 @@ ToolSetReport CheckToolSet(const std::vector<ToolDefinition>& tools, double tole
     }
     for (std::size_t b = a + 1; b < tools.size(); ++b) {
       auto coincidences = FindRigidCoincidences(tools[a], tools[b], tolerance_mm, false);
+      // A 5-DOF tool can also be seen in a line of markers of a larger 6-DOF tool.
+      if (tools[b].dof == 5 && tools[a].dof == 6)
+        for (auto& c : FindRigidCoincidences(tools[b], tools[a], tolerance_mm, false)) coincidences.push_back(std::move(c));
       ToolPairReport pair;
       pair.first = tools[a].name;
       pair.second = tools[b].name;

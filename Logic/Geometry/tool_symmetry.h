@@ -1,7 +1,9 @@
 // Which tools a tracker can tell apart: rigid motions that map one tool's marker set onto another's
 // (markers permuted), and rigid self-motions of a tool other than the identity. Found by aligning
 // every ordered choice of a non-collinear base triple with matching distances (Horn 1987 / Kabsch fit
-// of the whole set under the induced correspondence), within a tolerance.
+// of the whole set under the induced correspondence), within a tolerance. A 5-DOF tool ("dof": 5, markers
+// on a line) coincides with a tool wherever its markers land on the other's along some line of markers,
+// also a line within a larger 6-DOF tool (Geometry/axis_pose.h).
 #pragma once
 
 #include <Eigen/Geometry>

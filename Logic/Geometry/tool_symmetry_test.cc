@@ -64,3 +64,45 @@ TEST(ToolSymmetry, AMovedCopyIsFoundWithTheMotion) {
 
 }  // namespace
 }  // namespace nir
+
+namespace nir {
+namespace {
+
+ToolDefinition Line(const std::string& name, std::vector<double> z) {
+  ToolDefinition tool;
+  tool.name = name;
+  tool.dof = 5;
+  for (double v : z) tool.markers.push_back({0, 0, v});
+  return tool;
+}
+
+TEST(ToolSymmetry, FiveDofToolsCompareAlongTheirAxis) {
+  // Evenly spaced markers read the same from either end: the axis direction is ambiguous.
+  const auto even = FindRigidCoincidences(Line("Even", {0, 50, 100}), Line("Even", {0, 50, 100}), 0.5, true);
+  ASSERT_EQ(even.size(), 1u);
+  EXPECT_EQ(even[0].permutation, (std::vector<int>{2, 1, 0}));
+  EXPECT_NEAR(Eigen::AngleAxisd(even[0].second_from_first.linear()).angle(), M_PI, 1e-9);
+  // NDI's 8700248 (0, 50, 105) is not: no self-symmetry, so its axis direction is known.
+  EXPECT_TRUE(FindRigidCoincidences(Line("Ndi", {0, 50, 105}), Line("Ndi", {0, 50, 105}), 0.5, true).empty());
+  // The same spacing shifted along the axis is the same rigid body.
+  const auto shifted = FindRigidCoincidences(Line("Ndi", {0, 50, 105}), Line("Moved", {-20, 30, 85}), 0.5, false);
+  ASSERT_EQ(shifted.size(), 1u);
+  EXPECT_EQ(shifted[0].permutation, (std::vector<int>{0, 1, 2}));
+  EXPECT_TRUE(FindRigidCoincidences(Line("Ndi", {0, 50, 105}), Line("Other", {0, 45, 105}), 0.5, false).empty());
+}
+
+TEST(ToolSymmetry, AFiveDofToolInALineOfALargerToolIsCaught) {
+  // The paper tools' A6, A1, A2 lie on one line 70.71 mm apart (sec. 2.1).
+  const ToolSetReport report = CheckToolSet({PaperTool('A'), Line("Guide", {0, 70.71, 141.42})});
+  ASSERT_EQ(report.coincidences.size(), 2u);  // either end first: evenly spaced
+  for (const auto& c : report.coincidences) {
+    EXPECT_EQ(c.first, "Guide");
+    EXPECT_EQ(c.second, "ToolA");
+    EXPECT_EQ(c.permutation[1], 0);  // the middle marker on A1
+    EXPECT_FALSE(c.facing_distinguishes);
+  }
+  EXPECT_TRUE(CheckToolSet({PaperTool('A'), Line("Guide", {0, 60, 141.42})}).coincidences.empty());
+}
+
+}  // namespace
+}  // namespace nir
