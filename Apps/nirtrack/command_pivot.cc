@@ -5,8 +5,10 @@
 #include <fmt/format.h>
 
 #include <iostream>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
+#include "Calibration/axis_pivot_calibration.h"
 #include "Calibration/pivot_calibration.h"
 #include "Calibration/pose_file.h"
 #include "Calibration/pose_input_filter.h"
@@ -27,6 +29,7 @@ struct PivotArguments {
   std::string spin_input;
   nir::SpinOptions spin_options;
   bool flip = false;
+  int dof = 6;
 };
 
 std::vector<Eigen::Isometry3d> KeepOnly(const std::vector<Eigen::Isometry3d>& poses,
@@ -67,6 +70,8 @@ int Refuse(const PivotArguments& args, const std::string& step,
 int RunPivot(const PivotArguments& args) {
   nir::PivotOptions options = args.options;
   options.method = nir::PivotMethodFromString(args.method);
+  if (args.dof == 5 && (options.method != nir::PivotMethod::kAlgebraicOneStep || !args.spin_input.empty()))
+    throw std::invalid_argument("--dof 5 takes the one-step method (aos) and no --spin: the tool's roll is unknown");
   const nir::LoadedPoses poses = nir::LoadPoses(args.input, args.tool);
   std::vector<std::string> labels = poses.labels;
   const std::vector<bool> kept =
@@ -77,7 +82,8 @@ int RunPivot(const PivotArguments& args) {
       static_cast<int>(poses.tracker_from_tool.size() - tracker_from_tool.size());
   nir::PivotResult result;
   try {
-    result = nir::CalibratePivot(tracker_from_tool, options);
+    result = args.dof == 5 ? nir::CalibrateAxisPivot(tracker_from_tool, options)
+                           : nir::CalibratePivot(tracker_from_tool, options);
   } catch (const nir::PivotCalibrationError& e) {
     return Refuse(args, "pivot", e);
   }
@@ -235,6 +241,10 @@ NIR_REGISTER_COMMAND(pivot, [](CLI::App& app) -> std::function<int()> {
                  "Refuse a spin error above this (negative: no limit; SlicerIGT's target: 0.01)")
       ->capture_default_str();
   app.add_flag("--flip", args->flip, "Reverse the shaft direction found by the spin");
+  app.add_option("--dof", args->dof,
+                 "5 for a 5-DOF tool (markers on one axis): the tip is sought on the tool's Z axis")
+      ->check(CLI::IsMember({5, 6}))
+      ->capture_default_str();
   app.add_flag("--json", args->json, "Print one JSON object");
   return [args] { return RunPivot(*args); };
 });

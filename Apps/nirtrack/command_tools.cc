@@ -4,6 +4,8 @@
 // nirtrack tools --import F --out tool.json [--name N] [F...]: converts an NDI .rom or Atracsys geometry
 // .ini into a tool definition, then checks it together with the other tools given (as --check does).
 // --check also reads .rom and .ini files directly.
+// nirtrack tools --learn --out NAME.json [--input SEQ | --cameras L,R | --simulate --scene S] [known F...]:
+// a new tool from the markers no known tool explains (command_tools_learn.cc).
 #include <fmt/format.h>
 
 #include <cctype>
@@ -17,6 +19,7 @@
 #include "Geometry/ndi_rom.h"
 #include "Geometry/tool_symmetry.h"
 #include "command_registry.h"
+#include "tools_learn.h"
 
 namespace {
 
@@ -28,6 +31,8 @@ struct ToolsArguments {
   std::string name;
   double tolerance_mm = 0.5;
   bool json = false;
+  bool learn = false;
+  nirtrack::LearnArguments learning;
 };
 
 nlohmann::json CoincidenceJson(const nir::RigidCoincidence& c) {
@@ -80,6 +85,15 @@ std::vector<nir::ToolDefinition> LoadAnyTools(const std::vector<std::string>& pa
 }
 
 int RunTools(const ToolsArguments& args) {
+  if (args.learn) {
+    if (args.check || !args.import.empty()) throw std::invalid_argument("--learn goes without --check and --import");
+    nirtrack::LearnArguments learning = args.learning;
+    learning.out = args.out;
+    learning.name = args.name;
+    learning.known = args.paths;
+    learning.tolerance_mm = args.tolerance_mm;
+    return nirtrack::RunToolLearning(learning);
+  }
   if (!args.check && args.import.empty()) throw std::invalid_argument("nothing to do: use --check F... or --import F --out tool.json");
   if (args.check && args.paths.empty()) throw std::invalid_argument("--check needs tool files or folders");
   std::vector<nir::ToolDefinition> tools;
@@ -90,8 +104,9 @@ int RunTools(const ToolsArguments& args) {
     imported.source_path = args.out;
     // What was written reads back as a tool definition of this project.
     tools.push_back(nir::LoadToolDefinition(args.out));
-    std::cerr << fmt::format("imported {} -> {} ({} markers{}{}, at least {} visible)\n", args.import, args.out,
-                             imported.markers.size(), imported.tip ? ", tip" : "", imported.facing ? ", facing side" : "",
+    std::cerr << fmt::format("imported {} -> {} ({} markers{}{}{}, at least {} visible)\n", args.import, args.out,
+                             imported.markers.size(), imported.dof == 5 ? " on one axis (5-DOF)" : "",
+                             imported.tip ? ", tip" : "", imported.facing ? ", facing side" : "",
                              imported.min_visible_markers);
   }
   for (auto& tool : LoadAnyTools(args.paths)) tools.push_back(tool);
@@ -108,7 +123,8 @@ int RunTools(const ToolsArguments& args) {
     out["tools"] = nlohmann::json::array();
     for (const auto& t : tools) {
       out["tools"].push_back({{"name", t.name}, {"file", t.source_path}, {"markers", t.markers.size()},
-                              {"has_tip", t.tip.has_value()}, {"min_visible_markers", t.min_visible_markers}});
+                              {"has_tip", t.tip.has_value()}, {"min_visible_markers", t.min_visible_markers},
+                              {"dof", t.dof}});
     }
     out["coincidences"] = nlohmann::json::array();
     for (const auto& c : report.coincidences) out["coincidences"].push_back(CoincidenceJson(c));
@@ -126,8 +142,8 @@ int RunTools(const ToolsArguments& args) {
   }
 
   for (const auto& t : tools) {
-    std::cout << fmt::format("{:<12} {} markers{}  ok  ({})\n", t.name, t.markers.size(), t.tip ? ", tip" : "",
-                             t.source_path);
+    std::cout << fmt::format("{:<12} {} markers{}{}  ok  ({})\n", t.name, t.markers.size(), t.tip ? ", tip" : "",
+                             t.dof == 5 ? ", 5-DOF" : "", t.source_path);
   }
   auto describe = [](const nir::RigidCoincidence& c) {
     const Eigen::AngleAxisd rotation(c.second_from_first.linear());
@@ -171,5 +187,23 @@ NIR_REGISTER_COMMAND(tools, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--tolerance", args->tolerance_mm, "Largest marker misfit (mm) for two tools to coincide")
       ->check(CLI::PositiveNumber);
   app.add_flag("--json", args->json, "Print the report as JSON");
+  nirtrack::LearnArguments& l = args->learning;
+  app.add_flag("--learn", args->learn,
+               "Learn a new tool shown to the cameras (--out NAME.json; known tools as paths; docs/tools.md)");
+  app.add_option("--input", l.input, "With --learn: a recorded sequence folder");
+  app.add_option("--cameras", l.cameras, "With --learn: LEFT_ID,RIGHT_ID of two Aravis cameras (needs --rig)");
+  app.add_flag("--simulate", l.simulate, "With --learn: the simulated scene (--scene)");
+  app.add_option("--scene", l.scene, "With --learn --simulate: the scene JSON");
+  app.add_option("--rig", l.rig, "With --learn: the rig file (default: the sequence's or scene's)");
+  app.add_option("--target-uncertainty", l.target_uncertainty_mm,
+                 "With --learn: stop when every marker's uncertainty is at most this, mm")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--time-limit", l.time_limit_s, "With --learn: stop after this many seconds of frames (0: none)")
+      ->capture_default_str();
+  app.add_option("--max-frames", l.max_frames, "With --learn: stop after this many frames (0: none)")->capture_default_str();
+  app.add_option("--min-rotation", l.min_rotation_deg,
+                 "With --learn: the views must turn by at least this from the first, degrees")
+      ->capture_default_str();
   return [args] { return RunTools(*args); };
 });

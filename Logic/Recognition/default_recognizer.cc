@@ -132,8 +132,9 @@ DefaultRecognizer::DefaultRecognizer(const StereoRig& rig, const std::vector<Too
         model.distance(a, b) = (tool.markers[a] - tool.markers[b]).norm();
         extent = std::max(extent, model.distance(a, b));
       }
-    model.base_triples = BaseTriples(tool.markers, model.min_visible);
-    if (model.min_visible > 3)
+    model.base_triples =
+        tool.dof == 5 ? AxisTriples(tool.markers) : BaseTriples(tool.markers, model.min_visible);
+    if (model.min_visible > 3 && tool.dof == 6)
       for (const auto& scored : ScoredTriples(tool.markers))
         if (model.all_triples.size() < static_cast<std::size_t>(kMaxBaseTriples)) model.all_triples.push_back(scored.second);
     if (model.base_triples.empty())

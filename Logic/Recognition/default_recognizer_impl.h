@@ -90,6 +90,8 @@ std::vector<std::pair<double, std::array<int, 3>>> ScoredTriples(const std::vect
 // its hypothesis (Chvatal 1979, greedy set cover). Falls back to the best conditioned triples when
 // there are too many subsets to enumerate.
 std::vector<std::array<int, 3>> BaseTriples(const std::vector<Eigen::Vector3d>& markers, int min_visible);
+// The seeds of a 5-DOF tool ("dof": 5): its triples, widest first (at most kMaxBaseTriples).
+std::vector<std::array<int, 3>> AxisTriples(const std::vector<Eigen::Vector3d>& markers);
 
 // Best total score over conflict-free subsets of `members` (indices into scores / conflicts, best
 // score first), leaving out those in `excluded` (a bit mask). Returns -1 when the search exceeds its

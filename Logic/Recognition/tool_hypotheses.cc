@@ -5,6 +5,8 @@
 // "Localizing overlapping parts by searching the interpretation tree", PAMI 1987.
 #include "Recognition/default_recognizer_impl.h"
 
+#include "Geometry/axis_pose.h"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -104,6 +106,24 @@ std::vector<std::array<int, 3>> BaseTriples(const std::vector<Eigen::Vector3d>& 
   return triples;
 }
 
+// Seeds of a 5-DOF tool (markers on a line, Geometry/axis_pose.h): every triple, the widest first, so
+// that any min_visible of its markers hold one.
+std::vector<std::array<int, 3>> AxisTriples(const std::vector<Eigen::Vector3d>& markers) {
+  std::vector<std::pair<double, std::array<int, 3>>> scored;
+  const int n = static_cast<int>(markers.size());
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      for (int c = b + 1; c < n; ++c)
+        scored.push_back({std::max({std::abs(markers[a].z() - markers[b].z()), std::abs(markers[a].z() - markers[c].z()),
+                                    std::abs(markers[b].z() - markers[c].z())}),
+                          {a, b, c}});
+  std::stable_sort(scored.begin(), scored.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::vector<std::array<int, 3>> triples;
+  for (const auto& s : scored)
+    if (static_cast<int>(triples.size()) < kMaxBaseTriples) triples.push_back(s.second);
+  return triples;
+}
+
 }  // namespace default_recognition
 
 using namespace default_recognition;
@@ -163,7 +183,8 @@ bool DefaultRecognizer::Impl::Fit(const ToolModel& model, const std::vector<int>
       target.push_back(candidates[assignment[m]].point);
     }
   if (source.size() < 3) return false;
-  std::optional<RigidFitResult> fit = TryFitRigid(source, target);
+  std::optional<RigidFitResult> fit =
+      model.definition->dof == 5 ? TryFitAxisPose(source, target) : TryFitRigid(source, target);
   if (!fit) return false;
   *result = std::move(*fit);
   *tracker_from_tool = result->target_from_source;
@@ -192,7 +213,11 @@ bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<in
     target[k] = candidates[seed[k]].point;
   }
   // Closed form: the seed is fitted most often.
-  std::optional<RigidFitResult> seed_fit = TryFitRigidTriangle(source, target);
+  std::optional<RigidFitResult> seed_fit =
+      model.definition->dof == 5
+          ? TryFitAxisPose(std::vector<Eigen::Vector3d>(source.begin(), source.end()),
+                           std::vector<Eigen::Vector3d>(target.begin(), target.end()))
+          : TryFitRigidTriangle(source, target);
   if (!seed_fit) return false;
   RigidFitResult fit = std::move(*seed_fit);
   for (int k = 0; k < 3; ++k)

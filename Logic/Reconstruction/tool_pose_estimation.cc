@@ -10,6 +10,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "Geometry/axis_pose.h"
 #include "Geometry/rigid_fit.h"
 #include "Geometry/stereo_rig.h"
 
@@ -41,6 +42,7 @@ int RayCount(const ToolMatch& match) {
 // Fewest triangulated markers the fit may keep: the tool's minimum, of which markers seen by one
 // camera may stand in for all but three (they are checked against the fit in RefineWithRays).
 int MinPoints(const ToolDefinition& tool, const ToolMatch& match) {
+  if (tool.dof == 5) return MinVisible(tool);  // rays are not used for 5-DOF tools
   return std::max(3, MinVisible(tool) - RayCount(match));
 }
 
@@ -88,7 +90,8 @@ bool RigidPose(const ToolDefinition& tool, const ToolMatch& match,
       }
     if (static_cast<int>(source.size()) < MinPoints(tool, match)) return false;
     if (!all_weighted) weights.clear();
-    const std::optional<RigidFitResult> fitted = TryFitRigid(source, target, weights);
+    const std::optional<RigidFitResult> fitted =
+        tool.dof == 5 ? TryFitAxisPose(source, target, weights) : TryFitRigid(source, target, weights);
     if (!fitted) return false;
     const RigidFitResult& fit = *fitted;
     const auto worst = std::max_element(fit.residuals.begin(), fit.residuals.end());
@@ -299,6 +302,7 @@ std::optional<Eigen::Matrix3d> RefineWithRays(const ToolDefinition& tool, const 
 ToolPose NotVisible(const ToolDefinition& tool, const std::vector<std::optional<Eigen::Vector3d>>& markers) {
   ToolPose hidden;
   hidden.name = tool.name;
+  hidden.dof = tool.dof;
   hidden.markers = markers;
   return hidden;
 }
@@ -316,17 +320,20 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
                           const PoseOptions& options) {
   ToolPose pose;
   pose.name = tool.name;
+  pose.dof = tool.dof;
   pose.markers.assign(tool.markers.size(), std::nullopt);
   for (std::size_t m = 0; m < match.markers.size() && m < tool.markers.size(); ++m)
     if (match.markers[m].point && match.markers[m].point->allFinite())
       pose.markers[m] = match.markers[m].point;
   std::vector<std::optional<Eigen::Vector3d>> points = pose.markers;
   std::vector<double> weights(points.size(), 1.0);  // what the rigid fit used, per marker
-  bool ok = options.method == PoseMethod::kPaperFrame ? PaperPose(tool, points, options, &pose)
+  // A 5-DOF tool: the axis fit with per-marker gating only (the ray and outlier tests need a full pose).
+  const bool full_pose = tool.dof == 6;
+  bool ok = options.method == PoseMethod::kPaperFrame && full_pose ? PaperPose(tool, points, options, &pose)
                                                       : RigidPose(tool, match, points, options, &pose, &weights);
   std::vector<RayObservation> rays;
   bool needs_rays = false;
-  if (ok && options.method == PoseMethod::kRigidFit) {
+  if (ok && options.method == PoseMethod::kRigidFit && full_pose) {
     bool dropped = false;
     Eigen::Isometry3d checked;
     ok = CheckMarkers(tool, match, options, pose.tracker_from_tool, points, &rays, &dropped, &checked);
@@ -345,7 +352,7 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
   pose.markers = points;  // without the markers the gate dropped
   int rays_used = 0;
   const std::optional<Eigen::Matrix3d> ray_tip_covariance =
-      options.method == PoseMethod::kRigidFit ? RefineWithRays(tool, match, points, rays, options, &pose, &rays_used)
+      options.method == PoseMethod::kRigidFit && full_pose ? RefineWithRays(tool, match, points, rays, options, &pose, &rays_used)
                                               : std::nullopt;
   int point_count = 0;
   for (const auto& p : points) point_count += p.has_value();
@@ -386,6 +393,9 @@ TrackedFrame BuildTrackedFrame(const std::vector<ToolDefinition>& tools, const F
     if (reference < 0)
       throw std::invalid_argument("reference tool '" + *options.reference_tool +
                                   "' is not one of the configured tools");
+    if (tools[reference].dof == 5)
+      throw std::invalid_argument("reference tool '" + *options.reference_tool +
+                                  "' is a 5-DOF tool: its roll is unknown, so no frame can be expressed in it");
   }
   TrackedFrame frame;
   frame.frame = frame_name;
@@ -401,6 +411,7 @@ TrackedFrame BuildTrackedFrame(const std::vector<ToolDefinition>& tools, const F
     } else {
       ToolPose hidden;
       hidden.name = tools[t].name;
+      hidden.dof = tools[t].dof;
       hidden.markers.assign(tools[t].markers.size(), std::nullopt);
       frame.tools.push_back(hidden);
     }

@@ -71,6 +71,10 @@ ToolPose ToolPoseFromJson(const json& value, const std::string& key) {
     pose.fre_mm = NumberAt(*it, key + ".fre");
   if (auto it = value.find("tip_error"); it != value.end() && !it->is_null())
     pose.tip_error_mm = NumberAt(*it, key + ".tip_error");
+  if (auto it = value.find("dof"); it != value.end() && !it->is_null()) {
+    if (!it->is_number_integer() || (*it != 5 && *it != 6)) Fail(key + ".dof", "expected 5 or 6");
+    pose.dof = it->get<int>();
+  }
   if (auto it = value.find("markers"); it != value.end() && !it->is_null()) {
     if (!it->is_array()) Fail(key + ".markers", "expected an array");
     for (std::size_t i = 0; i < it->size(); ++i) {
@@ -90,6 +94,7 @@ nlohmann::json TrackedFrameToJson(const TrackedFrame& frame) {
   json tools = json::array();
   for (const ToolPose& pose : frame.tools) {
     json tool = {{"name", pose.name}, {"visible", pose.visible}};
+    if (pose.dof == 5) tool["dof"] = 5;  // the matrix's Z is the axis, its roll a convention (axis_pose.h)
     if (pose.visible) {
       const Eigen::Matrix4d m = pose.tracker_from_tool.matrix();
       json matrix = json::array();

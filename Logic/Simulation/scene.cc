@@ -137,7 +137,9 @@ Scene ParseScene(const json& root, const std::string& base_dir, const std::strin
           Fail(where + ".definition", "tool '" + tool.definition.name + "' appears twice");
         MotionContext context;
         context.rig_centre = rig_centre;
-        context.tool_facing = tool.definition.facing.value_or(Eigen::Vector3d::UnitZ());
+        // A 5-DOF tool (markers on its Z axis) is turned with a side of its line toward the rig.
+        context.tool_facing = tool.definition.dof == 5 ? Eigen::Vector3d::UnitX()
+                                                       : tool.definition.facing.value_or(Eigen::Vector3d::UnitZ());
         context.tool_tip = tool.definition.tip;
         tool.motion = ParseMotion(item["motion"], where + ".motion", context);
         tool.reflectance = Number(item, "reflectance", where, 1.0, 0.0, 10.0);

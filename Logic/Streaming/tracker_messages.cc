@@ -37,7 +37,7 @@ igtl::TimeStamp::Pointer Stamp(double seconds) {
 
 std::string TransformMessage(const std::string& device, const Eigen::Isometry3d& matrix,
                              double timestamp, int header_version, TransformStatus status,
-                             std::uint32_t message_id) {
+                             std::uint32_t message_id, int dof = 6) {
   auto msg = igtl::TransformMessage::New();
   msg->SetDeviceName(device.c_str());
   igtl::Matrix4x4 m;
@@ -48,9 +48,10 @@ std::string TransformMessage(const std::string& device, const Eigen::Isometry3d&
   msg->Pack();
   if (header_version < 2) return igtl2::Encode(*msg, 1);
   const bool valid = status == TransformStatus::kOk;
-  return igtl2::Encode(*msg, 2,
-                       {{"TransformStatus", ToString(status)}, {"TransformValid", valid ? "1" : "0"}},
-                       message_id);
+  igtl2::Metadata metadata = {{"TransformStatus", ToString(status)}, {"TransformValid", valid ? "1" : "0"}};
+  // A 5-DOF tool's pose (Geometry/axis_pose.h): Z along its axis, the roll a convention.
+  if (dof == 5) metadata.insert(metadata.begin(), {kDegreesOfFreedomKey, "5"});
+  return igtl2::Encode(*msg, 2, metadata, message_id);
 }
 
 }  // namespace
@@ -129,7 +130,8 @@ std::string TrackerMessages::FrameTransforms(const TrackedFrame& frame, int head
     // A pose that is not valid is never sent with its (meaningless or stale) matrix.
     const Eigen::Isometry3d matrix =
         status == TransformStatus::kOk ? pose->tracker_from_tool : Eigen::Isometry3d::Identity();
-    out += TransformMessage(s.device_name, matrix, frame.timestamp, header_version, status, message_id);
+    out += TransformMessage(s.device_name, matrix, frame.timestamp, header_version, status, message_id,
+                            pose ? pose->dof : 6);
   }
   return out;
 }
@@ -166,7 +168,11 @@ std::string TrackerMessages::TrackingData(const TrackedFrame& frame, int header_
     if (status != TransformStatus::kOk && !send_invalid) continue;
     auto element = igtl::TrackingDataElement::New();
     element->SetName(s.device_name.c_str());
-    element->SetType(igtl::TrackingDataElement::TYPE_6D);
+    const ToolPose* pose = FindPose(frame, s.tool);
+    const bool five_dof = pose && pose->dof == 5;
+    // OpenIGTLink's TDATA type for an instrument whose tip and axis are defined but not its roll.
+    element->SetType(five_dof ? igtl::TrackingDataElement::TYPE_5D : igtl::TrackingDataElement::TYPE_6D);
+    if (five_dof) metadata[s.device_name + kDegreesOfFreedomKey] = "5";
     igtl::Matrix4x4 m;
     ToIgtlMatrix(status == TransformStatus::kOk ? FindPose(frame, s.tool)->tracker_from_tool
                                                 : Eigen::Isometry3d::Identity(), m);

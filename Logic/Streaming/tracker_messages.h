@@ -15,6 +15,10 @@
 //  - TDATA named TDATA_<n>Elem with one element per valid tool (every tool with send_invalid) and, for
 //    header v2, metadata <Name>Index (element position) and <Name>Status. Unlike PlusServer, the
 //    status of every configured tool is in the metadata, also of tools left out of the elements.
+//  - a 5-DOF tool ("dof": 5, Geometry/axis_pose.h) is sent like any tool, TransformStatus OK when
+//    seen, with the extra header-v2 metadata DegreesOfFreedom "5" (TDATA: <Name>DegreesOfFreedom "5"
+//    and element type TYPE_5D). PlusServer has no such key: vtkPlusNDITracker passes an Aurora 5-DOF
+//    sensor's transform on as any tool's (ToolTimeStampedUpdate with TOOL_OK, the roll NDI's choice).
 //  - Timestamps are the frame's (UTC seconds of its capture time, Tracking/pipeline.h).
 #pragma once
 
@@ -34,6 +38,7 @@ const char* ToString(TransformStatus status);
 
 constexpr std::size_t kMaxDeviceNameLength = 20;  // OpenIGTLink header DEVICE_NAME
 constexpr const char* kTrackerDeviceName = "NIRTracker";
+constexpr const char* kDegreesOfFreedomKey = "DegreesOfFreedom";
 
 class TrackerMessages {
  public:

@@ -4,7 +4,7 @@ nir_add_library(nir_tracking
     nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE spdlog::spdlog fmt::fmt)
 nir_add_tests(nir_tracking_tests
-  SOURCES frame_processor_test.cc latest_frame_buffer_test.cc latest_pose_buffer_test.cc
+  SOURCES axis_tool_tracking_test.cc frame_processor_test.cc latest_frame_buffer_test.cc latest_pose_buffer_test.cc
     metrics_test.cc pipeline_test.cc serve_config_test.cc tool_status_test.cc
   LINKS nir_tracking nir_simulation)
 nir_add_benchmarks(nir_tracking_benchmarks

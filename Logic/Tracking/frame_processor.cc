@@ -32,6 +32,9 @@ FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
     if (!found)
       throw std::invalid_argument("reference tool '" + *options.pose.reference_tool +
                                   "' is not one of the configured tools");
+    for (const auto& tool : tools)
+      if (tool.name == *options.pose.reference_tool && tool.dof == 5)
+        throw std::invalid_argument("reference tool '" + tool.name + "' is a 5-DOF tool: its roll is unknown");
   }
   impl_->detector = MakeMarkerDetector(options.detector);
   impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);

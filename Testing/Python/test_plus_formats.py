@@ -169,9 +169,21 @@ def test_import_ndi_and_atracsys_tools(nirtrack, scratch):
                check=True)
     assert [t["name"] for t in json.loads(both.stdout)["tools"]] == ["HoloLens", "NDI8700339"]
 
-    collinear = run(nirtrack, "tools", "--import", roms / "8700248.rom", "--out", scratch / "line.json")
-    assert collinear.returncode == 1 and "collinear" in collinear.stderr
-    assert not (scratch / "line.json").exists()
+    # NDI's 8700248: three markers on one line (0, 50, 105 mm) import as a 5-DOF tool on its Z axis.
+    line = scratch / "line.json"
+    collinear = run(nirtrack, "tools", "--import", roms / "8700248.rom", "--out", line, check=True)
+    tool = json.loads(line.read_text())
+    assert tool["dof"] == 5 and tool["markers"] == [[0, 0, 0], [0, 0, 50], [0, 0, 105]]
+    assert "5-DOF" in collinear.stderr and "every tool is identifiable" in collinear.stdout
+    # An active-marker tool (marker type byte 655 not passive) is refused, saying why.
+    active = scratch / "active.rom"
+    data = bytearray((roms / "8700339.rom").read_bytes())
+    data[655] = 1
+    data[4:6] = (sum(data[6:]) & 0xFFFF).to_bytes(2, "little")
+    active.write_bytes(bytes(data))
+    refused = run(nirtrack, "tools", "--import", active, "--out", scratch / "a.json")
+    assert refused.returncode == 1 and "active-marker" in refused.stderr and "byte 655" in refused.stderr
+    assert not (scratch / "a.json").exists()
     corrupt = scratch / "corrupt.rom"
     data = bytearray((roms / "8700339.rom").read_bytes())
     data[100] ^= 0xFF
@@ -183,6 +195,15 @@ def test_import_ndi_and_atracsys_tools(nirtrack, scratch):
     run(nirtrack, "tools", "--import", DATA / "atracsys" / "stylus.ini", "--out", stylus, check=True)
     tool = json.loads(stylus.read_text())
     assert tool["name"] == "stylus" and tool["tip"] == [0, 0, 0] and len(tool["markers"]) == 4
+    # A vendor-prefixed file name: the derived name fits the 7 characters a tool with a tip allows.
+    prefixed = scratch / "atracsys-stylus.ini"
+    prefixed.write_text((DATA / "atracsys" / "stylus.ini").read_text())
+    run(nirtrack, "tools", "--import", prefixed, "--out", stylus, check=True)
+    assert json.loads(stylus.read_text())["name"] == "stylus"
+    unnamed = scratch / "2024-01.ini"
+    unnamed.write_text((DATA / "atracsys" / "stylus.ini").read_text())
+    refused = run(nirtrack, "tools", "--import", unnamed, "--out", scratch / "u.json")
+    assert refused.returncode == 1 and "give --name" in refused.stderr
 
 
 def jpeg_copy(seq, out, colour):

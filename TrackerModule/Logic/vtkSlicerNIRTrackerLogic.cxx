@@ -398,6 +398,15 @@ int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
     // TransformModifiedEvent (Pivot Calibration, Collect Points) reads the new validity.
     const int wasModifying = node->StartModify();
     SetTransformStatus(node, rows[i].Status.c_str());
+    // A 5-DOF tool (Geometry/axis_pose.h): what OpenIGTLinkIF makes of the stream's DegreesOfFreedom.
+    if (tool.pose.dof == 5)
+    {
+      node->SetAttribute("OpenIGTLink.DegreesOfFreedom", "5");
+    }
+    else if (node->GetAttribute("OpenIGTLink.DegreesOfFreedom"))
+    {
+      node->RemoveAttribute("OpenIGTLink.DegreesOfFreedom");
+    }
     if (tool.valid)
     {
       ++valid;

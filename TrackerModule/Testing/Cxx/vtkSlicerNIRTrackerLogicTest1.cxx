@@ -111,6 +111,18 @@ int vtkSlicerNIRTrackerLogicTest1(int vtkNotUsed(argc), char* vtkNotUsed(argv)[]
   node->GetMatrixTransformToParent(matrix);
   NIR_CHECK(Near(matrix->GetElement(0, 3), 40.0, 1e-12));
 
+  // A 5-DOF pose carries the stream's DegreesOfFreedom attribute; a 6-DOF one does not.
+  NIR_CHECK(node->GetAttribute("OpenIGTLink.DegreesOfFreedom") == nullptr);
+  nir::TrackedFrame axisFrame = Frame(true, 50.0);
+  axisFrame.tools[0].dof = 5;
+  buffer->Put(axisFrame);
+  NIR_CHECK(logic->UpdateTransformNodes() == 1);
+  NIR_CHECK(Attribute(node, "OpenIGTLink.DegreesOfFreedom") == "5");
+  NIR_CHECK(CheckStatus(node, "OK", "1") == EXIT_SUCCESS);
+  buffer->Put(Frame(true, 40.0));
+  NIR_CHECK(logic->UpdateTransformNodes() == 1);
+  NIR_CHECK(node->GetAttribute("OpenIGTLink.DegreesOfFreedom") == nullptr);
+
   // One node per tool, however many updates.
   NIR_CHECK(scene->GetNumberOfNodesByClass("vtkMRMLLinearTransformNode") == 1);
 

@@ -1,0 +1,90 @@
+"""5-DOF tools on the wire and `nirtrack tools --learn` from the command line, on rendered scenes: a
+needle guide with three collinear markers streamed to a header-v2 client (pyigtl, a real OpenIGTLink
+peer), and a tool learned from a rendered sequence, with the refusals a user meets."""
+import json
+
+import numpy as np
+import pyigtl
+
+from conftest import run
+from serve_helpers import Server, StreamReader, slicer_hello
+
+GUIDE = {"name": "Guide", "dof": 5, "markers": [[0, 0, 0], [0, 0, 50], [0, 0, 105]]}
+NEW_TOOL = {"name": "Drill", "facing": [0, 0, 1],
+            "markers": [[0, 0, 0], [62, 0, 0], [14, 47, 0], [-38, 71, 6]]}
+MOVING = {"type": "random_facing", "centre": [215, 0, 1400], "extent": [250, 200, 400], "max_angle_deg": 40}
+
+
+def test_five_dof_tool_is_streamed_with_its_degrees_of_freedom(nirtrack, scratch):
+    scene = scratch / "scene.json"
+    scene.write_text(json.dumps({"rig": "paper", "frames": 100, "frame_rate_hz": 30, "seed": 3, "tools": [
+        {"definition": GUIDE, "motion": {"type": "static", "position": [150, 0, 1400]}},
+        {"definition": "ToolA", "motion": {"type": "static", "position": [320, 40, 1500]}}]}))
+    with Server(nirtrack, "--scene", scene, "--rate", 30) as server:
+        reader = StreamReader(server.port)
+        reader.send_raw(slicer_hello(2))
+        guide, tool_a = [], []
+        for _ in range(400):
+            m = reader.next(0.5)
+            if isinstance(m, pyigtl.TransformMessage):
+                {"GuideToTracker": guide, "ToolAToTracker": tool_a}.get(m.device_name, []).append(m)
+            if len(guide) >= 5 and len(tool_a) >= 5:
+                break
+        reader.close()
+        assert server.stop() == 0, server.stderr
+    assert guide, "the 5-DOF guide was never sent"
+    for m in guide:
+        assert m.metadata == {"DegreesOfFreedom": "5", "TransformStatus": "OK", "TransformValid": "1"}
+        matrix = np.array(m.matrix)
+        np.testing.assert_allclose(matrix[:3, 3], [150, 0, 1400], atol=1.0)
+        # The roll rule: X is the tracker's -Z made perpendicular to the axis (Z).
+        z = matrix[:3, 2]
+        x = np.array([0, 0, -1.0]) - z * -z[2]
+        np.testing.assert_allclose(matrix[:3, 0], x / np.linalg.norm(x), atol=1e-4)
+    for m in tool_a:
+        assert "DegreesOfFreedom" not in m.metadata
+
+
+def render(nirtrack, scratch, name, tools, spheres=(), frames=150):
+    scene = scratch / f"{name}.json"
+    scene.write_text(json.dumps({"rig": "paper", "frames": frames, "frame_rate_hz": 30, "seed": 8,
+                                 "tools": [{"definition": t, "motion": MOVING} for t in tools],
+                                 "loose_spheres": [{"motion": MOVING} for _ in spheres]}))
+    seq = scratch / name
+    run(nirtrack, "simulate", "--out", seq, "--scene", scene, check=True, timeout=600)
+    return seq
+
+
+def test_learn_writes_a_tool_that_matches_the_shown_one(nirtrack, scratch):
+    seq = render(nirtrack, scratch, "shown", [NEW_TOOL])
+    out = scratch / "Drill.json"
+    result = run(nirtrack, "tools", "--learn", "--out", out, "--input", seq, "--target-uncertainty", "0.001",
+                 timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert "learn: frame 30," in result.stderr and "uncertainty" in result.stderr
+    assert "the learned tool is identifiable" in result.stdout
+    learned = json.loads(out.read_text())
+    assert learned["name"] == "Drill" and len(learned["markers"]) == 4 and learned["min_visible_markers"] == 4
+    # Same rigid body: the sorted inter-marker distances agree with the shown tool's within 0.1 mm.
+    def distances(markers):
+        p = np.array(markers)
+        return np.sort([np.linalg.norm(p[i] - p[j]) for i in range(len(p)) for j in range(i + 1, len(p))])
+    np.testing.assert_allclose(distances(learned["markers"]), distances(NEW_TOOL["markers"]), atol=0.1)
+    np.testing.assert_allclose(np.mean(learned["markers"], axis=0), [0, 0, 0], atol=1e-6)  # centroid origin
+    # Learned again with the shown tool's file among the known tools is not possible (it would be
+    # explained); checked against it instead, the learned file is the same rigid body.
+    known = scratch / "known.json"
+    known.write_text(json.dumps(dict(NEW_TOOL, name="Known")))
+    check = run(nirtrack, "tools", "--check", out, known)
+    assert check.returncode == 3 and "same rigid body: Drill and Known" in check.stdout
+
+
+def test_learn_refuses_fewer_than_three_markers_and_loose_spheres(nirtrack, scratch):
+    two = render(nirtrack, scratch, "two", [], spheres=(1, 2), frames=60)
+    result = run(nirtrack, "tools", "--learn", "--out", scratch / "Two.json", "--input", two, timeout=600)
+    assert result.returncode == 1 and "fewer than 3 unexplained markers" in result.stderr
+    assert not (scratch / "Two.json").exists()
+    loose = render(nirtrack, scratch, "loose", [], spheres=(1, 2, 3, 4), frames=60)
+    result = run(nirtrack, "tools", "--learn", "--out", scratch / "Loose.json", "--input", loose, timeout=600)
+    assert result.returncode == 1 and "do not move rigidly together" in result.stderr, result.stderr
+    assert not (scratch / "Loose.json").exists()
