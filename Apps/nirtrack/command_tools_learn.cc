@@ -4,6 +4,7 @@
 // then the tool file, and the ambiguity check against the known tools (tool_symmetry.h).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
