@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "Calibration/tool_learning.h"
 #include "Geometry/tool_symmetry.h"
@@ -82,7 +84,14 @@ int RunToolLearning(const LearnArguments& args) {
     std::cerr << fmt::format("nirtrack tools --learn: refused after {} frames ({}): {}\n", frames, stopped, e.what());
     return 1;
   }
-  nir::SaveToolDefinition(learned.tool, args.out);
+  {
+    // min_visible_markers written even at its default, so the file says what it was learned with.
+    nlohmann::json written = nir::ToolDefinitionToJson(learned.tool);
+    written["min_visible_markers"] = learned.tool.min_visible_markers;
+    std::ofstream file(args.out);
+    file << written.dump(2) << "\n";
+    if (!file) throw nir::ToolFileError(args.out, "cannot write tool file");
+  }
   double worst = 0.0;
   for (double u : learned.marker_uncertainty_mm) worst = std::max(worst, u);
   std::cerr << fmt::format("learned {} -> {} ({} markers{}, at least {} visible) from {} views, {}: marker uncertainty "
