@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <iostream>
 #include <tuple>
 #include <nlohmann/json.hpp>
@@ -20,7 +21,9 @@
 #include "Testing/latency_measurement.h"
 #include "Tracking/frame_processor.h"
 #include "Tracking/pipeline.h"
+#include "Testing/moving_frames.h"
 #include "Testing/recognition_protocol.h"
+#include "Testing/tracking_timing.h"
 #include "command_registry.h"
 
 namespace {
@@ -35,6 +38,10 @@ struct BenchArguments {
   int timing_frames = 40;
   int protocol_frames = 1000;
   bool skip_latency = false;
+  int full_search_every = 20;         // tracking mode's period
+  std::string high_resolution = "2448x2048";  // the bench scene again at this size ("" to skip)
+  int mode_frames = 400;              // synthetic moving frames per tool count (full vs tracking)
+  int strays = 50;                    // loose spheres in those frames
   bool json = false;
   bool markdown = false;
 };
@@ -116,10 +123,12 @@ std::pair<double, double> TimeRecognition(
 std::tuple<double, double, nlohmann::json> TimeStereoFrame(const std::string& detector, const std::string& recognizer,
                                                            const nir::StereoRig& rig,
                                                            const std::vector<nir::ToolDefinition>& tools,
-                                                           const std::vector<nir::StereoFrame>& frames, int repeats) {
+                                                           const std::vector<nir::StereoFrame>& frames, int repeats,
+                                                           int full_search_every = 1) {
   nir::FrameProcessorOptions options;
   options.detector = detector;
   options.recognizer = recognizer;
+  options.full_search_every = full_search_every;
   nir::FrameProcessor processor(rig, tools, options);
   std::vector<double> total, detect, recognize, pose;
   int visible = 0;
@@ -193,18 +202,209 @@ nlohmann::json RunProtocol(int protocol_frames) {
 // End-to-end latency: the frames offered at a fixed rate through the pipeline and server to TCP clients.
 nlohmann::json MeasureLatency(const BenchArguments& args, const nir::StereoRig& rig,
                               const std::vector<nir::ToolDefinition>& tools,
-                              const std::vector<nir::StereoFrame>& frames) {
+                              const std::vector<nir::StereoFrame>& frames, int full_search_every) {
   nir::StreamingLatencyOptions latency_options;
   latency_options.rate_hz = args.rate_hz;
   latency_options.clients = args.clients;
   latency_options.duration_s = args.latency_seconds;
-  auto processor = std::make_shared<nir::FrameProcessor>(rig, tools);
+  nir::FrameProcessorOptions processor_options;
+  processor_options.full_search_every = full_search_every;
+  auto processor = std::make_shared<nir::FrameProcessor>(rig, tools, processor_options);
   const nir::StreamingLatencyResult latency =
       nir::MeasureStreamingLatency(frames, nir::MakeFrameFunction(processor), tools, latency_options);
   nlohmann::json out = nir::StreamingLatencyToJson(latency);
   out["p50_ms"] = latency.end_to_end.p50_ms;
   out["p99_ms"] = latency.end_to_end.p99_ms;
   return out;
+}
+
+// The scene seen by cameras of another size with the same field of view: focal length and principal
+// point scaled by the smaller of the two size ratios, the lens (in normalized coordinates) unchanged.
+nir::Scene ScaledScene(nir::Scene scene, int width, int height) {
+  auto scale = [&](const nir::CameraModel& camera) {
+    const double s = std::min(static_cast<double>(width) / camera.width(), static_cast<double>(height) / camera.height());
+    Eigen::Matrix3d k = camera.camera_matrix();
+    k.topRows<2>() *= s;
+    k(0, 2) += 0.5 * (width - s * camera.width());
+    k(1, 2) += 0.5 * (height - s * camera.height());
+    return nir::CameraModel(k, camera.distortion(), width, height);
+  };
+  scene.rig.left = scale(scene.rig.left);
+  scene.rig.right = scale(scene.rig.right);
+  return scene;
+}
+
+// The rendered bench scene at one size, both recognition modes: detection, pixel pass and the whole
+// stereo frame with its stages, in ms; the caller divides by pixel_pass for pixel passes.
+nlohmann::json TimeBothModes(const nir::Scene& scene, int frame_count, int repeats, int full_search_every) {
+  std::vector<nir::ToolDefinition> tools;
+  for (const auto& t : scene.tools) tools.push_back(t.definition);
+  const RenderedFrames rendered = RenderFrames(scene, frame_count);
+  const auto detector = nir::MakeMarkerDetector("default");
+  std::vector<double> detect, pass;
+  for (const auto& frame : rendered.frames)
+    for (int view = 0; view < 2; ++view) {
+      const cv::Mat& image = view == 0 ? frame.left : frame.right;
+      detect.push_back(nir::TimeDetectorMs(*detector, image, view == 0 ? scene.rig.left : scene.rig.right, repeats));
+      pass.push_back(nir::TimePixelPassMs(image, repeats));
+    }
+  nlohmann::json out;
+  out["image"] = fmt::format("{}x{}", scene.rig.left.width(), scene.rig.left.height());
+  out["detect_view"] = Median(detect);
+  out["pixel_pass"] = Median(pass);
+  for (const int period : {1, full_search_every}) {
+    const auto [total, visible, breakdown] = TimeStereoFrame("default", "default", scene.rig, tools, rendered.frames, repeats, period);
+    nlohmann::json& mode = out[period == 1 ? "full" : "tracking"];
+    mode = breakdown;
+    mode["stereo_frame"] = total;
+    mode["tools_visible_per_frame"] = visible;
+  }
+  return out;
+}
+
+nlohmann::json ModeComparisonToJson(const nir::ModeComparison& c) {
+  auto figures = [](const nir::ModeFigures& f) {
+    return nlohmann::json{{"median_ms", f.recognize.median_ms}, {"p90_ms", f.recognize.p90_ms},
+                          {"found_pct", 100.0 * f.rate()},     {"tool_frames_visible", f.tool_frames_visible},
+                          {"wrong", f.wrong},                  {"tip_rms_mm", f.tip_rms_mm}};
+  };
+  return {{"full", figures(c.full)},       {"tracking", figures(c.tracking)},
+          {"frames", c.frames},            {"full_searches", c.full_searches},
+          {"inconsistencies", c.inconsistencies}, {"frames_differing", c.frames_differing},
+          {"tip_rms_between_mm", c.tip_rms_between_mm}};
+}
+
+constexpr int kModeToolCounts[] = {3, 10, 25};
+
+// Full search against tracking mode on synthetic detections of moving tools (1 m/s, 180 deg/s, 210 Hz):
+// 3, 10 and 25 tools with `strays` loose spheres; the protocol's placements (2 of A, B, C, 4 loose
+// spheres and 3 glints per view, 10 frames each); a tool crossing the view.
+nlohmann::json CompareModes(const nir::StereoRig& rig, const BenchArguments& args) {
+  nir::TrackingModeOptions tracking;
+  tracking.full_search_every = args.full_search_every;
+  nlohmann::json out;
+  for (int count : kModeToolCounts) {
+    const auto tools = nir::TimingTools(count);
+    nir::MotionOptions motion;
+    motion.frames = args.mode_frames;
+    motion.frames_per_placement = 100;
+    motion.loose_spheres = args.strays;
+    out["by_tool_count"][std::to_string(count)] =
+        ModeComparisonToJson(nir::CompareRecognitionModes(rig, tools, nir::MakeMovingFrames(rig, tools, motion), tracking, args.repeats));
+  }
+  const std::vector<nir::ToolDefinition> paper_tools = {nir::PaperTool('A'), nir::PaperTool('B'), nir::PaperTool('C')};
+  nir::MotionOptions protocol;
+  protocol.frames = std::max(10, args.protocol_frames);
+  protocol.frames_per_placement = 10;
+  protocol.tools_per_placement = 2;
+  protocol.glints_per_view = 3;
+  out["protocol_moving"] =
+      ModeComparisonToJson(nir::CompareRecognitionModes(rig, paper_tools, nir::MakeMovingFrames(rig, paper_tools, protocol), tracking, 1));
+  nir::MotionOptions crossing;
+  const auto frames = nir::MakeCrossingFrames(rig, paper_tools, 2, crossing);
+  const nir::CrossingFigures c = nir::CompareCrossing(rig, paper_tools, 2, frames, tracking);
+  out["crossing"] = {{"frames", frames.size()},
+                     {"first_visible", c.first_visible},
+                     {"first_full", c.first_full},
+                     {"first_tracking", c.first_tracking},
+                     {"last_visible", c.last_visible},
+                     {"last_full", c.last_full},
+                     {"last_tracking", c.last_tracking},
+                     {"reported_not_visible_full", c.reported_not_visible_full},
+                     {"reported_not_visible_tracking", c.reported_not_visible_tracking}};
+  return out;
+}
+
+// The two modes' tables (Markdown or aligned text): the rendered scene at each size, in ms and pixel
+// passes of its own size; recognition by tool count; the moving protocol; the crossing tool.
+void PrintModes(const nlohmann::json& out, const BenchArguments& args, bool markdown) {
+  const std::string bar = markdown ? " | " : "  ";
+  auto row = [&](std::vector<std::string> cells) {
+    std::string line = markdown ? "| " : "  ";
+    for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? bar : "") + cells[i];
+    std::cout << line << (markdown ? " |" : "") << "\n";
+  };
+  auto header = [&](std::vector<std::string> cells) {
+    row(cells);
+    if (markdown) {
+      std::string line = "|";
+      for (std::size_t i = 0; i < cells.size(); ++i) line += "---|";
+      std::cout << line << "\n";
+    }
+  };
+  const auto& sizes = out["modes_rendered"];
+  std::cout << fmt::format("\nBoth recognition modes on the rendered bench scene (tracking: a full search at least every {} frames), "
+                           "ms and pixel passes (one pass over that size's view = {}):\n\n",
+                           args.full_search_every, markdown ? "1.0" : "1");
+  std::vector<std::string> head = {"stage"};
+  for (const auto& size : sizes) {
+    const std::string image = size["image"].get<std::string>();
+    for (const char* mode : {"full", "tracking"}) {
+      head.push_back(fmt::format("{} {} ms", image, mode));
+      head.push_back("px passes");
+    }
+  }
+  header(head);
+  auto stage_row = [&](const std::string& name, auto value_of) {
+    std::vector<std::string> cells = {name};
+    for (const auto& size : sizes) {
+      const double pass = size["pixel_pass"].get<double>();
+      for (const char* mode : {"full", "tracking"}) {
+        const double v = value_of(size, std::string(mode));
+        cells.push_back(fmt::format("{:.3f}", v));
+        cells.push_back(fmt::format("{:.2f}", v / pass));
+      }
+    }
+    row(cells);
+  };
+  stage_row("pixel pass (one view)", [](const nlohmann::json& z, const std::string&) { return z["pixel_pass"].get<double>(); });
+  stage_row("detect one view", [](const nlohmann::json& z, const std::string&) { return z["detect_view"].get<double>(); });
+  for (const char* stage : {"stereo_frame", "detect_both_views", "recognize", "pose"})
+    stage_row(std::string(stage) == "stereo_frame" ? "whole stereo frame" : fmt::format("{}of which {}", markdown ? "&nbsp; " : "  ", stage),
+              [&](const nlohmann::json& z, const std::string& mode) { return z[mode][stage].get<double>(); });
+  {
+    std::vector<std::string> cells = {"tools visible per frame"};
+    for (const auto& size : sizes)
+      for (const char* mode : {"full", "tracking"}) {
+        cells.push_back(fmt::format("{:.2f}", size[mode]["tools_visible_per_frame"].get<double>()));
+        cells.push_back("-");
+      }
+    row(cells);
+  }
+  if (sizes.size() == 2) {
+    const double ratio = sizes[1]["tracking"]["stereo_frame"].get<double>() / sizes[0]["tracking"]["stereo_frame"].get<double>();
+    const double pixels = sizes[1]["pixel_pass"].get<double>() / sizes[0]["pixel_pass"].get<double>();
+    std::cout << fmt::format("\nWhole stereo frame in tracking mode, {} over {}: {:.2f}x the time (pixel pass: {:.2f}x).\n",
+                             sizes[1]["image"].get<std::string>(), sizes[0]["image"].get<std::string>(), ratio, pixels);
+  }
+  const auto& modes = out["modes_synthetic"];
+  const double pass = sizes[0]["pixel_pass"].get<double>();
+  std::cout << fmt::format("\nRecognition, full search against tracking mode, on synthetic centres of moving tools (1 m/s, 180 deg/s, "
+                           "210 Hz, {} loose spheres, 0.02 px; {} frames, new placements every 100); ms, and pixel passes of one {} view; "
+                           "wrong = reported more than 2 mm off (tip, else farthest marker) or not there:\n\n",
+                           args.strays, args.mode_frames, sizes[0]["image"].get<std::string>());
+  header({"tools", "full ms", "tracking ms", "tracking px passes", "found % full / tracking", "wrong full / tracking",
+          "tip RMS mm full / tracking", "tip RMS between mm", "full searches", "frames differing"});
+  auto comparison_row = [&](const std::string& name, const nlohmann::json& c) {
+    row({name, fmt::format("{:.3f}", c["full"]["median_ms"].get<double>()), fmt::format("{:.3f}", c["tracking"]["median_ms"].get<double>()),
+         fmt::format("{:.2f}", c["tracking"]["median_ms"].get<double>() / pass),
+         fmt::format("{:.2f} / {:.2f}", c["full"]["found_pct"].get<double>(), c["tracking"]["found_pct"].get<double>()),
+         fmt::format("{} / {}", c["full"]["wrong"].get<int>(), c["tracking"]["wrong"].get<int>()),
+         fmt::format("{:.3f} / {:.3f}", c["full"]["tip_rms_mm"].get<double>(), c["tracking"]["tip_rms_mm"].get<double>()),
+         fmt::format("{:.4f}", c["tip_rms_between_mm"].get<double>()),
+         fmt::format("{} of {}", c["full_searches"].get<int>(), c["frames"].get<int>()),
+         fmt::format("{}", c["frames_differing"].get<int>())});
+  };
+  for (int count : kModeToolCounts) comparison_row(std::to_string(count), modes["by_tool_count"][std::to_string(count)]);
+  comparison_row("protocol: 2 of A, B, C, +4 spheres +3 glints, 10 frames per placement", modes["protocol_moving"]);
+  const auto& c = modes["crossing"];
+  std::cout << fmt::format("\nToolC crossing the view at 1 m/s past A and B ({} frames at 210 Hz): in view (its minimum in both views) "
+                           "frames {}-{}; full search reports it {}-{}, tracking mode {}-{}; reported while not in view: "
+                           "full {}, tracking {}.\n",
+                           c["frames"].get<int>(), c["first_visible"].get<int>(), c["last_visible"].get<int>(),
+                           c["first_full"].get<int>(), c["last_full"].get<int>(), c["first_tracking"].get<int>(),
+                           c["last_tracking"].get<int>(), c["reported_not_visible_full"].get<int>(),
+                           c["reported_not_visible_tracking"].get<int>());
 }
 
 void PrintText(const nlohmann::json& out, const BenchArguments& args, const std::string& scene_source) {
@@ -253,16 +453,21 @@ void PrintText(const nlohmann::json& out, const BenchArguments& args, const std:
     std::cout << fmt::format("end-to-end latency at {:.0f} Hz, {} clients: p50 {:.3f} ms, p99 {:.3f} ms\n", args.rate_hz,
                              args.clients, out["latency"]["p50_ms"].get<double>(), out["latency"]["p99_ms"].get<double>());
   }
+  PrintModes(out, args, false);
 }
 
 // The same figures as Markdown tables, for docs/results/bench.md (generated, not edited by hand).
 void PrintMarkdown(const nlohmann::json& out, const BenchArguments& args, const std::string& scene_source) {
   const auto& s = out["stages"];
   const auto& b = out["stereo_frame_breakdown"];
-  std::cout << fmt::format("Generated by `nirtrack bench --markdown --frames {} --repeats {} --protocol-frames {}{}`: {} "
-                           "frames of {} ({}), medians in ms on one core.\n\n",
+  std::cout << fmt::format("Generated by `nirtrack bench --markdown --frames {} --repeats {} --protocol-frames {}{} "
+                           "--full-search-every {} --mode-frames {} --strays {}{}`: {} "
+                           "frames of {} ({}), medians in ms on one core. The first tables are the full search (the "
+                           "default recognizer every frame); both modes side by side follow.\n\n",
                            args.frames, args.repeats, args.protocol_frames,
                            args.skip_latency ? " --no-latency" : fmt::format(" --latency-seconds {:g}", args.latency_seconds),
+                           args.full_search_every, args.mode_frames, args.strays,
+                           args.high_resolution == "2448x2048" ? "" : fmt::format(" --high-resolution '{}'", args.high_resolution),
                            args.frames, out["image"].get<std::string>(), scene_source);
   std::cout << "| stage | default | paper | simple_blob | pixel_pass |\n|---|---|---|---|---|\n";
   std::cout << fmt::format("| render stereo frame | {:.3f} | - | - | - |\n", s["render_stereo"]["default"].get<double>());
@@ -301,11 +506,12 @@ void PrintMarkdown(const nlohmann::json& out, const BenchArguments& args, const 
       }
   }
   if (out.contains("latency")) {
-    std::cout << fmt::format("\nEnd-to-end latency (frame available -> TRANSFORM written) at {:.0f} Hz, {} clients: "
+    std::cout << fmt::format("\nEnd-to-end latency (frame available -> TRANSFORM written), tracking mode, at {:.0f} Hz, {} clients: "
                              "p50 {:.3f} ms, p99 {:.3f} ms.\n",
                              args.rate_hz, args.clients, out["latency"]["p50_ms"].get<double>(),
                              out["latency"]["p99_ms"].get<double>());
   }
+  PrintModes(out, args, true);
 }
 
 int RunBench(const BenchArguments& args) {
@@ -346,7 +552,16 @@ int RunBench(const BenchArguments& args) {
   if (!protocol.empty()) out["recognition_protocol"] = protocol;
   out["ratios"] = {{"paper_over_default_detect", Median(detection.detect_paper) / Median(detection.detect_default)},
                    {"default_detect_over_pixel_pass", Median(detection.detect_default) / Median(detection.pixel_pass)}};
-  if (!args.skip_latency) out["latency"] = MeasureLatency(args, rig, tools, frames);
+  if (!args.skip_latency) out["latency"] = MeasureLatency(args, rig, tools, frames, args.full_search_every);
+  out["modes_rendered"] = nlohmann::json::array({TimeBothModes(scene, args.frames, args.repeats, args.full_search_every)});
+  if (!args.high_resolution.empty()) {
+    int width = 0, height = 0;
+    if (std::sscanf(args.high_resolution.c_str(), "%dx%d", &width, &height) != 2 || width < 64 || height < 64)
+      throw std::invalid_argument("--high-resolution must be WIDTHxHEIGHT, e.g. 2448x2048 (got '" + args.high_resolution + "')");
+    out["modes_rendered"].push_back(TimeBothModes(ScaledScene(scene, width, height), args.frames, args.repeats, args.full_search_every));
+  }
+  out["full_search_every"] = args.full_search_every;
+  out["modes_synthetic"] = CompareModes(rig, args);
 
   if (args.json) {
     std::cout << out.dump(2) << "\n";
@@ -376,6 +591,17 @@ NIR_REGISTER_COMMAND(bench, [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-latency", args->skip_latency, "Skip the end-to-end latency run");
+  app.add_option("--full-search-every", args->full_search_every,
+                 "Tracking mode: a full search at least every N frames (1: every frame)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--high-resolution", args->high_resolution,
+                 "The bench scene again at WIDTHxHEIGHT with the same field of view (\"\": skip)")
+      ->capture_default_str();
+  app.add_option("--mode-frames", args->mode_frames, "Synthetic moving frames per tool count (full vs tracking)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--strays", args->strays, "Loose spheres in those frames")->capture_default_str()->check(CLI::NonNegativeNumber);
   auto* json = app.add_flag("--json", args->json, "Print one JSON object");
   app.add_flag("--markdown", args->markdown, "Print the figures as Markdown tables (docs/results/bench.md)")
       ->excludes(json);

@@ -229,6 +229,10 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
        &nir::ServeConfig::detector);
   Bind(*args, app.add_option("--recognizer", c.recognizer, "Recognizer: default or paper")->check(CLI::IsMember({"default", "paper"})),
        &nir::ServeConfig::recognizer);
+  Bind(*args, app.add_option("--full-search-every", c.full_search_every,
+                             "Tracking mode: a full search at least every N frames (default 20; 1: every frame)")
+                  ->check(CLI::Range(1, 100000)),
+       &nir::ServeConfig::full_search_every);
   Bind(*args, app.add_option("--pose-method", c.pose_method, "rigid or paper")->check(CLI::IsMember({"rigid", "paper"})),
        &nir::ServeConfig::pose_method);
   Bind(*args, app.add_option("--max-tip-error", c.max_tip_error,

@@ -30,6 +30,7 @@ struct TrackArguments {
   std::string out;
   std::string detector = "default";
   std::string recognizer = "default";
+  int full_search_every = 20;
   std::string pose_method = "rigid";
   double max_tip_error = 0.5;
   double marker_allowance = 0.05;
@@ -41,8 +42,9 @@ int RunTrack(const TrackArguments& args) {
   const nir::SequenceReader reader(args.input);
   const nir::StereoRig rig = nir::ResolveSequenceRig(args.rig, reader);
   const std::vector<nir::ToolDefinition> tools = nir::ResolveSequenceTools(args.tools, reader);
-  const nir::FrameProcessorOptions options = nir::MakeProcessorOptions(
+  nir::FrameProcessorOptions options = nir::MakeProcessorOptions(
       args.detector, args.recognizer, args.pose_method, args.max_tip_error, args.marker_allowance, args.reference);
+  options.full_search_every = args.full_search_every;
   nir::FrameProcessor processor(rig, tools, options);
 
   const bool plus = !args.out.empty() && nir::IsPlusSequencePath(args.out);
@@ -150,6 +152,10 @@ NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
       ->check(CLI::IsMember({"default", "paper"}));
   app.add_option("--recognizer", args->recognizer, "Recognizer: default or paper")
       ->check(CLI::IsMember({"default", "paper"}));
+  app.add_option("--full-search-every", args->full_search_every,
+                 "Tracking mode (default recognizer): a full search at least every N frames (1: every frame)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   app.add_option("--pose-method", args->pose_method,
                  "rigid (least-squares fit of all markers) or paper (eq. 18-21)")
       ->check(CLI::IsMember({"rigid", "paper"}));

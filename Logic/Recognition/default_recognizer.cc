@@ -15,7 +15,7 @@ namespace nir {
 
 using namespace default_recognition;
 
-void DefaultRecognizer::Impl::BuildFrameState(const ViewDetections& left, const ViewDetections& right) {
+CandidateOptions DefaultRecognizer::Impl::FrameCandidateOptions() const {
   CandidateOptions candidate_options;
   candidate_options.epipolar_tolerance_px = options.epipolar_tolerance_px > 0.0
                                                 ? options.epipolar_tolerance_px
@@ -23,8 +23,17 @@ void DefaultRecognizer::Impl::BuildFrameState(const ViewDetections& left, const 
   candidate_options.min_depth_mm = options.min_depth_mm;
   candidate_options.max_depth_mm = options.max_depth_mm;
   candidate_options.default_sigma_px = options.default_sigma_px;
+  return candidate_options;
+}
+
+void DefaultRecognizer::Impl::BuildFrameState(const ViewDetections& left, const ViewDetections& right) {
+  const CandidateOptions candidate_options = FrameCandidateOptions();
   candidates = FindStereoCandidates(rig, left, right, candidate_options);
   monocular_tolerance_px = candidate_options.epipolar_tolerance_px;
+  IndexCandidates();
+}
+
+void DefaultRecognizer::Impl::IndexCandidates() {
   const int n = static_cast<int>(candidates.size());
   tolerance.resize(n);
   for (int i = 0; i < n; ++i)
@@ -44,6 +53,17 @@ void DefaultRecognizer::Impl::BuildFrameState(const ViewDetections& left, const 
   for (auto& list : neighbours) std::sort(list.begin(), list.end());
 }
 
+void DefaultRecognizer::Impl::ClaimDetections(const std::vector<Hypothesis>& hypotheses) {
+  left_claims.assign(frame_left->markers.size(), {});
+  right_claims.assign(frame_right->markers.size(), {});
+  for (const Hypothesis& h : hypotheses)
+    for (int c : h.assignment)
+      if (c >= 0) {
+        left_claims[candidates[c].left].push_back(h.tool);
+        right_claims[candidates[c].right].push_back(h.tool);
+      }
+}
+
 FrameMatches DefaultRecognizer::Impl::Recognize(const ViewDetections& left, const ViewDetections& right) {
   BuildFrameState(left, right);
   frame_left = &left;
@@ -51,14 +71,7 @@ FrameMatches DefaultRecognizer::Impl::Recognize(const ViewDetections& left, cons
   std::vector<Hypothesis> hypotheses;
   for (const ToolModel& model : models) Hypothesize(model, {&model.base_triples}, &hypotheses);
 
-  left_claims.assign(left.markers.size(), {});
-  right_claims.assign(right.markers.size(), {});
-  for (const Hypothesis& h : hypotheses)
-    for (int c : h.assignment)
-      if (c >= 0) {
-        left_claims[candidates[c].left].push_back(h.tool);
-        right_claims[candidates[c].right].push_back(h.tool);
-      }
+  ClaimDetections(hypotheses);
   for (Hypothesis& h : hypotheses) {
     h.refuted = RefutedMarkers(models[h.tool], h);
     h.monocular = MonocularMarkers(models[h.tool], h);
@@ -67,6 +80,13 @@ FrameMatches DefaultRecognizer::Impl::Recognize(const ViewDetections& left, cons
 
   std::vector<int> reported = CertainHypotheses(hypotheses);
   if (CompleteWithMonocular(reported, &hypotheses)) reported = CertainHypotheses(hypotheses);
+  return Report(hypotheses, reported, candidates);
+}
+
+FrameMatches DefaultRecognizer::Impl::Report(const std::vector<Hypothesis>& hypotheses, const std::vector<int>& reported,
+                                             const std::vector<StereoCandidate>& stray_pool) const {
+  const ViewDetections& left = *frame_left;
+  const ViewDetections& right = *frame_right;
   FrameMatches result;
   std::vector<bool> left_used(left.markers.size(), false), right_used(right.markers.size(), false);
   // A detection explains one marker: one that two reported tools would each take as seen in one view
@@ -101,7 +121,7 @@ FrameMatches DefaultRecognizer::Impl::Recognize(const ViewDetections& left, cons
   }
   std::sort(result.tools.begin(), result.tools.end(),
             [](const ToolMatch& a, const ToolMatch& b) { return a.tool < b.tool; });
-  result.stray_markers = StrayMarkers(candidates, left_used, right_used);
+  result.stray_markers = StrayMarkers(stray_pool, left_used, right_used);
   return result;
 }
 
@@ -148,5 +168,12 @@ DefaultRecognizer::~DefaultRecognizer() = default;
 FrameMatches DefaultRecognizer::Recognize(const ViewDetections& left, const ViewDetections& right) {
   return impl_->Recognize(left, right);
 }
+
+GuidedRecognition DefaultRecognizer::RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
+                                                     const std::vector<PredictedTool>& predicted) {
+  return impl_->RecognizeGuided(left, right, predicted);
+}
+
+const std::vector<ToolDefinition>& DefaultRecognizer::tools() const { return impl_->tools; }
 
 }  // namespace nir

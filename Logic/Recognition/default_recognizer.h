@@ -16,6 +16,7 @@
 
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
+#include "Recognition/guided_recognition.h"
 #include "Recognition/recognizer.h"
 #include "Recognition/stereo_candidates.h"
 
@@ -44,6 +45,11 @@ class DefaultRecognizer : public Recognizer {
   ~DefaultRecognizer() override;
   FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) override;
   std::string name() const override { return "default"; }
+  // Verifies the predicted tools and searches only the detections none of them explains
+  // (guided_recognition.h). Reports exactly what a full search would when consistent.
+  GuidedRecognition RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
+                                    const std::vector<PredictedTool>& predicted);
+  const std::vector<ToolDefinition>& tools() const;
 
  private:
   struct Impl;

@@ -78,6 +78,17 @@ struct Hypothesis {
   int score() const { return kMonocularScale * (2 * count - refuted) + static_cast<int>(monocular.size()); }
 };
 
+struct GuidedFrame;  // guided_recognition.cc: this frame's detection index and candidate pairs
+
+// Another tool (or the same one turned) that shares at least three marker positions with a tool:
+// other's pose = tracker_from_tool * tool_from_other. Guided recognition checks these, since a full
+// search would weigh them against the tracked tool.
+struct LookAlike {
+  int other = -1;
+  Eigen::Isometry3d tool_from_other = Eigen::Isometry3d::Identity();
+  std::vector<int> tool_marker;  // per marker of `other`, the tool's marker at its place, or -1
+};
+
 inline bool SharesDetection(const StereoCandidate& a, const StereoCandidate& b) {
   return a.left == b.left || a.right == b.right;
 }
@@ -104,6 +115,7 @@ struct DefaultRecognizer::Impl {
   using SeedPass = default_recognition::SeedPass;
   using MonocularMarker = default_recognition::MonocularMarker;
   using Hypothesis = default_recognition::Hypothesis;
+  using LookAlike = default_recognition::LookAlike;
 
   StereoRig rig;
   std::vector<ToolDefinition> tools;
@@ -135,8 +147,28 @@ struct DefaultRecognizer::Impl {
   double Tolerance(int candidate) const { return tolerance[candidate]; }
 
   // ---- Frame (default_recognizer.cc) ----
+  CandidateOptions FrameCandidateOptions() const;
   void BuildFrameState(const ViewDetections& left, const ViewDetections& right);
+  // Per-candidate tolerances and neighbour lists of `candidates`.
+  void IndexCandidates();
+  // left_claims / right_claims from the hypotheses' markers seen by both cameras.
+  void ClaimDetections(const std::vector<Hypothesis>& hypotheses);
   FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right);
+  // The reported hypotheses as matches; stray points from stray_pool's pairs of unused detections.
+  FrameMatches Report(const std::vector<Hypothesis>& hypotheses, const std::vector<int>& reported,
+                      const std::vector<StereoCandidate>& stray_pool) const;
+
+  // ---- Guided recognition (guided_recognition.cc) ----
+  std::vector<std::vector<LookAlike>> look_alikes;  // per tool; built on first use
+  bool look_alikes_built = false;
+  void BuildLookAlikes();
+  GuidedRecognition RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
+                                    const std::vector<PredictedTool>& predicted);
+  // The predicted tool's hypothesis from the candidates in its markers' windows; false when it fails.
+  bool VerifyPrediction(const PredictedTool& predicted, default_recognition::GuidedFrame& frame, Hypothesis* out);
+  // Hypotheses of the look-alikes of `h` that this frame's candidates could make as good as h.
+  void AddLookAlikeHypotheses(const Hypothesis& h, const std::vector<int>& pool,
+                              std::vector<Hypothesis>* hypotheses) const;
 
   // ---- Hypotheses (tool_hypotheses.cc) ----
   bool FacesCameras(const ToolModel& model, const Hypothesis& h) const;
@@ -150,6 +182,11 @@ struct DefaultRecognizer::Impl {
   // A hypothesis that passed the fit gates, as `out`; false when it does not face both cameras.
   bool Accept(const ToolModel& model, std::vector<int> assignment, const Eigen::Isometry3d& tracker_from_tool,
               double rms_mm, int count, Hypothesis* out) const;
+  // From an initial pose: assigns the markers (among `pool`), fits, assigns and fits again, then drops
+  // the worst marker beyond its gate and refits until every residual is within its tolerance. False
+  // when fewer than min_matched markers remain or a fit is degenerate.
+  bool FitAndGate(const ToolModel& model, const std::vector<int>& pool, int min_matched,
+                  Eigen::Isometry3d* tracker_from_tool, std::vector<int>* assignment, RigidFitResult* fit) const;
   // Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
   bool Verify(const ToolModel& model, const std::array<int, 3>& roles,
               const std::array<int, 3>& seed, const SeedPass& pass, Hypothesis* out) const;

@@ -15,12 +15,13 @@ namespace nir {
 class Recognizer {
  public:
   virtual ~Recognizer() = default;
-  // Stateless per frame; safe to call from one thread at a time.
+  // Stateless per frame ("tracking" keeps the previous frame's tools); one thread at a time.
   virtual FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) = 0;
   virtual std::string name() const = 0;
 };
 
-// "default" or "paper"; throws std::invalid_argument otherwise.
+// "default", "tracking" (the default recognizer in tracking mode, tracking_mode.h), "paper" or
+// "paper-px"; throws std::invalid_argument otherwise.
 std::unique_ptr<Recognizer> MakeRecognizer(const std::string& name, const StereoRig& rig,
                                            const std::vector<ToolDefinition>& tools);
 

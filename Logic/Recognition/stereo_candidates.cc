@@ -34,43 +34,60 @@ Eigen::Matrix3d TriangulationCovariance(const StereoRig& rig, const Eigen::Vecto
   return information.inverse();
 }
 
+namespace {
+
+// One pair, its left centre's epipolar line (E x_l) given: the body of FindStereoCandidates' loop.
+std::optional<StereoCandidate> PairCandidate(const StereoRig& rig, const MarkerObservation& obs_l,
+                                             const MarkerObservation& obs_r, const Eigen::Vector3d& line,
+                                             int l, int r, const CandidateOptions& options) {
+  const double line_norm = line.head<2>().norm();
+  if (line_norm <= 0.0) return std::nullopt;
+  const double focal_right = rig.right.focal_px();
+  const double distance = std::abs(obs_r.normalized.homogeneous().dot(line)) / line_norm;
+  if (distance > options.epipolar_tolerance_px / focal_right) return std::nullopt;
+  const TriangulatedPoint tri = Triangulate(obs_l.normalized, obs_r.normalized, rig.right_from_left, options.method);
+  if (!tri.in_front || !tri.point_left.allFinite()) return std::nullopt;
+  const double z = tri.point_left.z();
+  if (z < options.min_depth_mm || z > options.max_depth_mm) return std::nullopt;
+  const double sigma_l = obs_l.sigma_px > 0.0 ? obs_l.sigma_px : options.default_sigma_px;
+  const double sigma_r = obs_r.sigma_px > 0.0 ? obs_r.sigma_px : options.default_sigma_px;
+  const double sigma_disparity = std::hypot(sigma_l, sigma_r);
+  StereoCandidate candidate;
+  candidate.left = l;
+  candidate.right = r;
+  candidate.point = tri.point_left;
+  candidate.epipolar_px = distance * focal_right;
+  candidate.sigma_mm = z * z / (0.5 * (rig.left.focal_px() + focal_right) * rig.baseline_mm()) * sigma_disparity;
+  if (options.covariance) candidate.covariance = TriangulationCovariance(rig, tri.point_left, sigma_l, sigma_r);
+  return candidate;
+}
+
+}  // namespace
+
 std::vector<StereoCandidate> FindStereoCandidates(const StereoRig& rig, const ViewDetections& left,
                                                   const ViewDetections& right,
-                                                  const CandidateOptions& options) {
+                                                  const CandidateOptions& options,
+                                                  const std::vector<bool>* left_mask,
+                                                  const std::vector<bool>* right_mask) {
   std::vector<StereoCandidate> candidates;
   const Eigen::Matrix3d essential = rig.essential();
-  const double focal_right = rig.right.focal_px();
-  const double focal_left = rig.left.focal_px();
-  const double baseline = rig.baseline_mm();
-  const double tolerance = options.epipolar_tolerance_px / focal_right;
   for (int l = 0; l < static_cast<int>(left.markers.size()); ++l) {
-    const MarkerObservation& obs_l = left.markers[l];
-    const Eigen::Vector3d line = essential * obs_l.normalized.homogeneous();
-    const double line_norm = line.head<2>().norm();
-    if (line_norm <= 0.0) continue;
+    if (left_mask && !(*left_mask)[l]) continue;
+    const Eigen::Vector3d line = essential * left.markers[l].normalized.homogeneous();
     for (int r = 0; r < static_cast<int>(right.markers.size()); ++r) {
-      const MarkerObservation& obs_r = right.markers[r];
-      const double distance = std::abs(obs_r.normalized.homogeneous().dot(line)) / line_norm;
-      if (distance > tolerance) continue;
-      const TriangulatedPoint tri =
-          Triangulate(obs_l.normalized, obs_r.normalized, rig.right_from_left, options.method);
-      if (!tri.in_front || !tri.point_left.allFinite()) continue;
-      const double z = tri.point_left.z();
-      if (z < options.min_depth_mm || z > options.max_depth_mm) continue;
-      const double sigma_l = obs_l.sigma_px > 0.0 ? obs_l.sigma_px : options.default_sigma_px;
-      const double sigma_r = obs_r.sigma_px > 0.0 ? obs_r.sigma_px : options.default_sigma_px;
-      const double sigma_disparity = std::hypot(sigma_l, sigma_r);
-      StereoCandidate candidate;
-      candidate.left = l;
-      candidate.right = r;
-      candidate.point = tri.point_left;
-      candidate.epipolar_px = distance * focal_right;
-      candidate.sigma_mm = z * z / (0.5 * (focal_left + focal_right) * baseline) * sigma_disparity;
-      candidate.covariance = TriangulationCovariance(rig, tri.point_left, sigma_l, sigma_r);
-      candidates.push_back(candidate);
+      if (right_mask && !(*right_mask)[r]) continue;
+      if (auto candidate = PairCandidate(rig, left.markers[l], right.markers[r], line, l, r, options))
+        candidates.push_back(*candidate);
     }
   }
   return candidates;
+}
+
+std::optional<StereoCandidate> MakeStereoCandidate(const StereoRig& rig, const ViewDetections& left,
+                                                   const ViewDetections& right, int l, int r,
+                                                   const CandidateOptions& options) {
+  const Eigen::Vector3d line = rig.essential() * left.markers[l].normalized.homogeneous();
+  return PairCandidate(rig, left.markers[l], right.markers[r], line, l, r, options);
 }
 
 std::vector<Eigen::Vector3d> StrayMarkers(const std::vector<StereoCandidate>& candidates,

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "Detection/marker_observation.h"
@@ -29,6 +30,8 @@ struct CandidateOptions {
   // Centre uncertainty used when a detection reports sigma_px = 0.
   double default_sigma_px = 0.1;
   TriangulationMethod method = TriangulationMethod::kOptimal;
+  // False: StereoCandidate::covariance is left zero (for candidates only a stray point is made of).
+  bool covariance = true;
 };
 
 // First-order covariance of a point triangulated from two views with isotropic centre noise sigma_px:
@@ -38,10 +41,19 @@ struct CandidateOptions {
 Eigen::Matrix3d TriangulationCovariance(const StereoRig& rig, const Eigen::Vector3d& point_left,
                                         double sigma_left_px, double sigma_right_px);
 
-// All pairs within the tolerance, in front of both cameras, within the depth range.
+// All pairs within the tolerance, in front of both cameras, within the depth range. With masks, only
+// the detections whose entry is true take part.
 std::vector<StereoCandidate> FindStereoCandidates(const StereoRig& rig, const ViewDetections& left,
                                                   const ViewDetections& right,
-                                                  const CandidateOptions& options);
+                                                  const CandidateOptions& options,
+                                                  const std::vector<bool>* left_mask = nullptr,
+                                                  const std::vector<bool>* right_mask = nullptr);
+
+// The candidate of one left/right pair, empty when it fails the epipolar tolerance, lies behind a
+// camera or outside the depth range.
+std::optional<StereoCandidate> MakeStereoCandidate(const StereoRig& rig, const ViewDetections& left,
+                                                   const ViewDetections& right, int l, int r,
+                                                   const CandidateOptions& options);
 
 // Points for the detections no tool claimed: candidates whose two detections are both unused, taken
 // by increasing epipolar distance so that each detection is used at most once.

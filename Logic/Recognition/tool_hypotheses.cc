@@ -182,29 +182,13 @@ bool DefaultRecognizer::Impl::Accept(const ToolModel& model, std::vector<int> as
   return FacesCameras(model, *out);
 }
 
-// Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
-bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<int, 3>& roles,
-                                     const std::array<int, 3>& seed, const SeedPass& pass, Hypothesis* out) const {
-  const int min_matched = pass.monocular_completion ? 3 : model.min_visible;
-  std::array<Eigen::Vector3d, 3> source, target;
-  for (int k = 0; k < 3; ++k) {
-    source[k] = model.definition->markers[roles[k]];
-    target[k] = candidates[seed[k]].point;
-  }
-  // Closed form: the seed is fitted most often.
-  std::optional<RigidFitResult> seed_fit = TryFitRigidTriangle(source, target);
-  if (!seed_fit) return false;
-  RigidFitResult fit = std::move(*seed_fit);
-  for (int k = 0; k < 3; ++k)
-    if (fit.residuals[k] > Tolerance(seed[k])) return false;
-  std::vector<int> pool;
-  pool.reserve(neighbours[seed[0]].size() + 1);
-  pool.push_back(seed[0]);
-  for (const auto& [d, c] : neighbours[seed[0]])
-    if (!pass.allowed || (*pass.allowed)[c]) pool.push_back(c);
-
-  Eigen::Isometry3d tracker_from_tool = fit.target_from_source;
-  std::vector<int> assignment;
+// From an initial pose: assign, fit, assign and fit again, then the per-marker gate.
+bool DefaultRecognizer::Impl::FitAndGate(const ToolModel& model, const std::vector<int>& pool, int min_matched,
+                                         Eigen::Isometry3d* pose, std::vector<int>* assignment_out,
+                                         RigidFitResult* fit_out) const {
+  Eigen::Isometry3d& tracker_from_tool = *pose;
+  std::vector<int>& assignment = *assignment_out;
+  RigidFitResult& fit = *fit_out;
   for (int iteration = 0; iteration < 2; ++iteration) {
     std::vector<int> next = Assign(model, tracker_from_tool, pool);
     if (iteration > 0 && next == assignment) break;  // the refit would change nothing
@@ -230,6 +214,33 @@ bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<in
     assignment[worst] = -1;
     if (!Fit(model, assignment, &tracker_from_tool, &fit)) return false;
   }
+  return true;
+}
+
+// Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
+bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<int, 3>& roles,
+                                     const std::array<int, 3>& seed, const SeedPass& pass, Hypothesis* out) const {
+  const int min_matched = pass.monocular_completion ? 3 : model.min_visible;
+  std::array<Eigen::Vector3d, 3> source, target;
+  for (int k = 0; k < 3; ++k) {
+    source[k] = model.definition->markers[roles[k]];
+    target[k] = candidates[seed[k]].point;
+  }
+  // Closed form: the seed is fitted most often.
+  std::optional<RigidFitResult> seed_fit = TryFitRigidTriangle(source, target);
+  if (!seed_fit) return false;
+  RigidFitResult fit = std::move(*seed_fit);
+  for (int k = 0; k < 3; ++k)
+    if (fit.residuals[k] > Tolerance(seed[k])) return false;
+  std::vector<int> pool;
+  pool.reserve(neighbours[seed[0]].size() + 1);
+  pool.push_back(seed[0]);
+  for (const auto& [d, c] : neighbours[seed[0]])
+    if (!pass.allowed || (*pass.allowed)[c]) pool.push_back(c);
+
+  Eigen::Isometry3d tracker_from_tool = fit.target_from_source;
+  std::vector<int> assignment;
+  if (!FitAndGate(model, pool, min_matched, &tracker_from_tool, &assignment, &fit)) return false;
   const int count = static_cast<int>(
       std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
   if (count < min_matched) return false;

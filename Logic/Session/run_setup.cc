@@ -91,6 +91,7 @@ RunRequest RunRequestFromServeConfig(const ServeConfig& config) {
   request.capture = CaptureOptionsFromServeConfig(config);
   request.processor = MakeProcessorOptions(config.detector, config.recognizer, config.pose_method,
                                            config.max_tip_error, config.marker_allowance, config.reference);
+  request.processor.full_search_every = config.full_search_every;
   return request;
 }
 

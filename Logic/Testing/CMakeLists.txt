@@ -4,8 +4,8 @@
 # (rendered_views.h, test_marker_image.h, recognition_test_scenes.h, calibration_test_support.h; the
 # last two include GoogleTest and are for tests only).
 nir_add_library(nir_testing
-  SOURCES detection_timing.cc latency_measurement.cc recognition_protocol.cc recognition_timing.cc
-    synthetic_detections.cc
+  SOURCES detection_timing.cc latency_measurement.cc moving_frames.cc recognition_protocol.cc
+    recognition_timing.cc synthetic_detections.cc tracking_timing.cc
   PUBLIC nir_tracking nir_reconstruction nir_recognition nir_detection nir_simulation nir_calibration
     nir_sequence nir_geometry opencv_core opencv_imgproc
   PRIVATE nir_session nir_streaming opencv_features2d nlohmann_json::nlohmann_json)

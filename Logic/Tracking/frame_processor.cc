@@ -5,6 +5,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "Recognition/tracking_mode.h"
+
 namespace nir {
 namespace {
 
@@ -34,7 +36,14 @@ FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
                                   "' is not one of the configured tools");
   }
   impl_->detector = MakeMarkerDetector(options.detector);
-  impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);
+  if (options.full_search_every < 1) throw std::invalid_argument("FrameProcessor: full_search_every must be at least 1");
+  if (options.recognizer == "default" && options.full_search_every > 1) {
+    TrackingModeOptions tracking;
+    tracking.full_search_every = options.full_search_every;
+    impl_->recognizer = std::make_unique<TrackingRecognizer>(rig, tools, tracking);
+  } else {
+    impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);
+  }
   impl_->rig = std::move(rig);
   impl_->tools = std::move(tools);
   impl_->options = std::move(options);

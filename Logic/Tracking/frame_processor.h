@@ -21,7 +21,10 @@ namespace nir {
 
 struct FrameProcessorOptions {
   std::string detector = "default";     // MakeMarkerDetector name: "default" or "paper"
-  std::string recognizer = "default";   // MakeRecognizer name: "default" or "paper"
+  std::string recognizer = "default";   // MakeRecognizer name: "default", "tracking" or "paper"
+  // With the default recognizer, > 1 runs it in tracking mode (Recognition/tracking_mode.h) with a
+  // full search at least every this many frames; 1: a full search every frame.
+  int full_search_every = 1;
   PoseOptions pose;                     // pose method, gates, reference tool
 };
 

@@ -33,7 +33,7 @@ std::string ServeConfig::source_name() const {
 ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& source) {
   if (!j.is_object()) throw ServeConfigError((source.empty() ? "" : source + ": ") + "a serve config is a JSON object");
   static const std::set<std::string> known = {
-      "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer",
+      "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer", "full_search_every",
       "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "preload", "exit_at_end", "max_frames", "wait_clients",
       "metrics_interval", "client_queue", "keepalive", "stale_after", "send_invalid", "max_clients", "recordings", "seed", "json",
       "pixel_format", "exposure", "gain", "trigger", "trigger_source", "give_up_after"};
@@ -57,6 +57,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "reference", c.reference, source);
   Read(j, "detector", c.detector, source);
   Read(j, "recognizer", c.recognizer, source);
+  Read(j, "full_search_every", c.full_search_every, source);
   Read(j, "pose_method", c.pose_method, source);
   Read(j, "max_tip_error", c.max_tip_error, source);
   Read(j, "marker_allowance", c.marker_allowance, source);
@@ -103,7 +104,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
 nlohmann::json ServeConfigToJson(const ServeConfig& c) {
   return {{"simulate", c.simulate}, {"input", c.input}, {"cameras", c.cameras}, {"scene", c.scene}, {"rig", c.rig},
           {"tools", c.tools}, {"reference", c.reference}, {"detector", c.detector},
-          {"recognizer", c.recognizer}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error},
+          {"recognizer", c.recognizer}, {"full_search_every", c.full_search_every}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error},
           {"marker_allowance", c.marker_allowance}, {"host", c.host},
           {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"preload", c.preload}, {"exit_at_end", c.exit_at_end},
           {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},
@@ -132,6 +133,7 @@ void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
   if (c.port < 0 || c.port > 65535) throw ServeConfigError(Where(source, "port") + " must be 0..65535");
   if (c.host.empty()) throw ServeConfigError(Where(source, "host") + " is empty");
   if (c.max_frames < 0) throw ServeConfigError(Where(source, "max_frames") + " must be >= 0");
+  if (c.full_search_every < 1) throw ServeConfigError(Where(source, "full_search_every") + " must be >= 1");
   if (c.wait_clients < 0) throw ServeConfigError(Where(source, "wait_clients") + " must be >= 0");
   if (c.metrics_interval < 0) throw ServeConfigError(Where(source, "metrics_interval") + " must be >= 0");
   if (c.client_queue < 1) throw ServeConfigError(Where(source, "client_queue") + " must be >= 1");

@@ -1,0 +1,75 @@
+// Tracking-mode recognition: the tools found in the previous frame are verified first, at poses
+// predicted by constant velocity (the previous two poses; Bar-Shalom, Li & Kirubarajan, "Estimation
+// with Applications to Tracking and Navigation", 2001, 6.3: the constant-velocity model), and only the
+// detections none of them explains are searched (DefaultRecognizer::RecognizeGuided). A full search
+// runs every `full_search_every` frames, on the first frame, whenever nothing is tracked, and on any
+// inconsistency (a prediction not confirmed, a marker lost, a look-alike as good, a hypothesis among
+// the unexplained detections). What is reported is always what the full search's rules accept: a
+// prediction only seeds the match; identity never comes from the previous frame (the paper's A and B,
+// one plate seen from its two sides, are told apart by the facing test in every frame).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "Recognition/default_recognizer.h"
+#include "Recognition/recognizer.h"
+
+namespace nir {
+
+struct TrackingModeOptions {
+  // A full search at least every this many frames (1: every frame, i.e. tracking mode off). At
+  // 210 Hz, 20 frames are 95 ms: the longest a tool entering the view waits when the search of the
+  // unexplained detections alone cannot find it (e.g. three markers in both views and more in one).
+  int full_search_every = 20;
+  // How far a marker may lie from its predicted position: without a velocity (the frame after a full
+  // search found the tool) window_mm (12 mm per frame: 2.5 m/s at 210 Hz); with one, base_window_mm
+  // plus half of the predicted step, at most window_mm.
+  double window_mm = 12.0;
+  double base_window_mm = 3.0;
+};
+
+struct TrackingModeCounts {
+  int frames = 0;
+  int full_searches = 0;      // of which periodic, first or nothing tracked
+  int inconsistencies = 0;    // guided frames that fell back to a full search
+};
+
+class TrackingRecognizer : public Recognizer {
+ public:
+  // Throws std::invalid_argument as DefaultRecognizer does, or when full_search_every < 1.
+  TrackingRecognizer(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
+                     TrackingModeOptions options = {}, DefaultRecognizerOptions recognizer_options = {});
+  // Keeps the tracked tools between calls: frames must come in order, from one thread at a time.
+  FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) override;
+  std::string name() const override { return "tracking"; }
+
+  // Forgets every tracked tool: the next frame is searched fully.
+  void Reset();
+  bool last_was_full_search() const { return last_full_; }
+  // Why the last guided frame fell back to a full search; empty when it did not.
+  const std::string& last_inconsistency() const { return last_inconsistency_; }
+  const TrackingModeCounts& counts() const { return counts_; }
+
+ private:
+  struct Track {
+    bool seen = false;
+    bool has_previous = false;  // seen in the frame before too: a velocity
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d previous = Eigen::Isometry3d::Identity();
+    int markers = 0;  // matched in both views
+  };
+  std::vector<PredictedTool> Predictions() const;
+  void Update(const FrameMatches& matches, const std::vector<Eigen::Isometry3d>* poses);
+
+  DefaultRecognizer recognizer_;
+  TrackingModeOptions options_;
+  std::vector<Track> tracks_;
+  int frames_since_full_ = 0;
+  bool last_full_ = true;
+  std::string last_inconsistency_;
+  TrackingModeCounts counts_;
+};
+
+}  // namespace nir

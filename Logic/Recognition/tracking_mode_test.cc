@@ -1,0 +1,226 @@
+// Tracking mode against the full search and against the simulator's truth (synthetic detections of
+// moving tools, Testing/moving_frames.h): the same tools with the same detections, hence the same
+// poses; the paper's A and B (one plate, two sides) never swapped; a tool entering found within the
+// full-search period; a prediction the frame does not bear out dropped.
+#include "Recognition/tracking_mode.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "Testing/moving_frames.h"
+#include "Testing/recognition_test_scenes.h"
+
+namespace nir {
+namespace {
+
+using testing::FacingPose;
+using testing::FindMatch;
+using testing::TurnedOver;
+
+// Same tools, each marker from the same detections with the same point, and as many strays.
+::testing::AssertionResult SameMatches(const FrameMatches& a, const FrameMatches& b) {
+  if (a.tools.size() != b.tools.size())
+    return ::testing::AssertionFailure() << a.tools.size() << " tools vs " << b.tools.size();
+  for (std::size_t t = 0; t < a.tools.size(); ++t) {
+    if (a.tools[t].tool != b.tools[t].tool) return ::testing::AssertionFailure() << "tool " << a.tools[t].tool << " vs " << b.tools[t].tool;
+    for (std::size_t m = 0; m < a.tools[t].markers.size(); ++m) {
+      const MarkerMatch& x = a.tools[t].markers[m];
+      const MarkerMatch& y = b.tools[t].markers[m];
+      if (x.left != y.left || x.right != y.right || x.point.has_value() != y.point.has_value() ||
+          x.ray.has_value() != y.ray.has_value() || (x.point && (*x.point - *y.point).norm() > 1e-9))
+        return ::testing::AssertionFailure() << "tool " << a.tools[t].tool << " marker " << m << " differs";
+    }
+  }
+  if (a.stray_markers.size() != b.stray_markers.size())
+    return ::testing::AssertionFailure() << a.stray_markers.size() << " strays vs " << b.stray_markers.size();
+  return ::testing::AssertionSuccess();
+}
+
+// Every detection a match uses comes from that marker of that tool (DetectionOwner truth).
+bool OwnedByTruth(const ToolMatch& match, const SyntheticFrame& frame) {
+  for (std::size_t i = 0; i < match.markers.size(); ++i) {
+    const MarkerMatch& m = match.markers[i];
+    const int marker = static_cast<int>(i);
+    if (m.left >= 0 && (frame.left_owner[m.left].tool != match.tool || frame.left_owner[m.left].marker != marker))
+      return false;
+    if (m.right >= 0 && (frame.right_owner[m.right].tool != match.tool || frame.right_owner[m.right].marker != marker))
+      return false;
+  }
+  return true;
+}
+
+class TrackingModeTest : public ::testing::Test {
+ protected:
+  TrackingModeTest() : rig_(PaperRig()), tools_{PaperTool('A'), PaperTool('B'), PaperTool('C')} {}
+  StereoRig rig_;
+  std::vector<ToolDefinition> tools_;
+};
+
+// The recognition protocol's placements (two of A, B, C at random facing the rig, 1.2-1.8 m, clean and
+// with 4 loose spheres and 3 glints per view), each then moving at 1 m/s and 180 deg/s for 10 frames
+// at 210 Hz. Every frame, tracking mode reports what a full search of that frame reports.
+TEST_F(TrackingModeTest, SameToolsAndPosesAsFullSearchOnTheProtocolsPlacements) {
+  for (const bool interference : {false, true}) {
+    MotionOptions motion;
+    motion.frames = 3000;
+    motion.frames_per_placement = 10;
+    motion.loose_spheres = interference ? 4 : 0;
+    motion.glints_per_view = interference ? 3 : 0;
+    motion.seed = interference ? 7 : 5;
+    motion.tools_per_placement = 2;  // as in the protocol
+    const std::vector<SyntheticFrame> frames = MakeMovingFrames(rig_, tools_, motion);
+    TrackingRecognizer tracking(rig_, tools_);
+    DefaultRecognizer full(rig_, tools_);
+    int differ = 0, tools_found = 0;
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      const FrameMatches expected = full.Recognize(frames[f].left, frames[f].right);
+      const FrameMatches got = tracking.Recognize(frames[f].left, frames[f].right);
+      const auto same = SameMatches(got, expected);
+      if (!same) {
+        ++differ;
+        ADD_FAILURE() << "frame " << f << (tracking.last_was_full_search() ? " (full search)" : " (guided)") << ": "
+                      << same.message();
+      }
+      tools_found += static_cast<int>(expected.tools.size());
+      if (differ > 5) break;
+    }
+    EXPECT_EQ(differ, 0);
+    const TrackingModeCounts& counts = tracking.counts();
+    // Tracking mode must actually track: most frames are guided (a full search on each new placement,
+    // every 20th frame, and on inconsistencies).
+    EXPECT_LT(counts.full_searches, counts.frames / 2) << counts.full_searches << " of " << counts.frames;
+    EXPECT_GT(tools_found, static_cast<int>(frames.size()));  // about two tools per frame
+  }
+}
+
+// Two plates, one showing A and one showing B (the same markers: B is A turned over), in view together
+// for 10 000 frames, moving at 1 m/s and turning at 180 deg/s (100 placements of 100 frames): no
+// reported tool ever takes a detection of the other plate.
+TEST_F(TrackingModeTest, AAndBNeverSwapIdentity) {
+  const std::vector<ToolDefinition> plates = {PaperTool('A'), PaperTool('B')};
+  MotionOptions motion;
+  motion.frames = 10000;
+  motion.frames_per_placement = 100;
+  motion.loose_spheres = 2;
+  motion.seed = 11;
+  const std::vector<SyntheticFrame> frames = MakeMovingFrames(rig_, plates, motion);
+  TrackingRecognizer tracking(rig_, plates);
+  int swapped = 0, reported = 0;
+  for (const SyntheticFrame& frame : frames) {
+    const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+    for (const ToolMatch& match : got.tools) {
+      ++reported;
+      swapped += !OwnedByTruth(match, frame);
+    }
+  }
+  EXPECT_EQ(swapped, 0);
+  EXPECT_GT(reported, 10000);  // both plates found in most frames
+  EXPECT_LT(tracking.counts().full_searches, 3000) << "tracking mode hardly tracked";
+}
+
+// One plate turning over and over about its own y axis at 180 deg/s for 2000 frames: while A's side
+// faces the rig it is A, else B (the scene holds whichever side faces). The identity follows the
+// facing side in every frame; temporal coherence never carries A onto B's side.
+TEST_F(TrackingModeTest, APlateTurningOverIsAThenBNeverBoth) {
+  const std::vector<ToolDefinition> plates = {PaperTool('A'), PaperTool('B')};
+  TrackingRecognizer tracking(rig_, plates);
+  std::mt19937 rng(3);
+  SyntheticOptions options;
+  options.noise_px = 0.02;
+  int wrong = 0, found = 0;
+  for (int f = 0; f < 2000; ++f) {
+    const double angle = M_PI * f / 210.0;  // 180 deg/s at 210 Hz
+    Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+    turn.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const Eigen::Isometry3d a_pose = FacingPose(Eigen::Vector3d(30.0, -20.0, 1500.0)) * turn;
+    const bool a_faces = (a_pose.linear() * Eigen::Vector3d::UnitZ()).z() < 0.0;
+    SyntheticScene scene;
+    scene.tracker_from_tool.assign(2, std::nullopt);
+    scene.tracker_from_tool[a_faces ? 0 : 1] = a_faces ? a_pose : TurnedOver(a_pose);
+    const SyntheticFrame frame = MakeSyntheticFrame(rig_, plates, scene, options, rng);
+    const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+    EXPECT_LE(got.tools.size(), 1u);
+    for (const ToolMatch& match : got.tools) {
+      ++found;
+      if (match.tool != (a_faces ? 0 : 1) || !OwnedByTruth(match, frame)) ++wrong;
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(found, 1000);
+}
+
+// A tool crossing the view at 1 m/s while A and B stand still: tracking mode reports it no later than
+// the full-search period after the full search first does, and reports it nowhere the full search
+// does not (leaving, it is dropped with the full search).
+TEST_F(TrackingModeTest, AToolEnteringIsFoundWithinThePeriod) {
+  MotionOptions motion;
+  motion.loose_spheres = 4;
+  motion.seed = 2;
+  const std::vector<SyntheticFrame> frames = MakeCrossingFrames(rig_, tools_, 2, motion);
+  TrackingModeOptions options;
+  options.full_search_every = 20;
+  TrackingRecognizer tracking(rig_, tools_, options);
+  DefaultRecognizer full(rig_, tools_);
+  int first_full = -1, first_tracking = -1, extra = 0;
+  for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
+    const bool full_has = FindMatch(full.Recognize(frames[f].left, frames[f].right), 2) != nullptr;
+    const FrameMatches got = tracking.Recognize(frames[f].left, frames[f].right);
+    const ToolMatch* c = FindMatch(got, 2);
+    if (full_has && first_full < 0) first_full = f;
+    if (c && first_tracking < 0) first_tracking = f;
+    if (c && !full_has) ++extra;
+    if (c) EXPECT_TRUE(OwnedByTruth(*c, frames[f])) << "frame " << f;
+  }
+  ASSERT_GE(first_full, 0) << "the crossing tool was never in view";
+  ASSERT_GE(first_tracking, 0);
+  EXPECT_LT(first_tracking - first_full, options.full_search_every);
+  EXPECT_EQ(extra, 0);
+}
+
+// A prediction the frame does not bear out is dropped, not reported: the tool tracked at rest, then
+// in its place C (five of A's six marker positions; A's A5 is elsewhere), the plate turned over (B),
+// or A 40 mm away (beyond the window). Each time the full search decides.
+TEST_F(TrackingModeTest, AWrongHypothesisFromThePreviousFrameIsDropped) {
+  const Eigen::Isometry3d pose = FacingPose(Eigen::Vector3d(-40.0, 30.0, 1400.0), 20.0, 10.0);
+  Eigen::Isometry3d moved = pose;
+  moved.translation() += Eigen::Vector3d(40.0, 0.0, 0.0);
+  struct Case {
+    int tool;
+    Eigen::Isometry3d tracker_from_tool;
+  };
+  for (const Case& next : {Case{2, pose}, Case{1, TurnedOver(pose)}, Case{0, moved}}) {
+    TrackingRecognizer tracking(rig_, tools_);
+    std::mt19937 rng(9);
+    SyntheticOptions options;
+    options.noise_px = 0.02;
+    for (int f = 0; f < 5; ++f) {
+      SyntheticScene scene;
+      scene.tracker_from_tool = {pose, std::nullopt, std::nullopt};
+      const SyntheticFrame frame = MakeSyntheticFrame(rig_, tools_, scene, options, rng);
+      const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+      ASSERT_EQ(got.tools.size(), 1u);
+      EXPECT_EQ(got.tools[0].tool, 0);
+    }
+    EXPECT_FALSE(tracking.last_was_full_search());
+    SyntheticScene scene;
+    scene.tracker_from_tool = {std::nullopt, std::nullopt, std::nullopt};
+    scene.tracker_from_tool[next.tool] = next.tracker_from_tool;
+    const SyntheticFrame frame = MakeSyntheticFrame(rig_, tools_, scene, options, rng);
+    const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+    EXPECT_TRUE(tracking.last_was_full_search()) << "case tool " << next.tool;
+    EXPECT_FALSE(tracking.last_inconsistency().empty());
+    ASSERT_EQ(got.tools.size(), 1u) << "case tool " << next.tool;
+    EXPECT_EQ(got.tools[0].tool, next.tool);
+    EXPECT_TRUE(OwnedByTruth(got.tools[0], frame));
+  }
+}
+
+TEST_F(TrackingModeTest, RejectsAPeriodBelowOne) {
+  TrackingModeOptions options;
+  options.full_search_every = 0;
+  EXPECT_THROW(TrackingRecognizer(rig_, tools_, options), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nir
