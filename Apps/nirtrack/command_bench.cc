@@ -270,7 +270,8 @@ nlohmann::json ModeComparisonToJson(const nir::ModeComparison& c) {
   };
   return {{"full", figures(c.full)},       {"tracking", figures(c.tracking)},
           {"frames", c.frames},            {"full_searches", c.full_searches},
-          {"inconsistencies", c.inconsistencies}, {"frames_differing", c.frames_differing},
+          {"inconsistencies", c.inconsistencies}, {"inconsistency_reasons", c.reasons},
+          {"frames_differing", c.frames_differing},
           {"tip_rms_between_mm", c.tip_rms_between_mm}};
 }
 
@@ -397,6 +398,10 @@ void PrintModes(const nlohmann::json& out, const BenchArguments& args, bool mark
   };
   for (int count : kModeToolCounts) comparison_row(std::to_string(count), modes["by_tool_count"][std::to_string(count)]);
   comparison_row("protocol: 2 of A, B, C, +4 spheres +3 glints, 10 frames per placement", modes["protocol_moving"]);
+  std::cout << "\nWhy tracking mode searched fully, besides every " << args.full_search_every << "th frame and frames with nothing tracked:";
+  for (int count : kModeToolCounts)
+    std::cout << fmt::format(" {} tools: {};", count, modes["by_tool_count"][std::to_string(count)]["inconsistency_reasons"].dump());
+  std::cout << fmt::format(" protocol: {}.\n", modes["protocol_moving"]["inconsistency_reasons"].dump());
   const auto& c = modes["crossing"];
   std::cout << fmt::format("\nToolC crossing the view at 1 m/s past A and B ({} frames at 210 Hz): in view (its minimum in both views) "
                            "frames {}-{}; full search reports it {}-{}, tracking mode {}-{}; reported while not in view: "

@@ -40,6 +40,11 @@ std::vector<int> GuidedDetectionsNear(const std::vector<std::pair<double, int>>&
   return near;
 }
 
+// A candidate's marker tolerance, as IndexCandidates sets it.
+double GuidedTolerance(const DefaultRecognizerOptions& options, double sigma_mm) {
+  return std::clamp(options.gate_sigmas * sigma_mm, options.min_marker_tolerance_mm, options.max_marker_tolerance_mm);
+}
+
 int GuidedCountAssigned(const std::vector<int>& assignment) {
   return static_cast<int>(std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
 }
@@ -111,11 +116,12 @@ bool DefaultRecognizer::Impl::VerifyPrediction(const PredictedTool& predicted, G
       for (int r : in_window[1]) {
         auto [it, inserted] = frame.candidate_of_pair.try_emplace({l, r}, -1);
         if (inserted) {
-          if (auto candidate = MakeStereoCandidate(rig, *frame_left, *frame_right, l, r, frame.candidate_options)) {
+          CandidateOptions without_covariance = frame.candidate_options;  // for the reported ones only, below
+          without_covariance.covariance = false;
+          if (auto candidate = MakeStereoCandidate(rig, *frame_left, *frame_right, l, r, without_covariance)) {
             it->second = static_cast<int>(candidates.size());
             candidates.push_back(*candidate);
-            tolerance.push_back(std::clamp(options.gate_sigmas * candidate->sigma_mm,
-                                           options.min_marker_tolerance_mm, options.max_marker_tolerance_mm));
+            tolerance.push_back(GuidedTolerance(options, candidate->sigma_mm));
           }
         }
         const int c = it->second;
@@ -205,9 +211,9 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
   std::vector<bool> tracked(models.size(), false);
   for (const PredictedTool& p : predicted) {
     if (p.tool < 0 || p.tool >= static_cast<int>(models.size()) || tracked[p.tool])
-      return inconsistent("prediction of an unknown or repeated tool");
+      return inconsistent("bad prediction: an unknown or repeated tool");
     Hypothesis h;
-    if (!VerifyPrediction(p, frame, &h)) return inconsistent(tools[p.tool].name + " not where predicted");
+    if (!VerifyPrediction(p, frame, &h)) return inconsistent("not where predicted: " + tools[p.tool].name);
     tracked[p.tool] = true;
     hypotheses.push_back(std::move(h));
   }
@@ -223,20 +229,28 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
   const std::vector<StereoCandidate> residual = FindStereoCandidates(rig, left, right, residual_options, &left_free, &right_free);
   const int first_residual = static_cast<int>(candidates.size());
   candidates.insert(candidates.end(), residual.begin(), residual.end());
-  IndexCandidates();
+  if (std::all_of(tracked.begin(), tracked.end(), [](bool t) { return t; })) {
+    // Nothing to seed: the tolerances only (IndexCandidates' first half; its neighbour lists cost
+    // the square of the candidates).
+    for (std::size_t c = first_residual; c < candidates.size(); ++c)
+      tolerance.push_back(GuidedTolerance(options, candidates[c].sigma_mm));
+    neighbours.assign(candidates.size(), {});
+  } else {
+    IndexCandidates();
+  }
   std::vector<bool> allowed(candidates.size(), false);
   std::fill(allowed.begin() + first_residual, allowed.end(), true);
   std::vector<Hypothesis> untracked;
   for (const ToolModel& model : models)
     if (!tracked[model.index]) Hypothesize(model, {&model.base_triples, false, &allowed}, &untracked);
-  if (!untracked.empty()) return inconsistent(tools[untracked.front().tool].name + " among the unexplained detections");
+  if (!untracked.empty()) return inconsistent("a tool among the unexplained detections: " + tools[untracked.front().tool].name);
 
   // 3. Negative evidence and markers seen by one camera, as in the full search; a tracked tool must
   // not be contradicted.
   ClaimDetections(hypotheses);
   for (Hypothesis& h : hypotheses) {
     h.refuted = RefutedMarkers(models[h.tool], h);
-    if (h.refuted > 0) return inconsistent(tools[h.tool].name + " has a marker missing in plain sight");
+    if (h.refuted > 0) return inconsistent("a marker missing in plain sight: " + tools[h.tool].name);
     h.monocular = MonocularMarkers(models[h.tool], h);
   }
 
@@ -257,10 +271,19 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
   std::sort(reported.begin(), reported.end());
   for (int i = 0; i < tracked_count; ++i)
     if (i >= static_cast<int>(reported.size()) || reported[i] != i)
-      return inconsistent(tools[hypotheses[i].tool].name + " is not certain against its look-alikes");
-  if (static_cast<int>(reported.size()) != tracked_count) return inconsistent("a look-alike is reported");
+      return inconsistent("not certain against a look-alike: " + tools[hypotheses[i].tool].name);
+  if (static_cast<int>(reported.size()) != tracked_count) return inconsistent("a look-alike reported: too");
 
   result.consistent = true;
+  for (int i = 0; i < tracked_count; ++i)
+    for (int c : hypotheses[i].assignment)
+      if (c >= 0) {
+        const MarkerObservation& l = left.markers[candidates[c].left];
+        const MarkerObservation& r = right.markers[candidates[c].right];
+        const double fallback = options.default_sigma_px;
+        candidates[c].covariance = TriangulationCovariance(rig, candidates[c].point, l.sigma_px > 0.0 ? l.sigma_px : fallback,
+                                                           r.sigma_px > 0.0 ? r.sigma_px : fallback);
+      }
   result.matches = Report(hypotheses, reported, residual);
   for (const ToolMatch& match : result.matches.tools)
     for (int i = 0; i < tracked_count; ++i)

@@ -27,7 +27,7 @@ struct GuidedRecognition {
   // detection, or the detections nothing explains hold a hypothesis of an untracked tool. The frame
   // must then be searched fully; `matches` is empty.
   bool consistent = false;
-  std::string inconsistency;  // why not, for tests and logs
+  std::string inconsistency;  // why not, "<reason>: <tool>", for tests and logs
   FrameMatches matches;
   // Per matches.tools entry, the fitted pose.
   std::vector<Eigen::Isometry3d> tracker_from_tool;

@@ -91,6 +91,7 @@ FrameMatches TrackingRecognizer::Recognize(const ViewDetections& left, const Vie
     }
     ++counts_.inconsistencies;
     last_inconsistency_ = guided.inconsistency;
+    ++counts_.reasons[last_inconsistency_.substr(0, last_inconsistency_.find(':'))];
   }
   ++counts_.full_searches;
   frames_since_full_ = 0;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,7 @@ struct TrackingModeCounts {
   int frames = 0;
   int full_searches = 0;      // of which periodic, first or nothing tracked
   int inconsistencies = 0;    // guided frames that fell back to a full search
+  std::map<std::string, int> reasons;  // inconsistencies by reason (GuidedRecognition::inconsistency less the tool)
 };
 
 class TrackingRecognizer : public Recognizer {

@@ -125,6 +125,7 @@ ModeComparison CompareRecognitionModes(const StereoRig& rig, const std::vector<T
     if (score) {
       out.full_searches = tracker.counts().full_searches;
       out.inconsistencies = tracker.counts().inconsistencies;
+      out.reasons = tracker.counts().reasons;
     }
   }
   for (TimingTally* tally : {&full, &tracking}) {

@@ -3,6 +3,8 @@
 // simulator's truth, and how late each mode reports a tool entering the view.
 #pragma once
 
+#include <map>
+#include <string>
 #include <vector>
 
 #include "Geometry/stereo_rig.h"
@@ -27,6 +29,7 @@ struct ModeComparison {
   int frames = 0;
   int full_searches = 0;          // tracking mode's (periodic, first, or on an inconsistency)
   int inconsistencies = 0;
+  std::map<std::string, int> reasons;  // of the inconsistencies (TrackingModeCounts::reasons)
   int frames_differing = 0;       // tracking mode's tools or detections differ from the full search's
   double tip_rms_between_mm = 0.0;  // tracking's tips against the full search's, frames both report
 };
