@@ -33,7 +33,9 @@ std::vector<PredictedTool> TrackingRecognizer::Predictions() const {
     if (!track.seen) continue;
     PredictedTool p;
     p.tool = static_cast<int>(t);
-    p.min_markers = track.markers;
+    // A marker lost since the last frame (merged with a stray, hidden) needs no full search: its
+    // absence is weighed by the negative evidence and the look-alikes as the full search weighs it.
+    p.min_markers = 0;
     if (track.has_previous) {
       // Constant velocity: this frame's motion is the last one's, tracker frame.
       p.tracker_from_tool = track.pose * track.previous.inverse() * track.pose;

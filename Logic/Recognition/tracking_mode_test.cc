@@ -88,7 +88,7 @@ TEST_F(TrackingModeTest, SameToolsAndPosesAsFullSearchOnTheProtocolsPlacements) 
         EXPECT_TRUE(OwnedByTruth(got.tools[t], frames[f])) << "frame " << f;
       }
     }
-    // Measured: 2 of 6000 frames differ, each by one marker.
+    // Rare: a marker the full search leaves to neither tool as contested.
     EXPECT_LE(differ, static_cast<int>(frames.size()) / 1000);
     const TrackingModeCounts& counts = tracking.counts();
     // Tracking mode must actually track: most frames are guided (a full search on each new placement,
