@@ -203,6 +203,41 @@ bool DefaultRecognizer::Impl::Accept(const ToolModel& model, std::vector<int> as
   return FacesCameras(model, *out);
 }
 
+// From an initial pose: assign, fit, assign and fit again, then the per-marker gate.
+bool DefaultRecognizer::Impl::FitAndGate(const ToolModel& model, const std::vector<int>& pool, int min_matched,
+                                         Eigen::Isometry3d* pose, std::vector<int>* assignment_out,
+                                         RigidFitResult* fit_out) const {
+  Eigen::Isometry3d& tracker_from_tool = *pose;
+  std::vector<int>& assignment = *assignment_out;
+  RigidFitResult& fit = *fit_out;
+  for (int iteration = 0; iteration < 2; ++iteration) {
+    std::vector<int> next = Assign(model, tracker_from_tool, pool);
+    if (iteration > 0 && next == assignment) break;  // the refit would change nothing
+    assignment = std::move(next);
+    const int assigned = static_cast<int>(
+        std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
+    if (assigned < min_matched) return false;
+    if (!Fit(model, assignment, &tracker_from_tool, &fit)) return false;
+  }
+  // Per-marker gate: drop the worst offender and refit until every residual is within tolerance.
+  while (true) {
+    int worst = -1, k = 0;
+    double worst_excess = 0.0;
+    for (int m = 0; m < model.marker_count; ++m) {
+      if (assignment[m] < 0) continue;
+      const double excess = fit.residuals[k++] - Tolerance(assignment[m]);
+      if (excess > worst_excess) {
+        worst_excess = excess;
+        worst = m;
+      }
+    }
+    if (worst < 0) break;
+    assignment[worst] = -1;
+    if (!Fit(model, assignment, &tracker_from_tool, &fit)) return false;
+  }
+  return true;
+}
+
 // Completes and gates a hypothesis seeded by three candidates. False when it fails a gate.
 bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<int, 3>& roles,
                                      const std::array<int, 3>& seed, const SeedPass& pass, Hypothesis* out) const {
@@ -230,31 +265,7 @@ bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<in
 
   Eigen::Isometry3d tracker_from_tool = fit.target_from_source;
   std::vector<int> assignment;
-  for (int iteration = 0; iteration < 2; ++iteration) {
-    std::vector<int> next = Assign(model, tracker_from_tool, pool);
-    if (iteration > 0 && next == assignment) break;  // the refit would change nothing
-    assignment = std::move(next);
-    const int assigned = static_cast<int>(
-        std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
-    if (assigned < min_matched) return false;
-    if (!Fit(model, assignment, &tracker_from_tool, &fit)) return false;
-  }
-  // Per-marker gate: drop the worst offender and refit until every residual is within tolerance.
-  while (true) {
-    int worst = -1, k = 0;
-    double worst_excess = 0.0;
-    for (int m = 0; m < model.marker_count; ++m) {
-      if (assignment[m] < 0) continue;
-      const double excess = fit.residuals[k++] - Tolerance(assignment[m]);
-      if (excess > worst_excess) {
-        worst_excess = excess;
-        worst = m;
-      }
-    }
-    if (worst < 0) break;
-    assignment[worst] = -1;
-    if (!Fit(model, assignment, &tracker_from_tool, &fit)) return false;
-  }
+  if (!FitAndGate(model, pool, min_matched, &tracker_from_tool, &assignment, &fit)) return false;
   const int count = static_cast<int>(
       std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
   if (count < min_matched) return false;
