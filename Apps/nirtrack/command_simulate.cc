@@ -28,7 +28,8 @@ struct SimulateArguments {
 
 // Refuses to mix a new sequence into an old one; --overwrite removes only what simulate writes.
 void PrepareOutput(const fs::path& out, bool overwrite) {
-  const char* written[] = {"left", "right", "tools", "truth.jsonl", "timestamps.csv", "rig.yml", "scene.json"};
+  const char* written[] = {"left", "right", "tools", "truth.jsonl", "timestamps.csv", "rig.yml", "scene.json",
+                           "rig_moved.yml"};
   bool existing = false;
   for (const char* name : written) existing = existing || fs::exists(out / name);
   if (!existing) return;
@@ -77,6 +78,12 @@ int RunSimulate(const SimulateArguments& args) {
     for (std::size_t t = 0; t < frame.truth.tools.size(); ++t) visible[t] += frame.truth.tools[t].visible;
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!scene.rig_motion.empty()) {
+    // The right camera as it was at the last frame (rig.yml stays the calibrated rig, as in the room).
+    nir::StereoRig moved = scene.rig;
+    moved.right_from_left = nir::TrueRightFromLeft(scene, scene.frames - 1);
+    nir::SaveRig(moved, (fs::path(args.out) / "rig_moved.yml").string());
+  }
 
   if (args.json) {
     nlohmann::json tools_json = nlohmann::json::object();

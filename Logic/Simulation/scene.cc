@@ -93,7 +93,7 @@ Scene ParseScene(const json& root, const std::string& base_dir, const std::strin
   try {
     if (!root.is_object()) Fail("scene", "expected a JSON object");
     CheckKeys(root, "", {"description", "rig", "tools", "loose_spheres", "glints", "frames", "frame_rate_hz",
-                         "seed", "sensor", "render"});
+                         "seed", "sensor", "render", "rig_bumps", "rig_drift"});
     scene.rig = PaperRig();
     if (auto it = root.find("rig"); it != root.end()) {
       if (!it->is_string()) Fail("rig", "expected \"paper\" or a rig file name");
@@ -118,6 +118,7 @@ Scene ParseScene(const json& root, const std::string& base_dir, const std::strin
     }
     if (auto it = root.find("sensor"); it != root.end()) scene.sensor = ParseSensorParameters(*it, "sensor");
     if (auto it = root.find("render"); it != root.end()) scene.render = ParseRenderParameters(*it, "render");
+    scene.rig_motion = ParseRigMotion(root);
 
     const Eigen::Vector3d rig_centre = RigCentre(scene.rig);
     auto tools = root.find("tools");
@@ -228,6 +229,12 @@ const char* DefaultSceneJson() {
 }
 
 Scene DefaultScene() { return ParseScene(json::parse(DefaultSceneJson()), "", "built-in default scene"); }
+
+Eigen::Isometry3d TrueRightFromLeft(const Scene& scene, std::int64_t index) {
+  if (scene.rig_motion.empty()) return scene.rig.right_from_left;
+  return MovedRightFromLeft(scene.rig_motion, scene.rig.right_from_left,
+                            static_cast<double>(index) / scene.frame_rate_hz);
+}
 
 SceneState SceneStateAt(const Scene& scene, std::int64_t index) {
   SceneState state;

@@ -14,6 +14,7 @@
 
 #include "Geometry/stereo_rig.h"
 #include "Geometry/tool_definition.h"
+#include "Simulation/rig_motion.h"
 #include "Simulation/scene_motion.h"
 #include "Simulation/sensor_model.h"
 #include "Simulation/sphere_renderer.h"
@@ -56,6 +57,7 @@ struct Scene {
   std::uint64_t seed = 1;
   SensorParameters sensor;
   RenderParameters render;
+  RigMotion rig_motion;               // the right camera's bumps and drift (rig_motion.h); rig is the start
 };
 
 // Relative paths (rig, tool definitions) are resolved against base_dir, then Resources/.
@@ -75,6 +77,9 @@ struct SceneState {
   std::vector<RenderGlint> glints;
 };
 SceneState SceneStateAt(const Scene& scene, std::int64_t index);
+
+// The right camera's true pose at frame `index` (the rig's, moved by rig_motion).
+Eigen::Isometry3d TrueRightFromLeft(const Scene& scene, std::int64_t index);
 
 // Midpoint of the two camera centres, tracker frame.
 Eigen::Vector3d RigCentre(const StereoRig& rig);

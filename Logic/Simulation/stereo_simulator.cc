@@ -54,7 +54,8 @@ SimulatedFrame StereoSimulator::Render(std::int64_t index) {
   const std::uint64_t frame_seed = MixSeed(scene_.seed, static_cast<std::uint64_t>(index));
   ViewRender left = left_.Render(Eigen::Isometry3d::Identity(), result.state.spheres, result.state.glints,
                                  MixSeed(frame_seed, 1));
-  ViewRender right = right_.Render(scene_.rig.right_from_left, result.state.spheres, result.state.glints,
+  result.right_from_left = TrueRightFromLeft(scene_, index);
+  ViewRender right = right_.Render(result.right_from_left, result.state.spheres, result.state.glints,
                                    MixSeed(frame_seed, 2));
   result.frame.name = FrameName(index);
   result.frame.index = index;

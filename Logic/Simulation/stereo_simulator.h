@@ -20,6 +20,7 @@ struct SimulatedFrame {
   TrackedFrame truth;
   SceneState state;                         // everything rendered, tracker frame
   std::vector<SphereViewTruth> left, right; // per sphere of state.spheres
+  Eigen::Isometry3d right_from_left = Eigen::Isometry3d::Identity();  // the right camera as rendered
 };
 
 // Not thread-safe (renderers cache lens rays): one per thread. Frames can be rendered in any order;
