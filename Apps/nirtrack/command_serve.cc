@@ -69,6 +69,24 @@ nir::ServeConfig ResolveConfig(ServeArguments& args) {
   return config;
 }
 
+// The rig's health into the metrics, and on every change of state a STATUS to every client (code 1 OK
+// while the rig is trusted, 13 NOT_READY while UNCHECKED or BUMPED; error name Rig<STATE>) and a log line.
+void PublishRigHealth(const nir::RigHealthMonitor& monitor, nir::OpenIGTLinkServer& server,
+                      nir::PipelineMetrics& metrics, std::optional<std::uint64_t>& generation) {
+  const nir::RigHealthSnapshot health = monitor.Snapshot();
+  metrics.SetRigHealth(health);
+  if (generation && *generation == health.generation) return;
+  generation = health.generation;
+  const bool trusted = health.accepted || health.state == nir::RigHealthState::kOk ||
+                       health.state == nir::RigHealthState::kDegraded;
+  const std::string text = health.StatusText();
+  server.BroadcastStatus(trusted ? 1 : 13, text, std::string("Rig") + nir::ToString(health.state));
+  if (health.state == nir::RigHealthState::kOk)
+    spdlog::info("{}", text);
+  else
+    spdlog::warn("{}", text);
+}
+
 int RunServe(ServeArguments& args) {
   // Standard output carries "listening on" and --json; logs and metrics go to standard error.
   if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
@@ -80,6 +98,11 @@ int RunServe(ServeArguments& args) {
   std::optional<std::string> reference;
   if (!config.reference.empty()) reference = config.reference;
   auto processor = setup.MakeProcessor();
+  std::shared_ptr<nir::RigHealthMonitor> rig_health;
+  if (config.rig_check == "on") {
+    rig_health = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools);
+    processor->SetRigHealthMonitor(rig_health);
+  }
 
   nir::ServerOptions server_options;
   server_options.host = config.host;
@@ -128,6 +151,8 @@ int RunServe(ServeArguments& args) {
   auto next_print = std::chrono::steady_clock::now() + interval;
   bool announced_end = false;
   std::uint64_t capture_generation = 0;
+  std::optional<std::uint64_t> rig_generation;
+  bool cameras_streaming = true;
   std::string metrics_line;
   std::optional<std::chrono::steady_clock::time_point> drain_deadline;
   while (g_signal == 0) {
@@ -141,12 +166,17 @@ int RunServe(ServeArguments& args) {
       metrics.SetCaptureHealth(health);
       if (health.generation != capture_generation) {
         capture_generation = health.generation;
+        // Back after an outage: the rig is checked again before any tool is valid.
+        if (rig_health && health.streaming() && !cameras_streaming)
+          rig_health->Recheck("a camera reconnected: checking the rig against the tools in view");
+        cameras_streaming = health.streaming();
         server.SetStatusText(health.StatusText());
         if (!health.streaming()) spdlog::warn("{}", health.StatusText());
       } else if (!health.streaming()) {
         server.SetStatusText(health.StatusText());  // the outage's duration
       }
     }
+    if (rig_health) PublishRigHealth(*rig_health, server, metrics, rig_generation);
     if (config.metrics_interval > 0 && now >= next_print) {
       next_print = now + interval;
       metrics_line = nir::FormatMetricsLine(metrics.TakeWindow());
@@ -178,6 +208,7 @@ int RunServe(ServeArguments& args) {
 
   metrics.SetClientState(0, stats.frames_dropped);
   if (capture_health) metrics.SetCaptureHealth(capture_health->Snapshot());
+  if (rig_health) metrics.SetRigHealth(rig_health->Snapshot());
   const nir::MetricsSnapshot total = metrics.Total();
   spdlog::info("total: {} frames over {:.1f} s; {}", total.frames_processed, total.elapsed_s, nir::FormatMetricsLine(total));
   if (config.json) {
@@ -287,6 +318,11 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
                              "Folder where StartRecording writes sequence folders (default: recording disabled)"),
        &nir::ServeConfig::recordings);
   Bind(*args, app.add_option("--seed", c.seed, "Seed of the simulated scene"), &nir::ServeConfig::seed);
+  Bind(*args, app.add_option("--rig-check", c.rig_check,
+                             "on: check the rig against the tracked tools every frame (no tool valid until checked, "
+                             "none while BUMPED; docs/calibration.md); off: trust the rig file (default on)")
+                  ->check(CLI::IsMember({"on", "off"})),
+       &nir::ServeConfig::rig_check);
   Bind(*args, app.add_flag("--json", c.json, "At exit, print the metrics as one JSON object on stdout"), &nir::ServeConfig::json);
   app.add_option("--config", args->config_file, "JSON file holding any of these options (keys as flags, '-' as '_'); flags override it");
   return [args] { return RunServe(*args); };

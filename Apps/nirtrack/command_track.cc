@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -34,6 +35,7 @@ struct TrackArguments {
   double max_tip_error = 0.5;
   double marker_allowance = 0.05;
   std::string reference;
+  std::string rig_check = "report";
   bool json = false;
 };
 
@@ -44,6 +46,15 @@ int RunTrack(const TrackArguments& args) {
   const nir::FrameProcessorOptions options = nir::MakeProcessorOptions(
       args.detector, args.recognizer, args.pose_method, args.max_tip_error, args.marker_allowance, args.reference);
   nir::FrameProcessor processor(rig, tools, options);
+  std::shared_ptr<nir::RigHealthMonitor> rig_health;
+  if (args.rig_check != "off") {
+    nir::RigHealthOptions health_options;
+    health_options.enforce = args.rig_check == "on";
+    rig_health = std::make_shared<nir::RigHealthMonitor>(rig, tools, health_options);
+    processor.SetRigHealthMonitor(rig_health);
+  }
+  std::map<std::string, std::size_t> frames_in_state;
+  std::uint64_t rig_generation = 0;
 
   const bool plus = !args.out.empty() && nir::IsPlusSequencePath(args.out);
   std::unique_ptr<nir::PlusSequenceWriter> plus_writer;
@@ -78,6 +89,14 @@ int RunTrack(const TrackArguments& args) {
       throw std::invalid_argument(fmt::format("frame {}: {}", frame.name, e.what()));
     }
     for (std::size_t t = 0; t < tools.size(); ++t) visible[t] += processed.tracked.tools[t].visible;
+    if (rig_health) {
+      const nir::RigHealthSnapshot health = rig_health->Snapshot();
+      ++frames_in_state[nir::ToString(health.state)];
+      if (health.generation != rig_generation) {
+        rig_generation = health.generation;
+        spdlog::info("frame {}: {}", frame.name, health.StatusText());
+      }
+    }
     detect_ms += processed.timings.detect_left_ms + processed.timings.detect_right_ms;
     recognize_ms += processed.timings.recognize_ms;
     pose_ms += processed.timings.pose_ms;
@@ -121,6 +140,16 @@ int RunTrack(const TrackArguments& args) {
                                          {"stereo_frame", total_ms / n}}}};
   if (!args.out.empty()) summary["out"] = args.out;
   for (std::size_t t = 0; t < tools.size(); ++t) summary["visible_frames"][tools[t].name] = visible[t];
+  std::string rig_line;
+  if (rig_health) {
+    const nir::RigHealthSnapshot health = rig_health->Snapshot();
+    nlohmann::json j = nir::RigHealthToJson(health);
+    j["frames_in_state"] = frames_in_state;
+    summary["rig_health"] = j;
+    std::string counts;
+    for (const auto& [state, count] : frames_in_state) counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", state, count);
+    rig_line = fmt::format("; {} (frames: {})", health.StatusText(), counts);
+  }
   // The JSON Lines own standard output when there is no --out: the summary then goes to stderr.
   std::ostream& report = args.out.empty() ? std::cerr : std::cout;
   if (args.json) {
@@ -129,8 +158,8 @@ int RunTrack(const TrackArguments& args) {
     std::string per_tool;
     for (std::size_t t = 0; t < tools.size(); ++t)
       per_tool += fmt::format("{}{} {}/{}", t ? ", " : "", tools[t].name, visible[t], reader.size());
-    report << fmt::format("{} frames tracked ({} detector, {} recognizer, {:.2f} ms per stereo frame); visible: {} -> {}\n",
-                          reader.size(), args.detector, args.recognizer, total_ms / n, per_tool, args.out);
+    report << fmt::format("{} frames tracked ({} detector, {} recognizer, {:.2f} ms per stereo frame); visible: {} -> {}{}\n",
+                          reader.size(), args.detector, args.recognizer, total_ms / n, per_tool, args.out, rig_line);
   }
   return 0;
 }
@@ -163,6 +192,12 @@ NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e3));
   app.add_option("--reference", args->reference, "Report poses relative to this configured tool");
+  app.add_option("--rig-check", args->rig_check,
+                 "on: check the rig against the tracked tools every frame (no tool valid until checked, none "
+                 "while BUMPED; docs/calibration.md); report: check and report it, tools as tracked; off: trust "
+                 "the rig file")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"on", "report", "off"}));
   app.add_flag("--json", args->json, "Print the summary as one JSON object (stderr without --out)");
   return [args] { return RunTrack(*args); };
 });

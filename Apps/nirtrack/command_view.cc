@@ -172,6 +172,7 @@ class SceneView {
     for (auto& prop : frame_props_) renderer_->RemoveViewProp(prop);
     frame_props_.clear();
     std::string status = fmt::format("frame {}", frame.frame);
+    if (!frame.rig_health.empty()) status += "   rig " + frame.rig_health;
     for (std::size_t t = 0; t < frame.tools.size(); ++t) {
       const nir::ToolPose& pose = frame.tools[t];
       const double* colour = kToolColours[t % 5];
@@ -179,7 +180,8 @@ class SceneView {
       const double radius = 0.5 * (definition ? definition->marker_diameter_mm : 11.5);
       for (const auto& marker : pose.markers)
         if (marker) Add(SphereActor(*marker, radius, colour));
-      status += fmt::format("   {} {}", pose.name, pose.visible ? fmt::format("FRE {:.2f} mm", pose.fre_mm) : "not visible");
+      status += fmt::format("   {} {}", pose.name, pose.visible ? fmt::format("FRE {:.2f} mm", pose.fre_mm)
+                                                                  : pose.reason.empty() ? "not visible" : "not valid (rig)");
       if (!pose.visible) continue;
       // Tool axes: x red, y green, z blue, 60 mm.
       const double axis_colours[3][3] = {{1, 0.2, 0.2}, {0.2, 1, 0.2}, {0.3, 0.5, 1}};
@@ -275,7 +277,10 @@ int RunSnapshot(const ViewArguments& args, ViewSource& s) {
 
 int RunWindow(const ViewArguments& args, ViewSource& s) {
   const std::vector<std::string> names = s.tool_names();
-  nir::Pipeline pipeline(std::move(s.source), nir::MakeFrameFunction(s.MakeProcessor()), names);
+  // Live: the rig is checked against the tracked tools (Tracking/rig_health.h); its state is shown.
+  auto processor = s.MakeProcessor();
+  processor->SetRigHealthMonitor(std::make_shared<nir::RigHealthMonitor>(s.rig, s.tools));
+  nir::Pipeline pipeline(std::move(s.source), nir::MakeFrameFunction(processor), names);
   // Pipeline thread -> GUI thread: the newest tracked frame only.
   nir::LatestFrameBuffer<nir::TrackedFrame> latest;
   nir::RunPublishers publishers;

@@ -19,6 +19,7 @@ struct ToolPose {
   // triangulation errors), mm; 0 when unknown (no tip, or the recognizer gives no covariances).
   double tip_error_mm = 0.0;
   std::vector<std::optional<Eigen::Vector3d>> markers;                  // tracker frame, definition order
+  std::string reason;  // why a tool that was located is not visible, when a check said so; else empty
 };
 
 struct TrackedFrame {
@@ -26,6 +27,7 @@ struct TrackedFrame {
   double timestamp = 0.0;   // seconds
   std::vector<ToolPose> tools;            // every configured tool, in configuration order
   std::vector<Eigen::Vector3d> stray_markers;
+  std::string rig_health;   // calibration health state (Tracking/rig_health.h); empty when not checked
 };
 
 }  // namespace nir

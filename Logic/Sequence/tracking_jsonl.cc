@@ -71,6 +71,10 @@ ToolPose ToolPoseFromJson(const json& value, const std::string& key) {
     pose.fre_mm = NumberAt(*it, key + ".fre");
   if (auto it = value.find("tip_error"); it != value.end() && !it->is_null())
     pose.tip_error_mm = NumberAt(*it, key + ".tip_error");
+  if (auto it = value.find("reason"); it != value.end() && !it->is_null()) {
+    if (!it->is_string()) Fail(key + ".reason", "expected a string");
+    pose.reason = it->get<std::string>();
+  }
   if (auto it = value.find("markers"); it != value.end() && !it->is_null()) {
     if (!it->is_array()) Fail(key + ".markers", "expected an array");
     for (std::size_t i = 0; i < it->size(); ++i) {
@@ -102,12 +106,14 @@ nlohmann::json TrackedFrameToJson(const TrackedFrame& frame) {
     json markers = json::array();
     for (const auto& marker : pose.markers) markers.push_back(marker ? PointToJson(*marker) : json());
     tool["markers"] = markers;
+    if (!pose.reason.empty()) tool["reason"] = pose.reason;
     tools.push_back(tool);
   }
   json stray = json::array();
   for (const auto& p : frame.stray_markers) stray.push_back(PointToJson(p));
-  return {{"frame", frame.frame}, {"timestamp", frame.timestamp}, {"tools", tools},
-          {"stray_markers", stray}};
+  json out = {{"frame", frame.frame}, {"timestamp", frame.timestamp}, {"tools", tools}, {"stray_markers", stray}};
+  if (!frame.rig_health.empty()) out["rig_health"] = frame.rig_health;
+  return out;
 }
 
 TrackedFrame TrackedFrameFromJson(const nlohmann::json& value) {
@@ -118,6 +124,10 @@ TrackedFrame TrackedFrameFromJson(const nlohmann::json& value) {
   frame.frame = name.get<std::string>();
   if (auto it = value.find("timestamp"); it != value.end() && !it->is_null())
     frame.timestamp = NumberAt(*it, "timestamp");
+  if (auto it = value.find("rig_health"); it != value.end() && !it->is_null()) {
+    if (!it->is_string()) Fail("rig_health", "expected a string");
+    frame.rig_health = it->get<std::string>();
+  }
   const json& tools = Require(value, "tools", "");
   if (!tools.is_array()) Fail("tools", "expected an array");
   for (std::size_t i = 0; i < tools.size(); ++i)

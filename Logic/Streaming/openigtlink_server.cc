@@ -5,6 +5,7 @@
 // request, valid transforms only, commands answered (vtkPlusCommandProcessor.cxx and Commands/).
 #include "Streaming/openigtlink_server.h"
 
+#include <algorithm>
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netdb.h>
@@ -336,6 +337,18 @@ void OpenIGTLinkServer::Publish(const TrackedFrame& frame, std::int64_t frame_in
 void OpenIGTLinkServer::SetStatusText(const std::string& text) {
   std::lock_guard<std::mutex> lock(status_mutex_);
   status_text_ = text;
+}
+
+void OpenIGTLinkServer::BroadcastStatus(int code, const std::string& text, const std::string& error_name) {
+  SetStatusText(text);
+  std::shared_ptr<const std::string> by_version[3];
+  std::lock_guard<std::mutex> lock(clients_mutex_);
+  for (auto& c : clients_) {
+    if (c->finished) continue;
+    const int v = std::clamp(c->header_version.load(), 1, 2);
+    if (!by_version[v]) by_version[v] = std::make_shared<const std::string>(TrackerMessages::Status(code, text, v, error_name));
+    Enqueue(*c, by_version[v], false, 0, {});
+  }
 }
 
 void OpenIGTLinkServer::SetFrameWrittenObserver(std::function<void(const FrameWritten&)> observer) {

@@ -116,6 +116,10 @@ class OpenIGTLinkServer {
   void Publish(const TrackedFrame& frame, std::int64_t frame_index, SteadyClock::time_point available);
   // Text of keep-alive STATUS messages (e.g. the current metrics line).
   void SetStatusText(const std::string& text);
+  // A STATUS sent to every connected client now (as PlusServer's KeepAlive sends one to each client,
+  // vtkPlusOpenIGTLinkServer.cxx), e.g. when the rig's health changes; also the keep-alive text from now
+  // on. code per igtl::StatusMessage (1 OK, 13 NOT_READY); error_name at most 19 characters.
+  void BroadcastStatus(int code, const std::string& text, const std::string& error_name = "");
   // Called from client threads; keep it short. Set before Start().
   void SetFrameWrittenObserver(std::function<void(const FrameWritten&)> observer);
   // Enables StartRecording / StopRecording. Set before Start(); must outlive the server's run.

@@ -20,6 +20,7 @@ struct FrameProcessor::Impl {
   FrameProcessorOptions options;
   std::unique_ptr<MarkerDetector> detector;
   std::unique_ptr<Recognizer> recognizer;
+  std::shared_ptr<RigHealthMonitor> rig_health;
 };
 
 FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
@@ -70,11 +71,16 @@ ProcessedFrame FrameProcessor::ProcessDetections(const ViewDetections& left,
   const auto pose_start = std::chrono::steady_clock::now();
   result.tracked =
       BuildTrackedFrame(impl_->tools, result.matches, impl_->options.pose, frame_name, timestamp);
+  if (impl_->rig_health) impl_->rig_health->Update(result.matches, left, right, &result.tracked);
   result.timings.pose_ms = MillisecondsSince(pose_start);
   result.timings.total_ms = MillisecondsSince(start);
   result.left = left;
   result.right = right;
   return result;
+}
+
+void FrameProcessor::SetRigHealthMonitor(std::shared_ptr<RigHealthMonitor> monitor) {
+  impl_->rig_health = std::move(monitor);
 }
 
 const StereoRig& FrameProcessor::rig() const { return impl_->rig; }

@@ -16,6 +16,7 @@
 #include "Recognition/recognizer.h"
 #include "Recognition/tool_match.h"
 #include "Sequence/stereo_frame.h"
+#include "Tracking/rig_health.h"
 
 namespace nir {
 
@@ -58,6 +59,10 @@ class FrameProcessor {
   // The same from detections already made (skips detection; detect timings are 0).
   ProcessedFrame ProcessDetections(const ViewDetections& left, const ViewDetections& right,
                                    const std::string& frame_name = "", double timestamp = 0.0);
+
+  // Checks every frame's tracked tools against the rig (rig_health.h), which may make them not
+  // visible; nullptr (the default): no check.
+  void SetRigHealthMonitor(std::shared_ptr<RigHealthMonitor> monitor);
 
   const StereoRig& rig() const;
   const std::vector<ToolDefinition>& tools() const;

@@ -104,6 +104,11 @@ void PipelineMetrics::SetCaptureHealth(const CaptureHealthSnapshot& health) {
   capture_ = health;
 }
 
+void PipelineMetrics::SetRigHealth(const RigHealthSnapshot& health) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  rig_health_ = health;
+}
+
 MetricsSnapshot PipelineMetrics::Snapshot(const Accumulator& a) const {
   MetricsSnapshot s;
   s.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - a.start).count();
@@ -121,6 +126,7 @@ MetricsSnapshot PipelineMetrics::Snapshot(const Accumulator& a) const {
     s.tool_visible_fraction.push_back(a.processed ? static_cast<double>(a.visible[i]) / static_cast<double>(a.processed) : 0.0);
   s.clients = clients_;
   s.capture = capture_;
+  s.rig_health = rig_health_;
   return s;
 }
 
@@ -151,6 +157,7 @@ std::string FormatMetricsLine(const MetricsSnapshot& s) {
     line += fmt::format(" {} {:.0f}%", s.tool_names[i], 100.0 * s.tool_visible_fraction[i]);
   line += fmt::format("; {} client{}", s.clients, s.clients == 1 ? "" : "s");
   if (s.capture) line += "; " + s.capture->StatusText();
+  if (s.rig_health) line += "; " + s.rig_health->StatusText();
   return line;
 }
 
@@ -175,6 +182,7 @@ nlohmann::json MetricsToJson(const MetricsSnapshot& s) {
   for (std::size_t i = 0; i < s.tool_names.size(); ++i) visible[s.tool_names[i]] = s.tool_visible_fraction[i];
   j["tool_visible_fraction"] = visible;
   if (s.capture) j["cameras"] = CaptureHealthToJson(*s.capture);
+  if (s.rig_health) j["rig_health"] = RigHealthToJson(*s.rig_health);
   return j;
 }
 

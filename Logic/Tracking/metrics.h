@@ -14,6 +14,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "Capture/capture_health.h"
+#include "Tracking/rig_health.h"
 
 namespace nir {
 
@@ -68,6 +69,8 @@ struct MetricsSnapshot {
   // Live cameras: per camera losses since the start (incomplete buffers, frame ids never delivered,
   // images with no partner), state, and the left-right skew. Absent for other sources.
   std::optional<CaptureHealthSnapshot> capture;
+  // Calibration health of the rig (rig_health.h), when it is checked.
+  std::optional<RigHealthSnapshot> rig_health;
 };
 
 class PipelineMetrics {
@@ -81,6 +84,7 @@ class PipelineMetrics {
   void RecordProcessed(const std::vector<bool>& tools_visible);
   void SetClientState(std::size_t clients, std::uint64_t client_frames_dropped);
   void SetCaptureHealth(const CaptureHealthSnapshot& health);
+  void SetRigHealth(const RigHealthSnapshot& health);
 
   // Since the last TakeWindow() (and starts a new window).
   MetricsSnapshot TakeWindow();
@@ -102,11 +106,13 @@ class PipelineMetrics {
   std::size_t clients_ = 0;
   std::uint64_t client_dropped_ = 0;
   std::optional<CaptureHealthSnapshot> capture_;
+  std::optional<RigHealthSnapshot> rig_health_;
 };
 
 // One line for logs and STATUS messages, e.g.
 // "60.0 fps (60.0 in), dropped 0/0, e2e p50 0.41 p99 0.93 ms, process p50 3.1 ms, visible ToolA 100% ..., 2 clients",
-// then for cameras "; cameras: left NIRL streaming, right NIRR streaming; losses left 0 (...), ...; skew 0.21 ms".
+// then for cameras "; cameras: left NIRL streaming, right NIRR streaming; losses left 0 (...), ...; skew 0.21 ms",
+// then when the rig is checked "; rig OK: 1.2 sigma (...)" (RigHealthSnapshot::StatusText).
 std::string FormatMetricsLine(const MetricsSnapshot& snapshot);
 nlohmann::json MetricsToJson(const MetricsSnapshot& snapshot);
 

@@ -59,6 +59,9 @@ struct ServeConfig {
   bool rate_given = false;           // `rate` was set (flag or key): cameras are set to it, else keep theirs
   std::uint64_t seed = 1;            // simulated scene
   bool json = false;                 // final metrics as one JSON object on stdout
+  // Calibration health (Tracking/rig_health.h): "on" checks the rig against the tracked tools every
+  // frame (no tool valid until checked, none while BUMPED); "off" trusts the rig file.
+  std::string rig_check = "on";
 
   std::string source_name() const;   // "simulate", "input" or "cameras"
 };

@@ -40,6 +40,9 @@ std::vector<ToolTrackingStatus> DescribeToolStatus(const PoseSnapshot& snapshot,
     } else if (tool.age_s > stale_after_s) {
       row.status = kToolStatusMissing;
       reason << "no frame for " << std::fixed << std::setprecision(2) << tool.age_s << " s";
+    } else if (!tool.pose.reason.empty()) {
+      row.status = kToolStatusOutOfView;  // located, but a check (the rig's health) says not valid
+      reason << tool.pose.reason;
     } else {
       row.status = kToolStatusOutOfView;
       reason << row.markers_seen << " of " << row.markers_total << " markers located";

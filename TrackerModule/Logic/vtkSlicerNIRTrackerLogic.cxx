@@ -28,6 +28,7 @@
 #include "Tracking/latest_pose_buffer.h"
 #include "Tracking/metrics.h"
 #include "Tracking/pipeline.h"
+#include "Tracking/rig_health.h"
 #include "Tracking/tool_status.h"
 
 #include <nlohmann/json.hpp>
@@ -119,6 +120,7 @@ struct vtkSlicerNIRTrackerLogic::Internal
     return nullptr;
   }
   std::shared_ptr<const nir::CaptureHealth> CaptureHealth;
+  std::shared_ptr<nir::RigHealthMonitor> RigHealth;
 };
 
 //----------------------------------------------------------------------------
@@ -176,6 +178,8 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     const std::vector<std::string> names = setup.tool_names();
     auto processor = setup.MakeProcessor();
     d.CaptureHealth = setup.capture_health;
+    d.RigHealth = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools);
+    processor->SetRigHealthMonitor(d.RigHealth);
 
     d.Tools = setup.tools;
     d.ReferenceTool = settings.ReferenceTool;
@@ -259,6 +263,22 @@ std::string vtkSlicerNIRTrackerLogic::GetCameraStatus() const
 {
   const Internal& d = *this->Internals;
   return d.CaptureHealth ? d.CaptureHealth->Snapshot().StatusText() : std::string();
+}
+
+//----------------------------------------------------------------------------
+std::string vtkSlicerNIRTrackerLogic::GetRigHealth() const
+{
+  const Internal& d = *this->Internals;
+  return d.RigHealth ? d.RigHealth->Snapshot().StatusText() : std::string();
+}
+
+//----------------------------------------------------------------------------
+void vtkSlicerNIRTrackerLogic::AcceptRig()
+{
+  if (this->Internals->RigHealth)
+  {
+    this->Internals->RigHealth->Accept();
+  }
 }
 
 //----------------------------------------------------------------------------
@@ -398,6 +418,10 @@ int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
     // TransformModifiedEvent (Pivot Calibration, Collect Points) reads the new validity.
     const int wasModifying = node->StartModify();
     SetTransformStatus(node, rows[i].Status.c_str());
+    if (d.RigHealth)
+    {
+      node->SetAttribute(RigHealthAttributeName(), nir::ToString(d.RigHealth->Snapshot().state));
+    }
     if (tool.valid)
     {
       ++valid;

@@ -65,6 +65,9 @@ public:
   static const char* TransformValidAttributeName() { return "OpenIGTLink.TransformValid"; }
   static const char* IGTLTransformStatusAttributeName() { return "OpenIGTLink.TransformStatus"; }
   static const char* TransformStatusAttributeName() { return "TransformStatus"; }
+  /// The rig's calibration health on every tool node: UNCHECKED, OK, DEGRADED or BUMPED
+  /// (Logic/Tracking/rig_health.h; docs/calibration.md).
+  static const char* RigHealthAttributeName() { return "NIRTracker.RigHealth"; }
   /// Name of the OpenIGTLinkIF server connector node the module creates (AddOpenIGTLinkServer).
   static const char* ServerConnectorName() { return "NIRTrackerServer"; }
 
@@ -99,6 +102,11 @@ public:
   /// Cameras: which camera is streaming, lost (and being reopened) or stalled, and every loss
   /// counted (nir::CaptureHealthSnapshot::StatusText); empty for other sources. Any thread.
   std::string GetCameraStatus() const;
+  /// The rig's calibration health, one line (nir::RigHealthSnapshot::StatusText); empty when not
+  /// tracking. Any thread.
+  std::string GetRigHealth() const;
+  /// The user accepts the rig as it is after it was found BUMPED: tools are valid again.
+  void AcceptRig();
 
   /// Configured tool names, in configuration order.
   std::vector<std::string> GetToolNames() const;

@@ -1,0 +1,142 @@
+// Calibration health of the stereo rig, every frame, from what the pipeline already has
+// (docs/calibration.md, "Rig health"): the tools of known geometry that were tracked. Three tests,
+// each against the noise the markers' own uncertainty predicts plus what the rig file's calibration
+// leaves unexplained:
+//  - scale: each tracked tool fitted as a similarity (a rigid motion and a scale) by generalized least
+//    squares with the markers' triangulation covariances; its scale error against its standard error.
+//    A turn of the right camera about its vertical axis moves image points along their epipolar lines
+//    (no epipolar test sees it) but makes every triangulated tool too large or too small;
+//  - fit: the rigid fit's chi-square (Mahalanobis residuals, 3n - 6 degrees of freedom);
+//  - epipolar: the distance (px) of each marker pair assigned to a tracked tool from its epipolar line,
+//    against the two centres' uncertainties.
+// Over a short window of frames the scale errors are averaged (inverse-variance) into one bias and the
+// chi-squares summed; each becomes a normal deviate (the chi-squares by Wilson & Hilferty, "The
+// distribution of chi-square", PNAS 17, 1931). The health statistic is the largest of the three, in
+// standard deviations. States:
+//   UNCHECKED  at start, after Recheck() (a camera reconnected) or a new rig: no tool is valid until a
+//              full window of tracked tools has been checked;
+//   OK         the statistic within the degraded threshold;
+//   DEGRADED   beyond it (worse than noise and calibration explain), tools still valid;
+//   BUMPED     beyond the bumped threshold: latched; no tool is valid until Accept() or SetRig().
+// A single frame beyond the bumped threshold on its own also makes that frame's tools not valid, so
+// that no pose of a bumped rig is valid while the window fills.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "Detection/marker_observation.h"
+#include "Geometry/stereo_rig.h"
+#include "Geometry/tool_definition.h"
+#include "Geometry/tool_pose.h"
+#include "Recognition/tool_match.h"
+
+namespace nir {
+
+enum class RigHealthState { kUnchecked, kOk, kDegraded, kBumped };
+const char* ToString(RigHealthState state);
+
+struct RigHealthOptions {
+  int window_frames = 20;          // frames with tracked tools the statistic is smoothed over
+  // Thresholds as standard normal deviates: 3.29 is exceeded by chance with probability 1e-3 (two-sided),
+  // 6.0 with 2e-9 (a false BUMPED less than once in 8 years of 60 Hz frames, per test).
+  double degraded_sigma = 3.29;
+  double bumped_sigma = 6.0;
+  // What the markers' covariances leave out (tool manufacture), added to each marker's covariance;
+  // the pose estimation's outlier test allows the same (PoseOptions::marker_model_sigma_mm).
+  double marker_model_sigma_mm = 0.05;
+  double default_sigma_px = 0.1;   // centre uncertainty of a detection that reports none
+  // false: only report the health (tracked frames keep their tools; offline analysis).
+  bool enforce = true;
+};
+
+// One frame's evidence, summed over its tracked tools.
+struct RigHealthEvidence {
+  int tools = 0;                   // tools that gave evidence
+  int markers = 0;                 // markers used
+  double scale_weighted_sum = 0.0; // sum of (s - 1) / var(s) over tools
+  double scale_information = 0.0;  // sum of 1 / var(s)
+  double fit_chi2 = 0.0;
+  int fit_dof = 0;
+  double epipolar_chi2 = 0.0;
+  int epipolar_dof = 0;
+  double epipolar_sq_px = 0.0;     // sum of squared epipolar distances, px^2
+  double depth_mm_sum = 0.0;       // of the tools' centroids, for the calibration allowance
+  double centre_sigma_px_sum = 0.0;// of the markers' centre uncertainties (both views)
+  int centre_count = 0;
+};
+
+// The evidence of one frame: the tools of `tracked` that are visible, from their markers in `matches`
+// that the pose kept (tracked.tools[t].markers present), with covariances.
+RigHealthEvidence MeasureRigHealth(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
+                                   const FrameMatches& matches, const ViewDetections& left,
+                                   const ViewDetections& right, const TrackedFrame& tracked,
+                                   const RigHealthOptions& options = {});
+
+struct RigHealthSnapshot {
+  RigHealthState state = RigHealthState::kUnchecked;
+  double statistic_sigma = 0.0;    // the largest of the three deviates below
+  double scale_sigma = 0.0;        // signed: the tools come out too large (+) or too small (-)
+  double fit_sigma = 0.0;
+  double epipolar_sigma = 0.0;
+  double scale_error_ppm = 0.0;    // the window's scale bias, parts per million
+  double scale_allowance_ppm = 0.0;// what the calibration leaves unexplained (1 sigma)
+  double epipolar_rms_px = 0.0;
+  int window_frames = 0;           // frames with evidence in the window
+  bool accepted = false;           // the user accepted the rig after it was found BUMPED
+  std::uint64_t frames = 0;        // frames seen
+  std::uint64_t generation = 0;    // changes on every change of state
+  std::string reason;              // why the state is what it is, one line
+  // "rig OK: 1.2 sigma (scale +40 ppm, fit 0.8, epipolar 0.3 sigma, 0.06 px RMS) over 20 frames".
+  std::string StatusText() const;
+};
+nlohmann::json RigHealthToJson(const RigHealthSnapshot& snapshot);
+
+// Thread-safe: Update from the processing thread, the rest from anywhere.
+class RigHealthMonitor {
+ public:
+  RigHealthMonitor(StereoRig rig, std::vector<ToolDefinition> tools, RigHealthOptions options = {});
+
+  // Adds the frame's evidence, updates the state, and unless the rig is trusted (OK, DEGRADED, or
+  // accepted) makes every tool of `tracked` not visible with the reason.
+  void Update(const FrameMatches& matches, const ViewDetections& left, const ViewDetections& right,
+              TrackedFrame* tracked);
+  // Forget the evidence and check again (a camera reconnected): UNCHECKED with `why`.
+  void Recheck(const std::string& why);
+  // The user accepts the rig as it is: tools valid again; the statistic is still reported.
+  void Accept();
+  // A new (refined) rig file: checked again from scratch.
+  void SetRig(StereoRig rig);
+  RigHealthSnapshot Snapshot() const;
+  StereoRig rig() const;
+
+ private:
+  void Evaluate();
+  void SetState(RigHealthState state, const std::string& reason);
+
+  mutable std::mutex mutex_;
+  StereoRig rig_;
+  std::vector<ToolDefinition> tools_;
+  RigHealthOptions options_;
+  std::deque<RigHealthEvidence> window_;
+  RigHealthSnapshot snapshot_;
+  double frame_sigma_ = 0.0;       // the latest frame's own statistic
+};
+
+// The combined statistic of a set of evidence (a window, or one frame), as normal deviates, with the
+// calibration allowance of `rig` (rms_reprojection, or the measured centre noise without it).
+struct RigHealthDeviates {
+  double scale = 0.0, fit = 0.0, epipolar = 0.0, combined = 0.0;
+  double scale_error = 0.0, scale_allowance = 0.0, epipolar_rms_px = 0.0;
+};
+RigHealthDeviates CombineRigHealth(const StereoRig& rig, const std::vector<RigHealthEvidence>& evidence);
+
+// Wilson-Hilferty: the chi-square value x with k degrees of freedom as a standard normal deviate.
+double ChiSquareAsNormalDeviate(double x, int k);
+
+}  // namespace nir

@@ -1,0 +1,151 @@
+// Rig health on synthetic detections (Testing/synthetic_detections.h): centres projected through the
+// true rig, which the scene's bump moves (Simulation/rig_motion.h), tracked with the rig file as it
+// was. Truth: the tools' poses and the true right camera.
+#include "Tracking/rig_health.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "Simulation/rig_motion.h"
+#include "Testing/synthetic_detections.h"
+#include "Tracking/frame_processor.h"
+
+namespace nir {
+namespace {
+
+struct HealthRun {
+  std::vector<RigHealthState> states;
+  int valid_while_not_trusted = 0;  // valid poses while UNCHECKED or BUMPED
+  int valid = 0;
+  int valid_tip_over_1mm = 0;
+  double max_statistic = 0.0;
+};
+
+// Frames of `tools` at random places (a new place every frame: fast motion), projected through the
+// rig with the right camera moved by `move` from frame `bump_frame` on; tracked with `file_rig`.
+HealthRun RunHealth(const StereoRig& file_rig, const RightCameraMove& move, int bump_frame, int frames,
+                    const std::vector<ToolDefinition>& tools, std::uint32_t seed, double noise_px = 0.05) {
+  FrameProcessor processor(file_rig, tools);
+  auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);
+  processor.SetRigHealthMonitor(monitor);
+  StereoRig true_rig = file_rig;
+  std::mt19937 rng(seed);
+  SyntheticOptions options;
+  options.noise_px = noise_px;
+  HealthRun run;
+  for (int i = 0; i < frames; ++i) {
+    RigMotion motion;
+    motion.bumps.push_back({0.0, move});
+    true_rig.right_from_left =
+        i >= bump_frame ? MovedRightFromLeft(motion, file_rig.right_from_left, 1.0) : file_rig.right_from_left;
+    SyntheticScene scene;
+    for (const ToolDefinition& tool : tools)
+      scene.tracker_from_tool.push_back(RandomFacingPose(true_rig, tool, 1200, 1800, 35, rng));
+    const SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, tools, scene, options, rng);
+    const ProcessedFrame processed = processor.ProcessDetections(synthetic.left, synthetic.right);
+    const RigHealthSnapshot health = monitor->Snapshot();
+    run.states.push_back(health.state);
+    if (std::getenv("RIG_HEALTH_DEBUG") && i % 10 == 0) std::printf("%d %s\n", i, health.StatusText().c_str());
+    EXPECT_EQ(processed.tracked.rig_health, ToString(health.state));
+    run.max_statistic = std::max(run.max_statistic, health.statistic_sigma);
+    for (std::size_t t = 0; t < tools.size(); ++t) {
+      const ToolPose& pose = processed.tracked.tools[t];
+      if (!pose.visible) continue;
+      ++run.valid;
+      if (health.state == RigHealthState::kUnchecked || health.state == RigHealthState::kBumped)
+        ++run.valid_while_not_trusted;
+      const Eigen::Vector3d true_tip = *scene.tracker_from_tool[t] * *tools[t].tip;
+      if (pose.tip && (*pose.tip - true_tip).norm() > 1.0) ++run.valid_tip_over_1mm;
+    }
+  }
+  return run;
+}
+
+std::vector<ToolDefinition> PaperTools() { return {PaperTool('A'), PaperTool('B'), PaperTool('C')}; }
+
+TEST(RigHealth, AnUnbumpedRigIsCheckedThenOkAndItsToolsValid) {
+  const HealthRun run = RunHealth(PaperRig(), {}, 1 << 30, 600, PaperTools(), 11);
+  EXPECT_EQ(run.states.front(), RigHealthState::kUnchecked);
+  EXPECT_EQ(run.valid_while_not_trusted, 0);
+  int ok = 0;
+  for (RigHealthState s : run.states) {
+    EXPECT_NE(s, RigHealthState::kBumped);
+    ok += s == RigHealthState::kOk;
+  }
+  EXPECT_GT(ok, 550);
+  EXPECT_GT(run.valid, 1500);
+  EXPECT_EQ(run.valid_tip_over_1mm, 0);
+  EXPECT_LT(run.max_statistic, 6.0);
+}
+
+// A rig file that no longer matches the cameras from the start: never OK, never a valid pose.
+TEST(RigHealth, ARigBumpedBeforeTheStartIsNeverOkAndNoToolIsValid) {
+  struct Case {
+    const char* what;
+    RightCameraMove move;
+  };
+  std::vector<Case> cases = {{"0.05 deg about the vertical axis", {}}, {"0.1 deg about the optical axis", {}},
+                             {"0.3 mm sideways", {}}, {"0.05 deg about the horizontal axis", {}}};
+  cases[0].move.rotation_deg = {0, 0.05, 0};
+  cases[1].move.rotation_deg = {0, 0, 0.1};
+  cases[2].move.translation_mm = {0.3, 0, 0};
+  cases[3].move.rotation_deg = {0.05, 0, 0};
+  for (const Case& c : cases) {
+    const HealthRun run = RunHealth(PaperRig(), c.move, 0, 120, PaperTools(), 3);
+    for (RigHealthState s : run.states) EXPECT_NE(s, RigHealthState::kOk) << c.what;
+    EXPECT_EQ(run.states.back(), RigHealthState::kBumped) << c.what;
+    EXPECT_EQ(run.valid, 0) << c.what;
+  }
+}
+
+// Bumped while tracking: BUMPED within a few frames, latched, and no tool valid from then on; no
+// valid pose more than 1 mm off at the tip in between.
+TEST(RigHealth, ABumpWhileTrackingIsCaughtAndLatched) {
+  RightCameraMove yaw;
+  yaw.rotation_deg = {0, 0.1, 0};
+  const HealthRun run = RunHealth(PaperRig(), yaw, 100, 300, {PaperTool('A')}, 5);
+  EXPECT_EQ(run.states[99], RigHealthState::kOk);
+  int first_bumped = -1;
+  for (int i = 100; i < 300; ++i)
+    if (run.states[i] == RigHealthState::kBumped && first_bumped < 0) first_bumped = i;
+  ASSERT_GE(first_bumped, 100);
+  EXPECT_LE(first_bumped, 100 + 30);  // 0.5 s at 60 Hz
+  for (int i = first_bumped; i < 300; ++i) EXPECT_EQ(run.states[i], RigHealthState::kBumped) << i;
+  EXPECT_EQ(run.valid_while_not_trusted, 0);
+  EXPECT_EQ(run.valid_tip_over_1mm, 0);
+}
+
+TEST(RigHealth, AcceptRecheckAndANewRigChangeTheState) {
+  const StereoRig rig = PaperRig();
+  const std::vector<ToolDefinition> tools = {PaperTool('A')};
+  RigHealthMonitor monitor(rig, tools);
+  EXPECT_EQ(monitor.Snapshot().state, RigHealthState::kUnchecked);
+  const std::uint64_t generation = monitor.Snapshot().generation;
+  monitor.Accept();
+  EXPECT_TRUE(monitor.Snapshot().accepted);
+  EXPECT_NE(monitor.Snapshot().generation, generation);
+  monitor.Recheck("the right camera reconnected");
+  EXPECT_EQ(monitor.Snapshot().state, RigHealthState::kUnchecked);
+  EXPECT_FALSE(monitor.Snapshot().accepted);
+  EXPECT_NE(monitor.Snapshot().StatusText().find("reconnected"), std::string::npos);
+  TrackedFrame frame;
+  frame.tools.resize(1);
+  frame.tools[0].name = "ToolA";
+  frame.tools[0].visible = true;
+  monitor.Update({}, {}, {}, &frame);  // nothing in view: still unchecked, the tool not valid
+  EXPECT_FALSE(frame.tools[0].visible);
+  EXPECT_NE(frame.tools[0].reason.find("UNCHECKED"), std::string::npos) << frame.tools[0].reason;
+}
+
+TEST(RigHealth, ChiSquareDeviateMatchesKnownQuantiles) {
+  // chi-square upper 0.1 % points: 1 dof 10.83, 10 dof 29.59, 100 dof 149.45 (z = 3.09).
+  EXPECT_NEAR(ChiSquareAsNormalDeviate(29.59, 10), 3.09, 0.05);
+  EXPECT_NEAR(ChiSquareAsNormalDeviate(149.45, 100), 3.09, 0.02);
+  EXPECT_NEAR(ChiSquareAsNormalDeviate(100, 100), 0.0, 0.1);
+}
+
+}  // namespace
+}  // namespace nir

@@ -1,0 +1,65 @@
+"""The rig's calibration health as `nirtrack serve` tells it to OpenIGTLink clients: a STATUS message on
+every change of state (PlusServer-style: a STATUS to each client, vtkPlusOpenIGTLinkServer.cxx), read here
+by a header-v2 client on pyigtl's parser. The simulated right camera is turned 0.2 deg about its vertical
+axis at 2 s of scene time (the rig file is the one before): the client is told UNCHECKED, then OK, then
+BUMPED, and no pose reaches it after BUMPED."""
+import json
+import time
+
+import pyigtl
+
+from serve_helpers import Server, StreamReader, v2_hello
+
+
+def status_parts(message):
+    """(error name, text) of a STATUS message (serve_helpers gives unknown types as (type, header, body))."""
+    if not (isinstance(message, tuple) and message[0] == "STATUS"):
+        return None
+    body = message[2]
+    offset = 12 if message[1].get("header_version", 1) >= 2 else 0  # the v2 extended header
+    name = body[offset + 10:offset + 30].split(b"\0", 1)[0].decode(errors="replace")
+    text = body[offset + 30:].split(b"\0", 1)[0].decode(errors="replace")
+    return name, text
+
+
+def test_a_bump_reaches_the_client_as_status_and_stops_the_poses(nirtrack, scratch):
+    scene = {"frames": 0, "frame_rate_hz": 30, "seed": 3,
+             "tools": [{"definition": "ToolA",
+                        "motion": {"type": "smooth_random", "centre": [215, 20, 1400], "extent": [200, 120, 200],
+                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": 8}}],
+             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, 0.2, 0]}]}
+    path = scratch / "bumped_scene.json"
+    path.write_text(json.dumps(scene))
+    with Server(nirtrack, "--scene", path, "--rate", 30, "--wait-clients", 1, "--metrics-interval", 0,
+                "--json") as server:
+        client = StreamReader(server.port)
+        client.send(v2_hello())
+        log = []
+        deadline = time.time() + 40
+        while time.time() < deadline:
+            m = client.next(0.5)
+            if m is None:
+                continue
+            log.append(m)
+            parts = status_parts(m)
+            if parts and parts[0] == "RigBUMPED":
+                break
+        # A little more of the stream after BUMPED.
+        end = time.time() + 1.5
+        while time.time() < end:
+            m = client.next(0.3)
+            if m is not None:
+                log.append(m)
+        client.close()
+        assert server.stop() == 0, server.stderr
+    states = [status_parts(m)[0] for m in log if status_parts(m) and status_parts(m)[0].startswith("Rig")]
+    assert states[:3] == ["RigUNCHECKED", "RigOK", "RigBUMPED"], (states, server.stderr)
+    texts = [status_parts(m)[1] for m in log if status_parts(m) and status_parts(m)[0] == "RigBUMPED"]
+    assert texts[0].startswith("rig BUMPED"), texts
+    bumped_at = next(i for i, m in enumerate(log) if status_parts(m) and status_parts(m)[0] == "RigBUMPED")
+    poses_before = [m for m in log[:bumped_at] if isinstance(m, pyigtl.TransformMessage) and "TipTo" not in m.device_name]
+    poses_after = [m for m in log[bumped_at:] if isinstance(m, pyigtl.TransformMessage) and "TipTo" not in m.device_name]
+    assert poses_before, "no pose while the rig was OK"
+    assert not poses_after, "a pose was sent after the rig was found BUMPED"
+    summary = json.loads(server.stdout.strip().splitlines()[-1])
+    assert summary["rig_health"]["state"] == "BUMPED"
