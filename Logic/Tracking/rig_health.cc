@@ -116,18 +116,21 @@ RigHealthEvidence MeasureRigHealth(const StereoRig& rig, const std::vector<ToolD
   const double allowance_sq = options.marker_model_sigma_mm * options.marker_model_sigma_mm;
   for (const ToolMatch& match : matches.tools) {
     const std::size_t t = static_cast<std::size_t>(match.tool);
-    if (match.tool < 0 || t >= tools.size() || t >= tracked.tools.size() || !tracked.tools[t].visible) continue;
+    if (match.tool < 0 || t >= tools.size() || t >= tracked.tools.size()) continue;
+    // A visible tool: the markers its pose kept. A tool the pose gates refused (as most are once the
+    // rig is bumped): every matched marker, when at least four are.
     const ToolPose& pose = tracked.tools[t];
     std::vector<HealthMarker> markers;
     std::vector<const MarkerMatch*> used;
     for (std::size_t m = 0; m < match.markers.size() && m < tools[t].markers.size(); ++m) {
       const MarkerMatch& marker = match.markers[m];
-      if (!marker.point || marker.covariance.isZero() || m >= pose.markers.size() || !pose.markers[m]) continue;
+      if (!marker.point || marker.covariance.isZero()) continue;
+      if (pose.visible && (m >= pose.markers.size() || !pose.markers[m])) continue;
       const Eigen::Matrix3d covariance = marker.covariance + allowance_sq * Eigen::Matrix3d::Identity();
       markers.push_back({tools[t].markers[m], *marker.point, covariance.inverse()});
       used.push_back(&marker);
     }
-    if (markers.size() < 3) continue;
+    if (markers.size() < (pose.visible ? 3u : 4u)) continue;
     const SimilarityFit fit = FitSimilarity(markers);
     if (!fit.ok) continue;
     ++evidence.tools;
@@ -276,7 +279,7 @@ void RigHealthMonitor::Update(const FrameMatches& matches, const ViewDetections&
   std::string why;
   if (!trusted)
     why = fmt::format("rig {}: {}", ToString(snapshot_.state), snapshot_.reason);
-  else if (!snapshot_.accepted && frame_sigma_ > options_.bumped_sigma)
+  else if (!snapshot_.accepted && frame_sigma_ > options_.degraded_sigma)
     why = fmt::format("rig check failed in this frame ({:.1f} sigma)", frame_sigma_);
   if (why.empty() || !options_.enforce) return;
   for (ToolPose& pose : tracked->tools) {

@@ -18,6 +18,8 @@
 //   OK         the statistic within the degraded threshold;
 //   DEGRADED   beyond it (worse than noise and calibration explain), tools still valid;
 //   BUMPED     beyond the bumped threshold: latched; no tool is valid until Accept() or SetRig().
+// The tools the pose gates refused count too (with at least four matched markers): after a bump most
+// tools fail those gates, and the few that pass are the least distorted.
 // A single frame beyond the bumped threshold on its own also makes that frame's tools not valid, so
 // that no pose of a bumped rig is valid while the window fills.
 #pragma once
@@ -71,8 +73,9 @@ struct RigHealthEvidence {
   int centre_count = 0;
 };
 
-// The evidence of one frame: the tools of `tracked` that are visible, from their markers in `matches`
-// that the pose kept (tracked.tools[t].markers present), with covariances.
+// The evidence of one frame: every tool of `matches` with covariances; of a tool `tracked` reports
+// visible, the markers its pose kept (tracked.tools[t].markers present); of one the pose gates refused
+// (as most are once the rig is bumped), every matched marker, when at least four are.
 RigHealthEvidence MeasureRigHealth(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
                                    const FrameMatches& matches, const ViewDetections& left,
                                    const ViewDetections& right, const TrackedFrame& tracked,
