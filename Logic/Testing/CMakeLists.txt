@@ -5,10 +5,10 @@
 # last two include GoogleTest and are for tests only).
 nir_add_library(nir_testing
   SOURCES detection_timing.cc latency_measurement.cc recognition_protocol.cc recognition_timing.cc
-    synthetic_detections.cc
+    rig_health_benchmark.cc synthetic_detections.cc
   PUBLIC nir_tracking nir_reconstruction nir_recognition nir_detection nir_simulation nir_calibration
     nir_sequence nir_geometry opencv_core opencv_imgproc
-  PRIVATE nir_session nir_streaming opencv_features2d nlohmann_json::nlohmann_json)
+  PRIVATE nir_session nir_streaming opencv_features2d nlohmann_json::nlohmann_json fmt::fmt)
 nir_add_tests(nir_testing_tests
   SOURCES recognition_protocol_test.cc
   LINKS nir_testing)

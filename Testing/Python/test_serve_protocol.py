@@ -112,6 +112,9 @@ def test_header_v2_client_gets_metadata_and_v1_client_does_not(nirtrack):
         for _ in range(20):
             m = v1.next(10)
             assert m is not None
+            if isinstance(m, tuple) and m[0] == "STATUS":  # the rig's health on a change (raw: pyigtl lacks STATUS)
+                assert m[1]["header_version"] == 1
+                continue
             assert m.header_version == 1
             assert not getattr(m, "metadata", {})
         v1.close()

@@ -25,7 +25,7 @@ def ask(client, command_id, name, xml, timeout=30):
 def test_recording_replays_through_track_to_the_poses_the_stream_sent(nirtrack, scratch):
     recordings = scratch / "recordings"
     recordings.mkdir()
-    with Server(nirtrack, "--rate", 20, "--recordings", recordings, "--json") as server:
+    with Server(nirtrack, "--rig-check", "off", "--rate", 20, "--recordings", recordings, "--json") as server:
         client = StreamReader(server.port)
         client.log = []  # every message, also those skipped while waiting for a reply
         client.send_raw(slicer_hello())
@@ -138,7 +138,7 @@ def test_file_names_that_leave_the_recordings_folder_are_refused(nirtrack, scrat
     recordings = scratch / "recordings"
     recordings.mkdir()
     (recordings / "Taken").mkdir()
-    with Server(nirtrack, "--rate", 20, "--recordings", recordings) as server:
+    with Server(nirtrack, "--rig-check", "off", "--rate", 20, "--recordings", recordings) as server:
         client = StreamReader(server.port)
         client.send_raw(slicer_hello())
         assert next_matching(client, is_type("TRANSFORM", "ToolAToTracker"), 30) is not None, server.stderr

@@ -43,7 +43,7 @@ def frames_by_id(v2_messages):
 def test_every_tool_of_every_frame_equals_nirtrack_track(nirtrack, sequence):
     seq, frames, tools = sequence
     assert any(t["visible"] for f in frames for t in f["tools"]), "the simulated sequence shows no tool"
-    with Server(nirtrack, "--input", seq, "--rate", 30, "--wait-clients", 2, "--exit-at-end") as server:
+    with Server(nirtrack, "--rig-check", "off", "--input", seq, "--rate", 30, "--wait-clients", 2, "--exit-at-end") as server:
         v2 = StreamReader(server.port)
         v2.send(v2_hello())
         time.sleep(0.5)  # the server has read the v2 hello before the frames start
@@ -98,7 +98,7 @@ def test_after_the_source_ends_no_pose_stays_valid(nirtrack, sequence):
     """With --send-invalid, once frames stop every tool's last word is MISSING; by default nothing more
     is sent for them (PlusServer's behaviour: the client sees the stream stop)."""
     seq, frames, tools = sequence
-    with Server(nirtrack, "--input", seq, "--rate", 30, "--max-frames", 6, "--stale-after", 0.2,
+    with Server(nirtrack, "--rig-check", "off", "--input", seq, "--rate", 30, "--max-frames", 6, "--stale-after", 0.2,
                 "--wait-clients", 1) as server:
         v2 = StreamReader(server.port)
         v2.send(v2_hello())
@@ -116,7 +116,7 @@ def test_after_the_source_ends_no_pose_stays_valid(nirtrack, sequence):
         assert any(isinstance(m, tuple) and m[0] == "STATUS" for _, m in timed[-5:])
         v2.close()
         assert server.stop() == 0
-    with Server(nirtrack, "--input", seq, "--rate", 30, "--max-frames", 6, "--stale-after", 0.2,
+    with Server(nirtrack, "--rig-check", "off", "--input", seq, "--rate", 30, "--max-frames", 6, "--stale-after", 0.2,
                 "--wait-clients", 1, "--send-invalid") as server:
         v2 = StreamReader(server.port)
         v2.send(v2_hello())
