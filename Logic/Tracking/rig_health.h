@@ -20,7 +20,7 @@
 //   BUMPED     beyond the bumped threshold: latched; no tool is valid until Accept() or SetRig().
 // The tools the pose gates refused count too (with at least four matched markers): after a bump most
 // tools fail those gates, and the few that pass are the least distorted.
-// A single frame beyond the bumped threshold on its own also makes that frame's tools not valid, so
+// A single frame beyond the degraded threshold on its own also makes that frame's tools not valid, so
 // that no pose of a bumped rig is valid while the window fills.
 #pragma once
 
