@@ -47,6 +47,26 @@ TEST(TrackingJsonl, MatchesTheInterfaceShape) {
   EXPECT_EQ(TrackedFrameToJsonLine(Example()).find('\n'), std::string::npos);
 }
 
+TEST(TrackingJsonl, RigHealthAndReasonAreWrittenOnlyWhenSetAndReadBack) {
+  EXPECT_FALSE(TrackedFrameToJson(Example()).contains("rig_health"));
+  EXPECT_FALSE(TrackedFrameToJson(Example())["tools"][1].contains("reason"));
+  TrackedFrame frame = Example();
+  frame.rig_health = "BUMPED";
+  frame.tools[1].reason = "rig BUMPED: the tools disagree with the rig file";
+  const nlohmann::json json = TrackedFrameToJson(frame);
+  EXPECT_EQ(json["rig_health"], "BUMPED");
+  EXPECT_EQ(json["tools"][1]["reason"], frame.tools[1].reason);
+  const TrackedFrame back = TrackedFrameFromJson(json);
+  EXPECT_EQ(back.rig_health, "BUMPED");
+  EXPECT_EQ(back.tools[1].reason, frame.tools[1].reason);
+  nlohmann::json bad = json;
+  bad["rig_health"] = 3;
+  EXPECT_THROW(TrackedFrameFromJson(bad), std::exception);
+  bad = json;
+  bad["tools"][1]["reason"] = nlohmann::json::array();
+  EXPECT_THROW(TrackedFrameFromJson(bad), std::exception);
+}
+
 TEST(TrackingJsonl, RoundTripsThroughAFile) {
   const auto path = std::filesystem::path(NIR_TEST_TMP_DIR) / "tracking_roundtrip.jsonl";
   std::filesystem::create_directories(path.parent_path());
