@@ -366,7 +366,7 @@ def test_source_clock_step_is_passed_over_and_poses_stay_true(nirtrack, sequence
         row[2] = f"{float(row[2]) + off:.9f}"
     (stepped / "timestamps.csv").write_text(header + "\n" + "".join(",".join(r) + "\n" for r in rows))
     with Server(nirtrack, "--input", stepped, "--rate", 20, "--wait-clients", 2, "--exit-at-end", "--json",
-                "--send-invalid") as server:
+                "--send-invalid", "--rig-check", "off") as server:  # a short sequence: no frames spent on the check
         client = StreamReader(server.port)
         client.send(v2_hello())
         time.sleep(0.5)  # the server has read the v2 hello before the second client starts the source
