@@ -35,7 +35,7 @@ struct TrackArguments {
   double max_tip_error = 0.5;
   double marker_allowance = 0.05;
   std::string reference;
-  std::string rig_check = "report";
+  std::string rig_check = "off";
   bool json = false;
 };
 
