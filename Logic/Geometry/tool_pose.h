@@ -22,6 +22,7 @@ struct ToolPose {
   // 5 for a tool with its markers on one axis (Geometry/axis_pose.h): tracker_from_tool's Z is that
   // axis and its roll follows AxisRotation's rule, not the tool; 6 otherwise.
   int dof = 6;
+  std::string reason;  // why a tool that was located is not visible, when a check said so; else empty
 };
 
 struct TrackedFrame {
@@ -29,6 +30,7 @@ struct TrackedFrame {
   double timestamp = 0.0;   // seconds
   std::vector<ToolPose> tools;            // every configured tool, in configuration order
   std::vector<Eigen::Vector3d> stray_markers;
+  std::string rig_health;   // calibration health state (Tracking/rig_health.h); empty when not checked
 };
 
 }  // namespace nir
