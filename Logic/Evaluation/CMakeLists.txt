@@ -7,6 +7,6 @@ nir_add_library(nir_evaluation
     nir_geometry opencv_core nlohmann_json::nlohmann_json
   PRIVATE opencv_imgcodecs opencv_imgproc spdlog::spdlog fmt::fmt)
 nir_add_tests(nir_evaluation_tests
-  SOURCES evaluation_test.cc
+  SOURCES chart_test.cc evaluation_report_test.cc evaluation_test.cc
   LINKS nir_evaluation opencv_imgcodecs
   SHARED_SETUP_SUITES ReducedEvaluation)

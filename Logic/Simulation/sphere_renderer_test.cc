@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <opencv2/imgproc.hpp>
 
 #include "Geometry/stereo_rig.h"
+#include "Testing/golden_file.h"
 
 namespace nir {
 namespace {
@@ -203,6 +205,60 @@ TEST(SphereRenderer, SameSeedSameImageDifferentSeedDifferentNoise) {
   cv::minMaxLoc(first, nullptr, &max_value);
   EXPECT_EQ(max_value, 255.0);
   EXPECT_LT(cv::mean(first)[0], 12.0);
+}
+
+// Bit-identity guard of the renderer: a fixed scene (a sphere partly hidden behind a nearer one, one
+// behind its plate, one half out of the frame, a dimmer one, two glints, one of them overlapping a
+// sphere's window so that their clusters merge) in both cameras of the paper's rig, sensor noise on.
+// Its signal patches (float electrons, before the sensor), images and truth must stay exactly those in
+// testdata/sphere_render.golden. That file was recorded from the renderer before RenderSignal was split
+// into steps, with  NIR_WRITE_GOLDEN=1 nir_simulation_tests --gtest_filter=SphereRenderer.FixedSceneRendersAsRecorded
+// Any changed electron count, pixel or truth field fails the test; record again only for an intended
+// change of the rendering.
+TEST(SphereRenderer, FixedSceneRendersAsRecorded) {
+  const StereoRig rig = PaperRig();
+  std::vector<RenderSphere> spheres(6);
+  spheres[0].centre = Eigen::Vector3d(0, 0, 1300);
+  spheres[0].facing = Eigen::Vector3d(0, 0, -1);
+  spheres[1].centre = Eigen::Vector3d(4, 0, 1600);                // mostly hidden by sphere 0
+  spheres[2].centre = Eigen::Vector3d(60, -40, 1500);
+  spheres[2].facing = Eigen::Vector3d(0, 0, 1);                   // behind its plate
+  spheres[3].centre = PointAtPixel(rig.left, Eigen::Vector2d(2.0, 300.0), 1500);  // half out of the frame
+  spheres[4].centre = Eigen::Vector3d(-120, 80, 1800);
+  spheres[4].reflectance = 0.6;
+  spheres[5].centre = Eigen::Vector3d(150, 120, 1450);
+  spheres[5].radius_mm = 7.0;
+  std::vector<RenderGlint> glints(2);
+  glints[0].start = Eigen::Vector3d(-100, 0, 1400);
+  glints[0].end = Eigen::Vector3d(-80, 10, 1400);
+  glints[0].shape_seed = 3;
+  glints[1].start = Eigen::Vector3d(-135, 70, 1790);              // across sphere 4's window
+  glints[1].end = Eigen::Vector3d(-110, 92, 1790);
+  glints[1].width_mm = 2.0;
+  glints[1].peak_fraction = 0.8;
+  glints[1].shape_seed = 11;
+  std::ostringstream out;
+  out.precision(17);
+  for (int side = 0; side < 2; ++side) {
+    const char* name = side == 0 ? "left" : "right";
+    const Eigen::Isometry3d camera_from_tracker = side == 0 ? Eigen::Isometry3d::Identity() : rig.right_from_left;
+    SphereRenderer renderer(side == 0 ? rig.left : rig.right, SensorParameters{});
+    std::vector<SphereViewTruth> truth;
+    const std::vector<SignalPatch> patches = renderer.RenderSignal(camera_from_tracker, spheres, glints, &truth);
+    for (const SignalPatch& patch : patches)
+      out << name << " patch at " << patch.rect.x << "," << patch.rect.y << " " << ImageFingerprint(patch.electrons)
+          << "\n";
+    const ViewRender view = renderer.Render(camera_from_tracker, spheres, glints, 17 + side);
+    out << name << " image " << ImageFingerprint(view.image) << "\n";
+    for (std::size_t i = 0; i < view.spheres.size(); ++i) {
+      const SphereViewTruth& t = view.spheres[i];
+      out << name << " sphere " << i << " visible " << t.visible << " facing " << t.facing << " in_image "
+          << t.in_image << " drawn " << t.drawn << " unoccluded " << t.unoccluded_fraction << " centre ";
+      if (t.centre_px) out << t.centre_px->x() << " " << t.centre_px->y() << "\n";
+      else out << "none\n";
+    }
+  }
+  ExpectMatchesGolden(std::string(NIR_TEST_GOLDEN_DIR) + "/sphere_render.golden", out.str());
 }
 
 TEST(SensorModel, NoiseStatisticsFollowThePhysics) {
