@@ -50,28 +50,22 @@ void DashedLine(cv::Mat& image, cv::Point2d a, cv::Point2d b, const cv::Scalar& 
   }
 }
 
-}  // namespace
 
-std::vector<double> NiceTicks(double lo, double hi, int target) {
-  if (!(hi > lo)) hi = lo + 1.0;
-  const double step = NiceNumber((hi - lo) / std::max(1, target - 1), true);
-  std::vector<double> ticks;
-  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + step * 1e-9; v += step) ticks.push_back(v);
-  return ticks;
-}
+// The data window [x0, x1] x [y0, y1] and its map onto the plot rectangle of the image.
+struct PlotFrame {
+  cv::Rect plot;
+  double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  double X(double x) const { return plot.x + (x - x0) / (x1 - x0) * plot.width; }
+  double Y(double y) const { return plot.y + plot.height - (y - y0) / (y1 - y0) * plot.height; }
+  // In the plot's own pixels: series are drawn into the plot's sub-image, clipped to it.
+  cv::Point2d Local(double x, double y) const { return cv::Point2d(X(x) - plot.x, Y(y) - plot.y); }
+};
 
-cv::Scalar SeriesColor(int i) {
-  static const cv::Scalar palette[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214},
-                                       {189, 103, 148}, {75, 86, 140}, {194, 119, 227}, {34, 189, 188}};
-  return palette[i % 8];
-}
-
-cv::Mat RenderChart(const Chart& chart) {
-  cv::Mat image(chart.size, CV_8UC3, kWhite);
+// The data ranges (bars and steps from 0, a margin above and below unless the chart fixes them).
+PlotFrame PlotFrameFor(const Chart& chart) {
   const int left = 90, right = 20, top = 44, bottom = 64;
-  const cv::Rect plot(left, top, chart.size.width - left - right, chart.size.height - top - bottom);
-
-  // Data ranges.
+  PlotFrame f;
+  f.plot = cv::Rect(left, top, chart.size.width - left - right, chart.size.height - top - bottom);
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   bool has_bars = false;
   for (const auto& s : chart.series) {
@@ -104,105 +98,121 @@ cv::Mat RenderChart(const Chart& chart) {
   }
   if (x1 <= x0) x1 = x0 + 1;
   if (y1 <= y0) y1 = y0 + 1;
-  auto px = [&](double x) { return plot.x + (x - x0) / (x1 - x0) * plot.width; };
-  auto py = [&](double y) { return plot.y + plot.height - (y - y0) / (y1 - y0) * plot.height; };
+  f.x0 = x0, f.x1 = x1, f.y0 = y0, f.y1 = y1;
+  return f;
+}
 
-  // Grid and ticks.
-  const std::vector<double> yticks = NiceTicks(y0, y1, 7);
+// A tick mark below the plot at image column x, with its label.
+void XTick(cv::Mat& image, const cv::Rect& plot, int x, const std::string& label, double scale) {
+  cv::line(image, {x, plot.y + plot.height}, {x, plot.y + plot.height + 5}, kBlack, 1);
+  PutText(image, label, {x, plot.y + plot.height + 20}, scale, 1, kBlack, 0);
+}
+
+// Grid lines, ticks and tick labels (categories on x if the chart has them), and the y = 0 line.
+void DrawGrid(cv::Mat& image, const Chart& chart, const PlotFrame& f) {
+  const cv::Rect& plot = f.plot;
+  const std::vector<double> yticks = NiceTicks(f.y0, f.y1, 7);
   const double ystep = yticks.size() > 1 ? yticks[1] - yticks[0] : 1.0;
   for (double v : yticks) {
-    if (v < y0 || v > y1) continue;
-    const int y = static_cast<int>(std::lround(py(v)));
+    if (v < f.y0 || v > f.y1) continue;
+    const int y = static_cast<int>(std::lround(f.Y(v)));
     cv::line(image, {plot.x, y}, {plot.x + plot.width, y}, kGrey, 1);
     cv::line(image, {plot.x - 5, y}, {plot.x, y}, kBlack, 1);
     PutText(image, TickLabel(v, ystep), {plot.x - 8, y}, 0.45, 1, kBlack, 1, true);
   }
   if (!chart.x_categories.empty()) {
-    for (std::size_t i = 0; i < chart.x_categories.size(); ++i) {
-      const int x = static_cast<int>(std::lround(px(static_cast<double>(i))));
-      cv::line(image, {x, plot.y + plot.height}, {x, plot.y + plot.height + 5}, kBlack, 1);
-      PutText(image, chart.x_categories[i], {x, plot.y + plot.height + 20}, 0.42, 1, kBlack, 0);
-    }
+    for (std::size_t i = 0; i < chart.x_categories.size(); ++i)
+      XTick(image, plot, static_cast<int>(std::lround(f.X(static_cast<double>(i)))), chart.x_categories[i], 0.42);
   } else {
-    const std::vector<double> xticks = NiceTicks(x0, x1, 8);
+    const std::vector<double> xticks = NiceTicks(f.x0, f.x1, 8);
     const double xstep = xticks.size() > 1 ? xticks[1] - xticks[0] : 1.0;
     for (double v : xticks) {
-      if (v < x0 || v > x1) continue;
-      const int x = static_cast<int>(std::lround(px(v)));
+      if (v < f.x0 || v > f.x1) continue;
+      const int x = static_cast<int>(std::lround(f.X(v)));
       cv::line(image, {x, plot.y}, {x, plot.y + plot.height}, kGrey, 1);
-      cv::line(image, {x, plot.y + plot.height}, {x, plot.y + plot.height + 5}, kBlack, 1);
-      PutText(image, TickLabel(v, xstep), {x, plot.y + plot.height + 20}, 0.45, 1, kBlack, 0);
+      XTick(image, plot, x, TickLabel(v, xstep), 0.45);
     }
   }
-  if (y0 < 0 && y1 > 0) cv::line(image, {plot.x, int(py(0))}, {plot.x + plot.width, int(py(0))}, kDarkGrey, 1);
+  if (f.y0 < 0 && f.y1 > 0)
+    cv::line(image, {plot.x, int(f.Y(0))}, {plot.x + plot.width, int(f.Y(0))}, kDarkGrey, 1);
+}
 
-  // Series, clipped to the plot.
-  cv::Mat canvas = image(plot);
-  auto local = [&](double x, double y) { return cv::Point2d(px(x) - plot.x, py(y) - plot.y); };
-  for (const auto& s : chart.series) {
-    switch (s.kind) {
-      case ChartSeries::Kind::kLine:
-        for (std::size_t i = 1; i < s.x.size() && i < s.y.size(); ++i) {
-          if (s.dashed) DashedLine(canvas, local(s.x[i - 1], s.y[i - 1]), local(s.x[i], s.y[i]), s.color, 2);
-          else cv::line(canvas, local(s.x[i - 1], s.y[i - 1]), local(s.x[i], s.y[i]), s.color, 2, cv::LINE_AA);
-        }
-        for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
-          cv::circle(canvas, local(s.x[i], s.y[i]), 3, s.color, cv::FILLED, cv::LINE_AA);
-        break;
-      case ChartSeries::Kind::kPoints:
-        for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
-          cv::circle(canvas, local(s.x[i], s.y[i]), 3, s.color, cv::FILLED, cv::LINE_AA);
-        break;
-      case ChartSeries::Kind::kBars:
-        for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-          const cv::Point2d a = local(s.x[i] - s.bar_width / 2, std::max(0.0, y0));
-          const cv::Point2d b = local(s.x[i] + s.bar_width / 2, s.y[i]);
-          cv::rectangle(canvas, cv::Point(cvRound(a.x), cvRound(a.y)), cv::Point(cvRound(b.x) - 1, cvRound(b.y)),
-                        s.color, cv::FILLED);
-          if (s.value_labels) {
-            const std::string text = s.y[i] < 0.1 ? fmt::format("{:.3f}", s.y[i]) : fmt::format("{:.2f}", s.y[i]);
-            PutText(canvas, text, cv::Point(cvRound((a.x + b.x) / 2), cvRound(std::min(a.y, b.y)) - 4), 0.36, 1,
-                    kBlack, 0);
-          }
-        }
-        break;
-      case ChartSeries::Kind::kStep:
-        for (std::size_t i = 0; i + 1 < s.x.size() && i < s.y.size(); ++i) {
-          const double prev = i == 0 ? 0.0 : s.y[i - 1];
-          cv::line(canvas, local(s.x[i], prev), local(s.x[i], s.y[i]), s.color, 2, cv::LINE_AA);
-          cv::line(canvas, local(s.x[i], s.y[i]), local(s.x[i + 1], s.y[i]), s.color, 2, cv::LINE_AA);
-        }
-        if (!s.y.empty() && s.x.size() > s.y.size())
-          cv::line(canvas, local(s.x[s.y.size()], s.y.back()), local(s.x[s.y.size()], 0.0), s.color, 2,
-                   cv::LINE_AA);
-        break;
-      case ChartSeries::Kind::kHorizontalLine:
-        if (!s.y.empty()) {
-          const cv::Point2d a = local(x0, s.y[0]), b = local(x1, s.y[0]);
-          if (s.dashed) DashedLine(canvas, a, b, s.color, 2);
-          else cv::line(canvas, a, b, s.color, 2, cv::LINE_AA);
-        }
-        break;
+void SolidOrDashedLine(cv::Mat& image, cv::Point2d a, cv::Point2d b, const ChartSeries& s) {
+  if (s.dashed) DashedLine(image, a, b, s.color, 2);
+  else cv::line(image, a, b, s.color, 2, cv::LINE_AA);
+}
+
+void DrawPoints(cv::Mat& canvas, const ChartSeries& s, const PlotFrame& f) {
+  for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
+    cv::circle(canvas, f.Local(s.x[i], s.y[i]), 3, s.color, cv::FILLED, cv::LINE_AA);
+}
+
+void DrawBars(cv::Mat& canvas, const ChartSeries& s, const PlotFrame& f) {
+  for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+    const cv::Point2d a = f.Local(s.x[i] - s.bar_width / 2, std::max(0.0, f.y0));
+    const cv::Point2d b = f.Local(s.x[i] + s.bar_width / 2, s.y[i]);
+    cv::rectangle(canvas, cv::Point(cvRound(a.x), cvRound(a.y)), cv::Point(cvRound(b.x) - 1, cvRound(b.y)),
+                  s.color, cv::FILLED);
+    if (s.value_labels) {
+      const std::string text = s.y[i] < 0.1 ? fmt::format("{:.3f}", s.y[i]) : fmt::format("{:.2f}", s.y[i]);
+      PutText(canvas, text, cv::Point(cvRound((a.x + b.x) / 2), cvRound(std::min(a.y, b.y)) - 4), 0.36, 1,
+              kBlack, 0);
     }
   }
-  cv::rectangle(image, plot, kBlack, 1);
+}
 
-  // Title, axis labels.
+void DrawSteps(cv::Mat& canvas, const ChartSeries& s, const PlotFrame& f) {
+  for (std::size_t i = 0; i + 1 < s.x.size() && i < s.y.size(); ++i) {
+    const double prev = i == 0 ? 0.0 : s.y[i - 1];
+    cv::line(canvas, f.Local(s.x[i], prev), f.Local(s.x[i], s.y[i]), s.color, 2, cv::LINE_AA);
+    cv::line(canvas, f.Local(s.x[i], s.y[i]), f.Local(s.x[i + 1], s.y[i]), s.color, 2, cv::LINE_AA);
+  }
+  if (!s.y.empty() && s.x.size() > s.y.size())
+    cv::line(canvas, f.Local(s.x[s.y.size()], s.y.back()), f.Local(s.x[s.y.size()], 0.0), s.color, 2,
+             cv::LINE_AA);
+}
+
+// One series into the plot's sub-image `canvas`.
+void DrawSeries(cv::Mat& canvas, const ChartSeries& s, const PlotFrame& f) {
+  switch (s.kind) {
+    case ChartSeries::Kind::kLine:
+      for (std::size_t i = 1; i < s.x.size() && i < s.y.size(); ++i)
+        SolidOrDashedLine(canvas, f.Local(s.x[i - 1], s.y[i - 1]), f.Local(s.x[i], s.y[i]), s);
+      DrawPoints(canvas, s, f);
+      break;
+    case ChartSeries::Kind::kPoints:
+      DrawPoints(canvas, s, f);
+      break;
+    case ChartSeries::Kind::kBars:
+      DrawBars(canvas, s, f);
+      break;
+    case ChartSeries::Kind::kStep:
+      DrawSteps(canvas, s, f);
+      break;
+    case ChartSeries::Kind::kHorizontalLine:
+      if (!s.y.empty()) SolidOrDashedLine(canvas, f.Local(f.x0, s.y[0]), f.Local(f.x1, s.y[0]), s);
+      break;
+  }
+}
+
+// The title above the plot, the x label below it and the y label turned a quarter to its left.
+void DrawTitleAndAxisLabels(cv::Mat& image, const Chart& chart, const cv::Rect& plot) {
   PutText(image, chart.title, {chart.size.width / 2, 28}, 0.65, 2, kBlack, 0);
   PutText(image, chart.x_label, {plot.x + plot.width / 2, chart.size.height - 14}, 0.55, 1, kBlack, 0);
-  if (!chart.y_label.empty()) {
-    int baseline = 0;
-    const cv::Size size = cv::getTextSize(chart.y_label, kFont, 0.55, 1, &baseline);
-    cv::Mat label(size.height + baseline + 6, size.width + 6, CV_8UC3, kWhite);
-    cv::putText(label, chart.y_label, {3, size.height + 3}, kFont, 0.55, kBlack, 1, cv::LINE_AA);
-    cv::Mat rotated;
-    cv::rotate(label, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
-    const int ty = std::max(0, plot.y + plot.height / 2 - rotated.rows / 2);
-    const int h = std::min(rotated.rows, image.rows - ty);
-    rotated(cv::Rect(0, 0, rotated.cols, h)).copyTo(image(cv::Rect(8, ty, rotated.cols, h)));
-  }
+  if (chart.y_label.empty()) return;
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize(chart.y_label, kFont, 0.55, 1, &baseline);
+  cv::Mat label(size.height + baseline + 6, size.width + 6, CV_8UC3, kWhite);
+  cv::putText(label, chart.y_label, {3, size.height + 3}, kFont, 0.55, kBlack, 1, cv::LINE_AA);
+  cv::Mat rotated;
+  cv::rotate(label, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
+  const int ty = std::max(0, plot.y + plot.height / 2 - rotated.rows / 2);
+  const int h = std::min(rotated.rows, image.rows - ty);
+  rotated(cv::Rect(0, 0, rotated.cols, h)).copyTo(image(cv::Rect(8, ty, rotated.cols, h)));
+}
 
-  // Legend, top right inside the plot.
+// The legend of the named series, top right inside the plot.
+void DrawLegend(cv::Mat& image, const Chart& chart, const cv::Rect& plot) {
   std::vector<const ChartSeries*> entries;
   int width = 0;
   for (const auto& s : chart.series) {
@@ -211,29 +221,54 @@ cv::Mat RenderChart(const Chart& chart) {
     int baseline = 0;
     width = std::max(width, cv::getTextSize(s.name, kFont, 0.45, 1, &baseline).width);
   }
-  if (!entries.empty()) {
-    const int row = 20, box_w = width + 50, box_h = row * static_cast<int>(entries.size()) + 8;
-    const cv::Rect box(plot.x + plot.width - box_w - 8, plot.y + 8, box_w, box_h);
-    cv::rectangle(image, box, kWhite, cv::FILLED);
-    cv::rectangle(image, box, kDarkGrey, 1);
-    for (std::size_t i = 0; i < entries.size(); ++i) {
-      const ChartSeries& s = *entries[i];
-      const int y = box.y + 14 + row * static_cast<int>(i);
-      const cv::Point a(box.x + 8, y), b(box.x + 36, y);
-      switch (s.kind) {
-        case ChartSeries::Kind::kBars:
-          cv::rectangle(image, {a.x, y - 6}, {b.x, y + 6}, s.color, cv::FILLED);
-          break;
-        case ChartSeries::Kind::kPoints:
-          cv::circle(image, (a + b) / 2, 4, s.color, cv::FILLED, cv::LINE_AA);
-          break;
-        default:
-          if (s.dashed) DashedLine(image, a, b, s.color, 2);
-          else cv::line(image, a, b, s.color, 2, cv::LINE_AA);
-      }
-      PutText(image, s.name, {b.x + 8, y}, 0.45, 1, kBlack, -1, true);
+  if (entries.empty()) return;
+  const int row = 20, box_w = width + 50, box_h = row * static_cast<int>(entries.size()) + 8;
+  const cv::Rect box(plot.x + plot.width - box_w - 8, plot.y + 8, box_w, box_h);
+  cv::rectangle(image, box, kWhite, cv::FILLED);
+  cv::rectangle(image, box, kDarkGrey, 1);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const ChartSeries& s = *entries[i];
+    const int y = box.y + 14 + row * static_cast<int>(i);
+    const cv::Point a(box.x + 8, y), b(box.x + 36, y);
+    switch (s.kind) {
+      case ChartSeries::Kind::kBars:
+        cv::rectangle(image, {a.x, y - 6}, {b.x, y + 6}, s.color, cv::FILLED);
+        break;
+      case ChartSeries::Kind::kPoints:
+        cv::circle(image, (a + b) / 2, 4, s.color, cv::FILLED, cv::LINE_AA);
+        break;
+      default:
+        SolidOrDashedLine(image, a, b, s);
     }
+    PutText(image, s.name, {b.x + 8, y}, 0.45, 1, kBlack, -1, true);
   }
+}
+
+}  // namespace
+
+std::vector<double> NiceTicks(double lo, double hi, int target) {
+  if (!(hi > lo)) hi = lo + 1.0;
+  const double step = NiceNumber((hi - lo) / std::max(1, target - 1), true);
+  std::vector<double> ticks;
+  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + step * 1e-9; v += step) ticks.push_back(v);
+  return ticks;
+}
+
+cv::Scalar SeriesColor(int i) {
+  static const cv::Scalar palette[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214},
+                                       {189, 103, 148}, {75, 86, 140}, {194, 119, 227}, {34, 189, 188}};
+  return palette[i % 8];
+}
+
+cv::Mat RenderChart(const Chart& chart) {
+  cv::Mat image(chart.size, CV_8UC3, kWhite);
+  const PlotFrame frame = PlotFrameFor(chart);
+  DrawGrid(image, chart, frame);
+  cv::Mat canvas = image(frame.plot);
+  for (const auto& s : chart.series) DrawSeries(canvas, s, frame);
+  cv::rectangle(image, frame.plot, kBlack, 1);
+  DrawTitleAndAxisLabels(image, chart, frame.plot);
+  DrawLegend(image, chart, frame.plot);
   return image;
 }
 
