@@ -261,6 +261,196 @@ Chart RecognitionChart(const std::vector<RecognitionResult>& results) {
   return chart;
 }
 
+// ---- report.md, one section each ----
+void WriteIntroduction(std::ostream& md, const EvaluationReport& report, const std::string& command_line) {
+  md << "# NIRTracker evaluation: the paper's experiments on the simulator\n\n";
+  md << "Produced by `" << command_line << "` in " << fmt::format("{:.0f}", report.seconds) << " s"
+     << (report.options.quick ? " (**quick run**: few frames, figures are indicative only)" : "") << ".\n\n";
+  md << "Every pipeline sees the same rendered frames. *true rig*: the rig the images were rendered with; "
+        "*calibrated rig*: the rig obtained by the calibration library (Zhang, as `nirtrack calibrate`) from "
+     << report.sizes.calibration_views
+     << " rendered checkerboard views. Pipelines: **default** (blob detector, default recognizer, rigid fit "
+        "of all markers), **paper** (Canny + ellipse centres, the paper's 2D recognition, closed-form "
+        "triangulation eq. 14-17, tool frame eq. 18-21), and for stability the **plain centroid** baseline "
+        "(background-subtracted grey-level centroid, default recognizer, rigid fit).\n\n";
+}
+
+void WriteSetup(std::ostream& md, const EvaluationReport& report) {
+  const StereoCalibrationResult& c = report.calibration.calibration;
+  const SensorParameters& s = report.setup.sensor;
+  md << "## Setup\n\n";
+  md << fmt::format(
+      "- Sensor (EMVA 1288 model): full well {:.0f} e-, {} bit, gain {:.1f} e-/DN, read noise {:.1f} e-, "
+      "background {:.0f} e-, marker peak {:.0f} % of full well at {:.0f} mm; shot noise {}.\n",
+      s.full_well_e, s.bit_depth, s.gain(), s.read_noise_e, s.background_e, 100 * s.marker_peak_fraction,
+      s.reference_distance_mm, s.noise ? "on" : "off");
+  md << fmt::format("- Render: supersampling {}x{}, PSF sigma {:.2f} px.\n", report.setup.render.supersampling,
+                    report.setup.render.supersampling, report.setup.render.psf_sigma_px);
+  md << fmt::format(
+      "- Calibration: {} of {} views used, reprojection RMS left {:.3f} px, right {:.3f} px, stereo {:.3f} px, "
+      "epipolar RMS {:.3f} px; focal length error left {:.2f} px, right {:.2f} px; baseline error {:+.3f} mm; "
+      "rotation error {:.4f} deg.\n\n",
+      c.views_used, c.views_given, c.rms_left_px, c.rms_right_px, c.rms_stereo_px, c.epipolar_rms_px,
+      report.calibration.focal_error_left_px, report.calibration.focal_error_right_px,
+      report.calibration.baseline_error_mm, report.calibration.rotation_error_deg);
+}
+
+// The stability rows of the targets table: below the plain centroid, and at most the paper's figures.
+void WriteStabilityTargets(std::ostream& md, const StabilityResult& stability) {
+  const StabilityArm* d = FindArm(stability, "default_calibrated");
+  const StabilityArm* b = FindArm(stability, "centroid_calibrated");
+  if (!d || !b) return;
+  bool below_baseline = true, below_paper = true;
+  for (int i = 0; i < 3; ++i) {
+    below_baseline = below_baseline && d->rms_mm[i] < b->rms_mm[i];
+    below_paper = below_paper && d->rms_mm[i] <= kPaperStabilityMm[i];
+  }
+  md << fmt::format("| stability RMS X/Y/Z below the plain centroid ({:.3f}/{:.3f}/{:.3f}) | {:.3f}/{:.3f}/{:.3f} mm | {} |\n",
+                    b->rms_mm.x(), b->rms_mm.y(), b->rms_mm.z(), d->rms_mm.x(), d->rms_mm.y(), d->rms_mm.z(),
+                    Pass(below_baseline));
+  md << fmt::format("| stability RMS X/Y/Z <= paper 0.040/0.025/0.128 mm | {:.3f}/{:.3f}/{:.3f} mm | {} |\n",
+                    d->rms_mm.x(), d->rms_mm.y(), d->rms_mm.z(), Pass(below_paper));
+}
+
+void WriteTargets(std::ostream& md, const EvaluationReport& report) {
+  md << "## Targets (default pipeline, calibrated rig, 1.2-1.8 m)\n\n| target | measured | |\n|---|---|---|\n";
+  for (const auto& r : report.recognition) {
+    for (std::size_t a = 0; a < r.arms.size(); ++a) {
+      if (r.arms[a] != "default_calibrated") continue;
+      const auto& k = r.counts[a];
+      md << fmt::format("| recognition >= 99.9 %, 0 wrong ({} loose) | {:.2f} %, {} wrong | {} |\n", r.loose_spheres,
+                        100 * k.rate(), k.wrong, Pass(k.rate() >= kTargetRecognition && k.wrong == 0));
+    }
+  }
+  if (report.stability) WriteStabilityTargets(md, *report.stability);
+  if (report.static_accuracy) {
+    if (const StaticArm* a = FindArmIn(report.static_accuracy->arms, "default_calibrated"))
+      md << fmt::format("| static accuracy RMSE <= 0.1 mm | {:.3f} mm | {} |\n", a->overall.rmse,
+                        Pass(a->overall.rmse <= kTargetStaticRmseMm));
+  }
+  if (report.dynamic) {
+    if (const DynamicArm* a = FindArmIn(report.dynamic->arms, "default_calibrated")) {
+      bool ok = true;
+      for (int d = 0; d < 3; ++d) ok = ok && a->per_distance[d].rmse <= kTargetDynamicRmseMm;
+      md << fmt::format("| D16/D14/D24 RMSE <= 0.15 mm | {:.3f}/{:.3f}/{:.3f} mm | {} |\n", a->per_distance[0].rmse,
+                        a->per_distance[1].rmse, a->per_distance[2].rmse, Pass(ok));
+    }
+  }
+  md << "\n";
+}
+
+void WriteRecognition(std::ostream& md, const std::vector<RecognitionResult>& recognition) {
+  md << "## 1. Recognition\n\nTwo of the paper's tools A, B, C per frame (all three configured, so A/B mirror "
+        "confusions count), placed at random facing the rig within 50 deg at 1.2-1.8 m. *Found*: visible "
+        "tool-frames reported with the right identity and the tip within 2 mm of the truth. *Wrong*: reported "
+        "poses of a tool that is absent, or with the tip more than 2 mm off (counted apart, never as found). "
+        "With the calibrated rig, tips are compared after one rigid registration of its tracker frame to the true "
+        "one per run (its left-camera frame is itself estimated; the registration is listed below).\n\n";
+  md << "| condition | pipeline / rig | visible | found | found % | paper | missed | wrong (identity / tip) | "
+        "found % with all 6 markers | largest tip error of found (mm) |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : recognition) {
+    for (std::size_t a = 0; a < r.arms.size(); ++a) {
+      const auto& k = r.counts[a];
+      md << fmt::format("| {} frames, {} loose | {} | {} | {} | {:.2f} | {} % | {} | {} ({} / {}) | {:.2f} | {:.3f} |\n", r.frames,
+                        r.loose_spheres, r.arm_labels[a], k.tool_frames_visible, k.found, 100 * k.rate(),
+                        r.loose_spheres ? 95 : 96, k.missed, k.wrong, k.wrong_identity, k.wrong_tip,
+                        k.tool_frames_all_markers ? 100.0 * k.found_all_markers / k.tool_frames_all_markers : 0.0,
+                        k.max_found_tip_error_mm);
+    }
+  }
+  md << "\nFrame registration of the calibrated rig (rotation, translation):";
+  for (const auto& r : recognition)
+    for (std::size_t a = 0; a < r.arms.size(); ++a)
+      if (r.counts[a].registration_rotation_deg > 0.0)
+        md << fmt::format(" {} with {} loose: {:.4f} deg, {:.2f} mm;", r.arm_labels[a], r.loose_spheres,
+                          r.counts[a].registration_rotation_deg, r.counts[a].registration_translation_mm);
+  md << "\n\n![recognition](recognition.png)\n\n";
+}
+
+void WriteStability(std::ostream& md, const StabilityResult& r) {
+  md << fmt::format("## 2. Stability\n\nTool A held still at {} random positions (facing the rig within 30 deg, "
+                    "1.2-1.8 m), {} frames each with fresh sensor noise. RMS of the tip about its mean per tracker "
+                    "axis (X right, Y down, Z depth), pooled over positions as sqrt(mean variance).\n\n",
+                    r.positions, r.frames_per_position);
+  md << "| pipeline / rig | RMS X (mm) | RMS Y (mm) | RMS Z (mm) | frames tracked |\n|---|---|---|---|---|\n";
+  md << "| paper (published) | 0.040 | 0.025 | 0.128 | |\n";
+  for (const auto& a : r.arms)
+    md << fmt::format("| {} | {:.4f} | {:.4f} | {:.4f} | {}/{} |\n", a.label, a.rms_mm.x(), a.rms_mm.y(),
+                      a.rms_mm.z(), a.frames_tracked, a.frames_total);
+  md << "\nPer position (calibrated rig), RMS X / Y / Z in mm:\n\n| tip distance | default | paper | plain centroid |\n|---|---|---|---|\n";
+  const StabilityArm* d = FindArm(r, "default_calibrated");
+  const StabilityArm* p = FindArm(r, "paper_calibrated");
+  const StabilityArm* b = FindArm(r, "centroid_calibrated");
+  auto cell = [](const StabilityArm* a, std::size_t i) {
+    if (!a || i >= a->positions.size()) return std::string("-");
+    const auto& q = a->positions[i];
+    return fmt::format("{:.4f} / {:.4f} / {:.4f}", q.rms_mm.x(), q.rms_mm.y(), q.rms_mm.z());
+  };
+  if (d)
+    for (std::size_t i = 0; i < d->positions.size(); ++i)
+      md << fmt::format("| {:.0f} mm | {} | {} | {} |\n", d->positions[i].distance_mm, cell(d, i), cell(p, i),
+                        cell(b, i));
+  md << "\n![stability](stability_jitter.png)\n\n";
+}
+
+void WriteStaticAccuracy(std::ostream& md, const StaticResult& r) {
+  md << fmt::format("## 3. Static accuracy\n\nAn exact \"CMM\" moves tool A 5, 10, 15, 20 mm along the tracker X axis "
+                    "at the paper's six positions, {} trial(s) per position (fresh orientation facing the rig "
+                    "within 20 deg each), one frame per stop. Error = |tip(s) - tip(0)| - s.\n\n",
+                    r.trials_per_position);
+  md << "| pipeline / rig | RMSE 5 mm | RMSE 10 mm | RMSE 15 mm | RMSE 20 mm | RMSE all | MAE all | max all | missing moves |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  md << "| paper (Table 5) | 0.62 | 0.93 | 1.22 | 1.18 | | | | |\n";
+  for (const auto& a : r.arms) {
+    md << "| " << a.label;
+    for (const auto& s : a.per_step) md << " | " << (s.count ? Mm(s.rmse) : std::string("n/a"));
+    md << fmt::format(" | {} | {} | {} | {} |\n", Mm(a.overall.rmse), Mm(a.overall.mae), Mm(a.overall.max_abs),
+                      a.moves_missing);
+  }
+  md << "\nPer position, RMSE / MAE over all moves (mm):\n\n| position |";
+  for (const auto& a : r.arms) md << " " << a.label << " |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < r.arms.size(); ++i) md << "---|";
+  md << "\n";
+  for (std::size_t p = 0; p < r.positions.size(); ++p) {
+    md << "| " << r.positions[p].name << " |";
+    for (const auto& a : r.arms) {
+      const ErrorStatistics& e = a.per_position[p];
+      md << " " << (e.count ? Mm(e.rmse) + " / " + Mm(e.mae) + fmt::format(" ({} moves)", e.count)
+                            : std::string("no move measured")) << " |";
+    }
+    md << "\n";
+  }
+  md << "\n![static accuracy](static_accuracy.png)\n\n";
+}
+
+void WriteDynamicAccuracy(std::ostream& md, const DynamicResult& r) {
+  md << fmt::format("## 4. Dynamic accuracy\n\nTool A at {} random poses (facing the rig within 50 deg, 1.2-1.8 m). "
+                    "Distances between triangulated markers: D16 = A1-A6 ({:.2f} mm), D14 = A1-A4 ({:.2f} mm), "
+                    "D24 = A2-A4 ({:.2f} mm). *max*: the true maximum |error|; *mean*: the mean signed error "
+                    "(what the paper's \"max error\" column probably holds).\n\n",
+                    r.poses, r.true_mm[0], r.true_mm[1], r.true_mm[2]);
+  md << "| pipeline / rig | distance | RMSE (mm) | MAE (mm) | max (mm) | mean signed (mm) | poses |\n|---|---|---|---|---|---|---|\n";
+  for (int d = 0; d < 3; ++d)
+    md << fmt::format("| paper (Table 6) | {} | {:.3f} | {:.3f} | | {:.3f} (\"max\" column) | 100 |\n", kDistanceNames[d],
+                      kPaperDynamicRmseMm[d], kPaperDynamicMaeMm[d], kPaperDynamicMaxColumnMm[d]);
+  for (const auto& a : r.arms)
+    for (int d = 0; d < 3; ++d) {
+      const auto& s = a.per_distance[d];
+      md << fmt::format("| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:+.3f} | {} |\n", a.label, kDistanceNames[d], s.rmse,
+                        s.mae, s.max_abs, s.mean, s.count);
+    }
+  md << "\n![distance errors against distance](dynamic_error_vs_distance.png)\n\n"
+        "![histograms of distance errors](dynamic_error_histogram.png)\n\n";
+}
+
+void WriteTimes(std::ostream& md, const EvaluationReport& report) {
+  md << "## Time\n\n";
+  for (auto it = report.seconds_per_experiment.begin(); it != report.seconds_per_experiment.end(); ++it)
+    md << fmt::format("- {}: {:.1f} s\n", it.key(), it.value().get<double>());
+  md << fmt::format("- calibration: {:.1f} s\n", report.calibration.seconds);
+}
+
 }  // namespace
 
 nlohmann::json ToJson(const EvaluationReport& report) {
@@ -303,184 +493,14 @@ nlohmann::json ToJson(const EvaluationReport& report) {
 
 std::string ReportMarkdown(const EvaluationReport& report, const std::string& command_line) {
   std::ostringstream md;
-  md << "# NIRTracker evaluation: the paper's experiments on the simulator\n\n";
-  md << "Produced by `" << command_line << "` in " << fmt::format("{:.0f}", report.seconds) << " s"
-     << (report.options.quick ? " (**quick run**: few frames, figures are indicative only)" : "") << ".\n\n";
-  md << "Every pipeline sees the same rendered frames. *true rig*: the rig the images were rendered with; "
-        "*calibrated rig*: the rig obtained by the calibration library (Zhang, as `nirtrack calibrate`) from "
-     << report.sizes.calibration_views
-     << " rendered checkerboard views. Pipelines: **default** (blob detector, default recognizer, rigid fit "
-        "of all markers), **paper** (Canny + ellipse centres, the paper's 2D recognition, closed-form "
-        "triangulation eq. 14-17, tool frame eq. 18-21), and for stability the **plain centroid** baseline "
-        "(background-subtracted grey-level centroid, default recognizer, rigid fit).\n\n";
-
-  const StereoCalibrationResult& c = report.calibration.calibration;
-  const SensorParameters& s = report.setup.sensor;
-  md << "## Setup\n\n";
-  md << fmt::format(
-      "- Sensor (EMVA 1288 model): full well {:.0f} e-, {} bit, gain {:.1f} e-/DN, read noise {:.1f} e-, "
-      "background {:.0f} e-, marker peak {:.0f} % of full well at {:.0f} mm; shot noise {}.\n",
-      s.full_well_e, s.bit_depth, s.gain(), s.read_noise_e, s.background_e, 100 * s.marker_peak_fraction,
-      s.reference_distance_mm, s.noise ? "on" : "off");
-  md << fmt::format("- Render: supersampling {}x{}, PSF sigma {:.2f} px.\n", report.setup.render.supersampling,
-                    report.setup.render.supersampling, report.setup.render.psf_sigma_px);
-  md << fmt::format(
-      "- Calibration: {} of {} views used, reprojection RMS left {:.3f} px, right {:.3f} px, stereo {:.3f} px, "
-      "epipolar RMS {:.3f} px; focal length error left {:.2f} px, right {:.2f} px; baseline error {:+.3f} mm; "
-      "rotation error {:.4f} deg.\n\n",
-      c.views_used, c.views_given, c.rms_left_px, c.rms_right_px, c.rms_stereo_px, c.epipolar_rms_px,
-      report.calibration.focal_error_left_px, report.calibration.focal_error_right_px,
-      report.calibration.baseline_error_mm, report.calibration.rotation_error_deg);
-
-  // Targets.
-  md << "## Targets (default pipeline, calibrated rig, 1.2-1.8 m)\n\n| target | measured | |\n|---|---|---|\n";
-  for (const auto& r : report.recognition) {
-    for (std::size_t a = 0; a < r.arms.size(); ++a) {
-      if (r.arms[a] != "default_calibrated") continue;
-      const auto& k = r.counts[a];
-      md << fmt::format("| recognition >= 99.9 %, 0 wrong ({} loose) | {:.2f} %, {} wrong | {} |\n", r.loose_spheres,
-                        100 * k.rate(), k.wrong, Pass(k.rate() >= kTargetRecognition && k.wrong == 0));
-    }
-  }
-  if (report.stability) {
-    const StabilityArm* d = FindArm(*report.stability, "default_calibrated");
-    const StabilityArm* b = FindArm(*report.stability, "centroid_calibrated");
-    if (d && b) {
-      bool below_baseline = true, below_paper = true;
-      for (int i = 0; i < 3; ++i) {
-        below_baseline = below_baseline && d->rms_mm[i] < b->rms_mm[i];
-        below_paper = below_paper && d->rms_mm[i] <= kPaperStabilityMm[i];
-      }
-      md << fmt::format("| stability RMS X/Y/Z below the plain centroid ({:.3f}/{:.3f}/{:.3f}) | {:.3f}/{:.3f}/{:.3f} mm | {} |\n",
-                        b->rms_mm.x(), b->rms_mm.y(), b->rms_mm.z(), d->rms_mm.x(), d->rms_mm.y(), d->rms_mm.z(),
-                        Pass(below_baseline));
-      md << fmt::format("| stability RMS X/Y/Z <= paper 0.040/0.025/0.128 mm | {:.3f}/{:.3f}/{:.3f} mm | {} |\n",
-                        d->rms_mm.x(), d->rms_mm.y(), d->rms_mm.z(), Pass(below_paper));
-    }
-  }
-  if (report.static_accuracy) {
-    if (const StaticArm* a = FindArmIn(report.static_accuracy->arms, "default_calibrated"))
-      md << fmt::format("| static accuracy RMSE <= 0.1 mm | {:.3f} mm | {} |\n", a->overall.rmse,
-                        Pass(a->overall.rmse <= kTargetStaticRmseMm));
-  }
-  if (report.dynamic) {
-    if (const DynamicArm* a = FindArmIn(report.dynamic->arms, "default_calibrated")) {
-      bool ok = true;
-      for (int d = 0; d < 3; ++d) ok = ok && a->per_distance[d].rmse <= kTargetDynamicRmseMm;
-      md << fmt::format("| D16/D14/D24 RMSE <= 0.15 mm | {:.3f}/{:.3f}/{:.3f} mm | {} |\n", a->per_distance[0].rmse,
-                        a->per_distance[1].rmse, a->per_distance[2].rmse, Pass(ok));
-    }
-  }
-  md << "\n";
-
-  if (!report.recognition.empty()) {
-    md << "## 1. Recognition\n\nTwo of the paper's tools A, B, C per frame (all three configured, so A/B mirror "
-          "confusions count), placed at random facing the rig within 50 deg at 1.2-1.8 m. *Found*: visible "
-          "tool-frames reported with the right identity and the tip within 2 mm of the truth. *Wrong*: reported "
-          "poses of a tool that is absent, or with the tip more than 2 mm off (counted apart, never as found). "
-          "With the calibrated rig, tips are compared after one rigid registration of its tracker frame to the true "
-          "one per run (its left-camera frame is itself estimated; the registration is listed below).\n\n";
-    md << "| condition | pipeline / rig | visible | found | found % | paper | missed | wrong (identity / tip) | "
-          "found % with all 6 markers | largest tip error of found (mm) |\n|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& r : report.recognition) {
-      for (std::size_t a = 0; a < r.arms.size(); ++a) {
-        const auto& k = r.counts[a];
-        md << fmt::format("| {} frames, {} loose | {} | {} | {} | {:.2f} | {} % | {} | {} ({} / {}) | {:.2f} | {:.3f} |\n", r.frames,
-                          r.loose_spheres, r.arm_labels[a], k.tool_frames_visible, k.found, 100 * k.rate(),
-                          r.loose_spheres ? 95 : 96, k.missed, k.wrong, k.wrong_identity, k.wrong_tip,
-                          k.tool_frames_all_markers ? 100.0 * k.found_all_markers / k.tool_frames_all_markers : 0.0,
-                          k.max_found_tip_error_mm);
-      }
-    }
-    md << "\nFrame registration of the calibrated rig (rotation, translation):";
-    for (const auto& r : report.recognition)
-      for (std::size_t a = 0; a < r.arms.size(); ++a)
-        if (r.counts[a].registration_rotation_deg > 0.0)
-          md << fmt::format(" {} with {} loose: {:.4f} deg, {:.2f} mm;", r.arm_labels[a], r.loose_spheres,
-                            r.counts[a].registration_rotation_deg, r.counts[a].registration_translation_mm);
-    md << "\n\n![recognition](recognition.png)\n\n";
-  }
-  if (report.stability) {
-    const StabilityResult& r = *report.stability;
-    md << fmt::format("## 2. Stability\n\nTool A held still at {} random positions (facing the rig within 30 deg, "
-                      "1.2-1.8 m), {} frames each with fresh sensor noise. RMS of the tip about its mean per tracker "
-                      "axis (X right, Y down, Z depth), pooled over positions as sqrt(mean variance).\n\n",
-                      r.positions, r.frames_per_position);
-    md << "| pipeline / rig | RMS X (mm) | RMS Y (mm) | RMS Z (mm) | frames tracked |\n|---|---|---|---|---|\n";
-    md << "| paper (published) | 0.040 | 0.025 | 0.128 | |\n";
-    for (const auto& a : r.arms)
-      md << fmt::format("| {} | {:.4f} | {:.4f} | {:.4f} | {}/{} |\n", a.label, a.rms_mm.x(), a.rms_mm.y(),
-                        a.rms_mm.z(), a.frames_tracked, a.frames_total);
-    md << "\nPer position (calibrated rig), RMS X / Y / Z in mm:\n\n| tip distance | default | paper | plain centroid |\n|---|---|---|---|\n";
-    const StabilityArm* d = FindArm(r, "default_calibrated");
-    const StabilityArm* p = FindArm(r, "paper_calibrated");
-    const StabilityArm* b = FindArm(r, "centroid_calibrated");
-    auto cell = [](const StabilityArm* a, std::size_t i) {
-      if (!a || i >= a->positions.size()) return std::string("-");
-      const auto& q = a->positions[i];
-      return fmt::format("{:.4f} / {:.4f} / {:.4f}", q.rms_mm.x(), q.rms_mm.y(), q.rms_mm.z());
-    };
-    if (d)
-      for (std::size_t i = 0; i < d->positions.size(); ++i)
-        md << fmt::format("| {:.0f} mm | {} | {} | {} |\n", d->positions[i].distance_mm, cell(d, i), cell(p, i),
-                          cell(b, i));
-    md << "\n![stability](stability_jitter.png)\n\n";
-  }
-  if (report.static_accuracy) {
-    const StaticResult& r = *report.static_accuracy;
-    md << fmt::format("## 3. Static accuracy\n\nAn exact \"CMM\" moves tool A 5, 10, 15, 20 mm along the tracker X axis "
-                      "at the paper's six positions, {} trial(s) per position (fresh orientation facing the rig "
-                      "within 20 deg each), one frame per stop. Error = |tip(s) - tip(0)| - s.\n\n",
-                      r.trials_per_position);
-    md << "| pipeline / rig | RMSE 5 mm | RMSE 10 mm | RMSE 15 mm | RMSE 20 mm | RMSE all | MAE all | max all | missing moves |\n"
-          "|---|---|---|---|---|---|---|---|---|\n";
-    md << "| paper (Table 5) | 0.62 | 0.93 | 1.22 | 1.18 | | | | |\n";
-    for (const auto& a : r.arms) {
-      md << "| " << a.label;
-      for (const auto& s : a.per_step) md << " | " << (s.count ? Mm(s.rmse) : std::string("n/a"));
-      md << fmt::format(" | {} | {} | {} | {} |\n", Mm(a.overall.rmse), Mm(a.overall.mae), Mm(a.overall.max_abs),
-                        a.moves_missing);
-    }
-    md << "\nPer position, RMSE / MAE over all moves (mm):\n\n| position |";
-    for (const auto& a : r.arms) md << " " << a.label << " |";
-    md << "\n|---|";
-    for (std::size_t i = 0; i < r.arms.size(); ++i) md << "---|";
-    md << "\n";
-    for (std::size_t p = 0; p < r.positions.size(); ++p) {
-      md << "| " << r.positions[p].name << " |";
-      for (const auto& a : r.arms) {
-        const ErrorStatistics& e = a.per_position[p];
-        md << " " << (e.count ? Mm(e.rmse) + " / " + Mm(e.mae) + fmt::format(" ({} moves)", e.count)
-                              : std::string("no move measured")) << " |";
-      }
-      md << "\n";
-    }
-    md << "\n![static accuracy](static_accuracy.png)\n\n";
-  }
-  if (report.dynamic) {
-    const DynamicResult& r = *report.dynamic;
-    md << fmt::format("## 4. Dynamic accuracy\n\nTool A at {} random poses (facing the rig within 50 deg, 1.2-1.8 m). "
-                      "Distances between triangulated markers: D16 = A1-A6 ({:.2f} mm), D14 = A1-A4 ({:.2f} mm), "
-                      "D24 = A2-A4 ({:.2f} mm). *max*: the true maximum |error|; *mean*: the mean signed error "
-                      "(what the paper's \"max error\" column probably holds).\n\n",
-                      r.poses, r.true_mm[0], r.true_mm[1], r.true_mm[2]);
-    md << "| pipeline / rig | distance | RMSE (mm) | MAE (mm) | max (mm) | mean signed (mm) | poses |\n|---|---|---|---|---|---|---|\n";
-    for (int d = 0; d < 3; ++d)
-      md << fmt::format("| paper (Table 6) | {} | {:.3f} | {:.3f} | | {:.3f} (\"max\" column) | 100 |\n", kDistanceNames[d],
-                        kPaperDynamicRmseMm[d], kPaperDynamicMaeMm[d], kPaperDynamicMaxColumnMm[d]);
-    for (const auto& a : r.arms)
-      for (int d = 0; d < 3; ++d) {
-        const auto& s = a.per_distance[d];
-        md << fmt::format("| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:+.3f} | {} |\n", a.label, kDistanceNames[d], s.rmse,
-                          s.mae, s.max_abs, s.mean, s.count);
-      }
-    md << "\n![distance errors against distance](dynamic_error_vs_distance.png)\n\n"
-          "![histograms of distance errors](dynamic_error_histogram.png)\n\n";
-  }
-  md << "## Time\n\n";
-  for (auto it = report.seconds_per_experiment.begin(); it != report.seconds_per_experiment.end(); ++it)
-    md << fmt::format("- {}: {:.1f} s\n", it.key(), it.value().get<double>());
-  md << fmt::format("- calibration: {:.1f} s\n", report.calibration.seconds);
+  WriteIntroduction(md, report, command_line);
+  WriteSetup(md, report);
+  WriteTargets(md, report);
+  if (!report.recognition.empty()) WriteRecognition(md, report.recognition);
+  if (report.stability) WriteStability(md, *report.stability);
+  if (report.static_accuracy) WriteStaticAccuracy(md, *report.static_accuracy);
+  if (report.dynamic) WriteDynamicAccuracy(md, *report.dynamic);
+  WriteTimes(md, report);
   return md.str();
 }
 
