@@ -214,6 +214,16 @@ struct AravisCamera::Impl {
 
   std::string Name() const { return info.serial.empty() ? info.id : info.serial; }
 
+  // The constructor's steps, in order (defined below, beside the helpers they use); `who` names the
+  // camera in messages. Each throws SourceError on a refusal.
+  void Open(const std::string& query, bool gige);
+  void Configure(const std::string& who);
+  void ConfigureTrigger(const std::string& who);
+  void ReadBackFormat(const std::string& who);
+  void CreateStream(const std::string& who);
+  // A throwing constructor runs no destructor: releases what was opened.
+  void ReleaseAfterRefusal();
+
   // Frame ids between the last one seen and `id` that never came. GigE Vision 1.x block ids are 16
   // bits and wrap from 65535 to 1 (0 is reserved), so ids below 2^16 are compared modulo 65535.
   void CountGap(std::uint64_t id) {
@@ -322,139 +332,169 @@ double WriteFloat(ArvCamera* camera, const std::string& who, const char* name, c
   return taken;
 }
 
-}  // namespace
-
-AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& options,
-                           const std::vector<AravisDeviceInfo>* known)
-    : impl_(std::make_unique<Impl>()) {
-  Impl& d = *impl_;
-  d.options = options;
+// The camera `query` names among those discovered (or `known`); an IP address that discovery missed is
+// taken as a GigE camera on another subnet, which answers a direct request.
+AravisDeviceInfo ResolveDevice(const std::string& query, const std::vector<AravisDeviceInfo>* known) {
   const bool fake = StartsWith(query, "Fake");
   if (fake) arv_enable_interface("Fake");
   std::vector<AravisDeviceInfo> discovered;
   if (!known) discovered = ListAravisCameras(fake);
   const auto& cameras = known ? *known : discovered;
   auto found = FindAravisCamera(cameras, query);
-  if (!found) {
-    // Cameras on another subnet answer a direct request even when discovery misses them.
-    GInetAddress* address = g_inet_address_new_from_string(query.c_str());
-    if (address == nullptr)
-      throw SourceError("no Aravis camera '" + query + "' (" + ListForMessage(cameras) + ")");
-    g_object_unref(address);
-    found = AravisDeviceInfo{query, "GigEVision", "", "", "", query, ""};
-  }
-  d.info = *found;
-  const bool gige = d.info.protocol == "GigEVision" && !d.info.address.empty();
-  if (gige && options.refuse_if_in_use) {
-    // Aravis would otherwise retry its control request for seconds and end in a register timeout.
-    const auto ccp = ReadGvcpRegister(d.info.address, kGvcpControlChannelPrivilege, 0.5);
-    if (!ccp)
-      throw SourceError("camera '" + query + "' (" + d.info.address + ") does not answer");
-    if (*ccp != 0)
-      throw SourceError("camera '" + query + "' (" + d.info.id + ", " + d.info.address +
-                        ") is in use by another program (control access denied)");
-  }
+  if (found) return *found;
+  GInetAddress* address = g_inet_address_new_from_string(query.c_str());
+  if (address == nullptr)
+    throw SourceError("no Aravis camera '" + query + "' (" + ListForMessage(cameras) + ")");
+  g_object_unref(address);
+  return AravisDeviceInfo{query, "GigEVision", "", "", "", query, ""};
+}
 
+// Refuses a GigE camera another program controls before opening it: Aravis would otherwise retry its
+// control request for seconds and end in a register timeout.
+void RefuseIfInUse(const AravisDeviceInfo& info, const std::string& query) {
+  const auto ccp = ReadGvcpRegister(info.address, kGvcpControlChannelPrivilege, 0.5);
+  if (!ccp)
+    throw SourceError("camera '" + query + "' (" + info.address + ") does not answer");
+  if (*ccp != 0)
+    throw SourceError("camera '" + query + "' (" + info.id + ", " + info.address +
+                      ") is in use by another program (control access denied)");
+}
+
+}  // namespace
+
+void AravisCamera::Impl::Open(const std::string& query, bool gige) {
   GError* error = nullptr;
   // Open GigE cameras by address: no second discovery round (about a second each).
-  d.camera = arv_camera_new(gige ? d.info.address.c_str() : d.info.id.c_str(), &error);
+  camera = arv_camera_new(gige ? info.address.c_str() : info.id.c_str(), &error);
   ThrowIfError(error, "cannot open camera '" + query + "'");
-  if (d.camera == nullptr) throw SourceError("cannot open camera '" + query + "'");
-  if (arv_camera_is_gv_device(d.camera) && !arv_gv_device_is_controller(ARV_GV_DEVICE(arv_camera_get_device(d.camera)))) {
-    g_object_unref(d.camera);
+  if (camera == nullptr) throw SourceError("cannot open camera '" + query + "'");
+  if (arv_camera_is_gv_device(camera) && !arv_gv_device_is_controller(ARV_GV_DEVICE(arv_camera_get_device(camera)))) {
+    g_object_unref(camera);
     throw SourceError("camera '" + query + "' is in use by another program (control access denied)");
   }
-  if (d.info.serial.empty()) d.info.serial = OrEmpty(arv_camera_get_device_serial_number(d.camera, nullptr));
-  if (d.info.model.empty()) d.info.model = OrEmpty(arv_camera_get_model_name(d.camera, nullptr));
-  if (d.info.vendor.empty()) d.info.vendor = OrEmpty(arv_camera_get_vendor_name(d.camera, nullptr));
-  const std::string who = "camera " + d.Name();
+  if (info.serial.empty()) info.serial = OrEmpty(arv_camera_get_device_serial_number(camera, nullptr));
+  if (info.model.empty()) info.model = OrEmpty(arv_camera_get_model_name(camera, nullptr));
+  if (info.vendor.empty()) info.vendor = OrEmpty(arv_camera_get_vendor_name(camera, nullptr));
+}
 
+void AravisCamera::Impl::Configure(const std::string& who) {
+  GError* error = nullptr;
+  arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, &error);
+  ThrowIfError(error, who + ": AcquisitionMode Continuous");
+  if (!options.pixel_format.empty()) {
+    arv_camera_set_pixel_format_from_string(camera, options.pixel_format.c_str(), &error);
+    ThrowIfError(error, who + ": PixelFormat " + options.pixel_format);
+  }
+  if (options.region) {
+    const cv::Rect& r = *options.region;
+    arv_camera_set_region(camera, r.x, r.y, r.width, r.height, &error);
+    ThrowIfError(error, who + ": region");
+  }
+  if (options.exposure_us)
+    exposure = WriteFloat(camera, who, "ExposureTime", "us", *options.exposure_us, &arv_camera_set_exposure_time,
+                          &arv_camera_get_exposure_time, &arv_camera_get_exposure_time_bounds, settings, warnings);
+  if (options.gain)
+    gain = WriteFloat(camera, who, "Gain", "", *options.gain, &arv_camera_set_gain, &arv_camera_get_gain,
+                      &arv_camera_get_gain_bounds, settings, warnings);
+  ConfigureTrigger(who);
+}
+
+void AravisCamera::Impl::ConfigureTrigger(const std::string& who) {
+  GError* error = nullptr;
+  switch (options.trigger) {
+    case TriggerMode::kFreeRun:
+      arv_camera_clear_triggers(camera, &error);
+      ThrowIfError(error, who + ": clearing triggers");
+      if (options.frame_rate_hz)
+        WriteFloat(camera, who, "AcquisitionFrameRate", "Hz", *options.frame_rate_hz, &arv_camera_set_frame_rate,
+                   &arv_camera_get_frame_rate, &arv_camera_get_frame_rate_bounds, settings, warnings);
+      break;
+    case TriggerMode::kSoftware:
+      arv_camera_set_trigger(camera, "Software", &error);
+      ThrowIfError(error, who + ": software trigger");
+      settings.push_back("TriggerSource Software");
+      break;
+    case TriggerMode::kHardware:
+      arv_camera_set_trigger(camera, options.hardware_trigger_source.c_str(), &error);
+      ThrowIfError(error, who + ": hardware trigger on " + options.hardware_trigger_source);
+      settings.push_back("TriggerSource " + options.hardware_trigger_source);
+      break;
+  }
+}
+
+// What the camera took: region, pixel format (a mono one, or refused now rather than on the first
+// frame), frame rate, exposure and gain.
+void AravisCamera::Impl::ReadBackFormat(const std::string& who) {
+  GError* error = nullptr;
+  gint x = 0, y = 0;
+  arv_camera_get_region(camera, &x, &y, &width, &height, &error);
+  ThrowIfError(error, who + ": reading the region");
+  pixel_format = arv_camera_get_pixel_format(camera, &error);
+  ThrowIfError(error, who + ": reading PixelFormat");
+  if (!options.pixel_format.empty() && PixelFormatName(pixel_format) != options.pixel_format)
+    throw SourceError(who + ": PixelFormat " + options.pixel_format + " not taken (the camera has " +
+                      PixelFormatName(pixel_format) + ")");
+  // Reject colour and packed formats now rather than on the first frame.
+  std::vector<unsigned char> probe(2, 0);
+  try {
+    MonoBufferToMat(probe.data(), probe.size(), 1, 1, pixel_format);
+  } catch (const SourceError& e) {
+    throw SourceError(who + ": " + e.what());
+  }
+  settings.insert(settings.begin(), fmt::format("PixelFormat {} {}x{}", PixelFormatName(pixel_format), width, height));
+  frame_rate = arv_camera_get_frame_rate(camera, &error);
+  if (error) {  // optional feature
+    g_clear_error(&error);
+    frame_rate = 0.0;
+  }
+  if (!exposure) exposure = ReadDouble(camera, "ExposureTime").value_or(0.0);
+  if (!gain) gain = ReadDouble(camera, "Gain").value_or(0.0);
+}
+
+void AravisCamera::Impl::CreateStream(const std::string& who) {
+  GError* error = nullptr;
+  stream = arv_camera_create_stream(camera, nullptr, nullptr, &error);
+  ThrowIfError(error, who + ": creating the stream");
+  if (stream == nullptr) throw SourceError(who + ": cannot create a stream");
+  if (arv_camera_is_gv_device(camera)) {
+    // Negotiated when the stream was created; what lost packets are counted in.
+    const guint packet = arv_camera_gv_get_packet_size(camera, &error);
+    if (error) g_clear_error(&error);
+    else settings.push_back(fmt::format("GevSCPSPacketSize {} bytes", packet));
+  }
+  const guint payload = arv_camera_get_payload(camera, &error);
+  ThrowIfError(error, who + ": reading PayloadSize");
+  for (int i = 0; i < std::max(2, options.stream_buffers); ++i)
+    arv_stream_push_buffer(stream, arv_buffer_new_allocate(payload));
+}
+
+void AravisCamera::Impl::ReleaseAfterRefusal() {
+  if (stream) g_object_unref(stream);
+  if (control_lost_handler) g_signal_handler_disconnect(arv_camera_get_device(camera), control_lost_handler);
+  g_object_unref(camera);
+}
+
+AravisCamera::AravisCamera(const std::string& query, const AravisCameraOptions& options,
+                           const std::vector<AravisDeviceInfo>* known)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.options = options;
+  d.info = ResolveDevice(query, known);
+  const bool gige = d.info.protocol == "GigEVision" && !d.info.address.empty();
+  if (gige && options.refuse_if_in_use) RefuseIfInUse(d.info, query);
+  d.Open(query, gige);
+  const std::string who = "camera " + d.Name();
   const SavedSettings saved = Save(d.camera);
   try {
     d.control_lost_handler = g_signal_connect(arv_camera_get_device(d.camera), "control-lost",
                                               G_CALLBACK(&Impl::OnControlLost), &d);
-    arv_camera_set_acquisition_mode(d.camera, ARV_ACQUISITION_MODE_CONTINUOUS, &error);
-    ThrowIfError(error, who + ": AcquisitionMode Continuous");
-    if (!options.pixel_format.empty()) {
-      arv_camera_set_pixel_format_from_string(d.camera, options.pixel_format.c_str(), &error);
-      ThrowIfError(error, who + ": PixelFormat " + options.pixel_format);
-    }
-    if (options.region) {
-      const cv::Rect& r = *options.region;
-      arv_camera_set_region(d.camera, r.x, r.y, r.width, r.height, &error);
-      ThrowIfError(error, who + ": region");
-    }
-    if (options.exposure_us)
-      d.exposure = WriteFloat(d.camera, who, "ExposureTime", "us", *options.exposure_us,
-                              &arv_camera_set_exposure_time, &arv_camera_get_exposure_time,
-                              &arv_camera_get_exposure_time_bounds, d.settings, d.warnings);
-    if (options.gain)
-      d.gain = WriteFloat(d.camera, who, "Gain", "", *options.gain, &arv_camera_set_gain,
-                          &arv_camera_get_gain, &arv_camera_get_gain_bounds, d.settings, d.warnings);
-    switch (options.trigger) {
-      case TriggerMode::kFreeRun:
-        arv_camera_clear_triggers(d.camera, &error);
-        ThrowIfError(error, who + ": clearing triggers");
-        if (options.frame_rate_hz)
-          WriteFloat(d.camera, who, "AcquisitionFrameRate", "Hz", *options.frame_rate_hz,
-                     &arv_camera_set_frame_rate, &arv_camera_get_frame_rate,
-                     &arv_camera_get_frame_rate_bounds, d.settings, d.warnings);
-        break;
-      case TriggerMode::kSoftware:
-        arv_camera_set_trigger(d.camera, "Software", &error);
-        ThrowIfError(error, who + ": software trigger");
-        d.settings.push_back("TriggerSource Software");
-        break;
-      case TriggerMode::kHardware:
-        arv_camera_set_trigger(d.camera, options.hardware_trigger_source.c_str(), &error);
-        ThrowIfError(error, who + ": hardware trigger on " + options.hardware_trigger_source);
-        d.settings.push_back("TriggerSource " + options.hardware_trigger_source);
-        break;
-    }
-    gint x = 0, y = 0;
-    arv_camera_get_region(d.camera, &x, &y, &d.width, &d.height, &error);
-    ThrowIfError(error, who + ": reading the region");
-    d.pixel_format = arv_camera_get_pixel_format(d.camera, &error);
-    ThrowIfError(error, who + ": reading PixelFormat");
-    if (!options.pixel_format.empty() && PixelFormatName(d.pixel_format) != options.pixel_format)
-      throw SourceError(who + ": PixelFormat " + options.pixel_format + " not taken (the camera has " +
-                        PixelFormatName(d.pixel_format) + ")");
-    // Reject colour and packed formats now rather than on the first frame.
-    std::vector<unsigned char> probe(2, 0);
-    try {
-      MonoBufferToMat(probe.data(), probe.size(), 1, 1, d.pixel_format);
-    } catch (const SourceError& e) {
-      throw SourceError(who + ": " + e.what());
-    }
-    d.settings.insert(d.settings.begin(), fmt::format("PixelFormat {} {}x{}", PixelFormatName(d.pixel_format), d.width, d.height));
-    d.frame_rate = arv_camera_get_frame_rate(d.camera, &error);
-    if (error) {  // optional feature
-      g_clear_error(&error);
-      d.frame_rate = 0.0;
-    }
-    if (!d.exposure) d.exposure = ReadDouble(d.camera, "ExposureTime").value_or(0.0);
-    if (!d.gain) d.gain = ReadDouble(d.camera, "Gain").value_or(0.0);
-
-    d.stream = arv_camera_create_stream(d.camera, nullptr, nullptr, &error);
-    ThrowIfError(error, who + ": creating the stream");
-    if (d.stream == nullptr) throw SourceError(who + ": cannot create a stream");
-    if (arv_camera_is_gv_device(d.camera)) {
-      // Negotiated when the stream was created; what lost packets are counted in.
-      const guint packet = arv_camera_gv_get_packet_size(d.camera, &error);
-      if (error) g_clear_error(&error);
-      else d.settings.push_back(fmt::format("GevSCPSPacketSize {} bytes", packet));
-    }
-    const guint payload = arv_camera_get_payload(d.camera, &error);
-    ThrowIfError(error, who + ": reading PayloadSize");
-    for (int i = 0; i < std::max(2, options.stream_buffers); ++i)
-      arv_stream_push_buffer(d.stream, arv_buffer_new_allocate(payload));
-  } catch (const SourceError& e) {
+    d.Configure(who);
+    d.ReadBackFormat(who);
+    d.CreateStream(who);
+  } catch (const SourceError&) {
     // A refused request must not stay in the camera: put back what it had.
     if (!d.lost.load()) Restore(d.camera, saved);
-    // The destructor does not run for a throwing constructor: release here.
-    if (d.stream) g_object_unref(d.stream);
-    if (d.control_lost_handler) g_signal_handler_disconnect(arv_camera_get_device(d.camera), d.control_lost_handler);
-    g_object_unref(d.camera);
+    d.ReleaseAfterRefusal();
     throw;
   }
 }
