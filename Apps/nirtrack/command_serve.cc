@@ -69,18 +69,15 @@ nir::ServeConfig ResolveConfig(ServeArguments& args) {
   return config;
 }
 
-int RunServe(ServeArguments& args) {
-  // Standard output carries "listening on" and --json; logs and metrics go to standard error.
-  if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
-  const nir::ServeConfig config = ResolveConfig(args);
+// Opens the source, rig and tools the config names, and logs what the opening warned about.
+nir::RunSetup OpenServeRun(const nir::ServeConfig& config) {
   nir::RunSetup setup = nir::OpenRun(nir::RunRequestFromServeConfig(config));
   for (const auto& warning : setup.warnings) spdlog::warn("{}", warning);
   for (const auto& line : setup.capture_settings) spdlog::info("camera settings: {}", line);
-  const std::shared_ptr<const nir::CaptureHealth> capture_health = setup.capture_health;
-  std::optional<std::string> reference;
-  if (!config.reference.empty()) reference = config.reference;
-  auto processor = setup.MakeProcessor();
+  return setup;
+}
 
+nir::ServerOptions ServerOptionsFrom(const nir::ServeConfig& config) {
   nir::ServerOptions server_options;
   server_options.host = config.host;
   server_options.port = config.port;
@@ -89,27 +86,23 @@ int RunServe(ServeArguments& args) {
   server_options.stale_after_s = config.stale_after;
   server_options.send_invalid = config.send_invalid;
   server_options.max_clients = config.max_clients;
-  nir::OpenIGTLinkServer server(setup.tools, reference, server_options);
-  std::unique_ptr<nir::LiveRecorder> recorder;
-  if (!config.recordings.empty()) {
-    recorder = std::make_unique<nir::LiveRecorder>(config.recordings, setup.rig, setup.tools, 64,
-                                                  config.reference.empty() ? "Tracker" : config.reference);
-    server.SetRecorder(recorder.get());
-  }
+  return server_options;
+}
 
-  const std::vector<std::string> tool_names = setup.tool_names();
-  nir::PipelineOptions pipeline_options;
-  pipeline_options.max_frames = config.max_frames;
-  pipeline_options.utc_capture_timestamps = true;  // the stream's and the recordings' time
-  const std::string source_description = setup.source->Describe();
-  nir::Pipeline pipeline(std::move(setup.source), nir::MakeFrameFunction(processor), tool_names, pipeline_options);
-  nir::PipelineMetrics& metrics = pipeline.metrics();
-  nir::RunPublishers publishers;
-  publishers.server = &server;
-  nir::ConnectPublishers(pipeline, publishers);
-  if (recorder)
-    pipeline.AddPublisher([rec = recorder.get()](const nir::PublishedFrame& p) { rec->Offer(p.stereo, p.tracked); });
+// The recorder StartRecording / StopRecording drive, when the config names a recordings folder.
+std::unique_ptr<nir::LiveRecorder> MakeServeRecorder(const nir::ServeConfig& config, const nir::RunSetup& setup,
+                                                     nir::OpenIGTLinkServer& server) {
+  if (config.recordings.empty()) return nullptr;
+  auto recorder = std::make_unique<nir::LiveRecorder>(config.recordings, setup.rig, setup.tools, 64,
+                                                      config.reference.empty() ? "Tracker" : config.reference);
+  server.SetRecorder(recorder.get());
+  return recorder;
+}
 
+// Binds the server, says where on standard output, and starts the source once enough clients are
+// connected (unless a signal came first).
+void StartServing(nir::OpenIGTLinkServer& server, nir::Pipeline& pipeline, const nir::ServeConfig& config,
+                  const std::vector<std::string>& tool_names, const std::string& source_description) {
   g_signal = 0;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -119,37 +112,44 @@ int RunServe(ServeArguments& args) {
   for (const auto& n : server.messages().transform_names()) names += (names.empty() ? "" : ", ") + n;
   spdlog::info("serving {} from {} at {} Hz; transforms: {}", fmt::join(tool_names, ", "), source_description,
                config.rate, names);
-
   while (g_signal == 0 && server.client_count() < static_cast<std::size_t>(config.wait_clients))
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   if (g_signal == 0) pipeline.Start();
+}
 
+// Camera state goes to clients as it changes (keep-alive STATUS text), not only with the metrics.
+void ForwardCaptureHealth(const nir::CaptureHealth& capture_health, nir::PipelineMetrics& metrics,
+                          nir::OpenIGTLinkServer& server, std::uint64_t& generation) {
+  const nir::CaptureHealthSnapshot health = capture_health.Snapshot();
+  metrics.SetCaptureHealth(health);
+  if (health.generation != generation) {
+    generation = health.generation;
+    server.SetStatusText(health.StatusText());
+    if (!health.streaming()) spdlog::warn("{}", health.StatusText());
+  } else if (!health.streaming()) {
+    server.SetStatusText(health.StatusText());  // the outage's duration
+  }
+}
+
+// Polls until a signal, a pipeline error, or (with exit_at_end) the end of a finite source once its
+// frames are sent; prints the metrics every metrics_interval seconds.
+void ServeUntilDone(nir::OpenIGTLinkServer& server, nir::Pipeline& pipeline,
+                    const nir::CaptureHealth* capture_health, const nir::ServeConfig& config) {
+  nir::PipelineMetrics& metrics = pipeline.metrics();
   const auto interval = std::chrono::duration<double>(config.metrics_interval);
   auto next_print = std::chrono::steady_clock::now() + interval;
   bool announced_end = false;
   std::uint64_t capture_generation = 0;
-  std::string metrics_line;
   std::optional<std::chrono::steady_clock::time_point> drain_deadline;
   while (g_signal == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const nir::ServerStats stats = server.stats();
     metrics.SetClientState(stats.clients_connected, stats.frames_dropped);
     const auto now = std::chrono::steady_clock::now();
-    if (capture_health) {
-      // Camera state goes to clients as it changes (keep-alive STATUS text), not only with the metrics.
-      const nir::CaptureHealthSnapshot health = capture_health->Snapshot();
-      metrics.SetCaptureHealth(health);
-      if (health.generation != capture_generation) {
-        capture_generation = health.generation;
-        server.SetStatusText(health.StatusText());
-        if (!health.streaming()) spdlog::warn("{}", health.StatusText());
-      } else if (!health.streaming()) {
-        server.SetStatusText(health.StatusText());  // the outage's duration
-      }
-    }
+    if (capture_health) ForwardCaptureHealth(*capture_health, metrics, server, capture_generation);
     if (config.metrics_interval > 0 && now >= next_print) {
       next_print = now + interval;
-      metrics_line = nir::FormatMetricsLine(metrics.TakeWindow());
+      const std::string metrics_line = nir::FormatMetricsLine(metrics.TakeWindow());
       spdlog::info("{}", metrics_line);
       server.SetStatusText(metrics_line);
     }
@@ -165,36 +165,75 @@ int RunServe(ServeArguments& args) {
       }
     }
   }
+}
+
+// Stops the source, closes a recording still open (what was recorded is kept) and the server; the
+// server's final counts.
+nir::ServerStats StopServing(nir::OpenIGTLinkServer& server, nir::Pipeline& pipeline, nir::LiveRecorder* recorder) {
   if (g_signal != 0) spdlog::info("signal {}: shutting down", g_signal.load());
   pipeline.Stop();
   if (recorder && recorder->recording()) {
-    const nir::RecordingSummary summary = recorder->Stop();  // what was recorded is kept
+    const nir::RecordingSummary summary = recorder->Stop();
     spdlog::info("recording {} closed at exit: {} frames", summary.folder, summary.frames_written);
   }
   const nir::ServerStats stats = server.stats();
   server.Stop();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  return stats;
+}
 
+// The run's totals on standard error, and with --json as one object on standard output.
+void ReportServeTotals(nir::PipelineMetrics& metrics, const nir::CaptureHealth* capture_health,
+                       const nir::ServerStats& stats, int port, bool json) {
   metrics.SetClientState(0, stats.frames_dropped);
   if (capture_health) metrics.SetCaptureHealth(capture_health->Snapshot());
   const nir::MetricsSnapshot total = metrics.Total();
   spdlog::info("total: {} frames over {:.1f} s; {}", total.frames_processed, total.elapsed_s, nir::FormatMetricsLine(total));
-  if (config.json) {
-    nlohmann::json j = nir::MetricsToJson(total);
-    j["server"] = {{"clients_accepted", stats.clients_accepted},
-                   {"clients_rejected_garbage", stats.clients_rejected_garbage},
-                   {"clients_rejected_stalled", stats.clients_rejected_stalled},
-                   {"clients_refused", stats.clients_refused},
-                   {"commands_answered", stats.commands_answered},
-                   {"frames_published", stats.frames_published},
-                   {"frames_queued", stats.frames_queued},
-                   {"frames_written", stats.frames_written},
-                   {"frames_dropped", stats.frames_dropped},
-                   {"bytes_written", stats.bytes_written}};
-    j["port"] = server.port();
-    std::cout << j.dump() << std::endl;
-  }
+  if (!json) return;
+  nlohmann::json j = nir::MetricsToJson(total);
+  j["server"] = {{"clients_accepted", stats.clients_accepted},
+                 {"clients_rejected_garbage", stats.clients_rejected_garbage},
+                 {"clients_rejected_stalled", stats.clients_rejected_stalled},
+                 {"clients_refused", stats.clients_refused},
+                 {"commands_answered", stats.commands_answered},
+                 {"frames_published", stats.frames_published},
+                 {"frames_queued", stats.frames_queued},
+                 {"frames_written", stats.frames_written},
+                 {"frames_dropped", stats.frames_dropped},
+                 {"bytes_written", stats.bytes_written}};
+  j["port"] = port;
+  std::cout << j.dump() << std::endl;
+}
+
+int RunServe(ServeArguments& args) {
+  // Standard output carries "listening on" and --json; logs and metrics go to standard error.
+  if (!spdlog::get("serve")) spdlog::set_default_logger(spdlog::stderr_color_mt("serve"));
+  const nir::ServeConfig config = ResolveConfig(args);
+  nir::RunSetup setup = OpenServeRun(config);
+  const std::shared_ptr<const nir::CaptureHealth> capture_health = setup.capture_health;
+  std::optional<std::string> reference;
+  if (!config.reference.empty()) reference = config.reference;
+  auto processor = setup.MakeProcessor();
+  nir::OpenIGTLinkServer server(setup.tools, reference, ServerOptionsFrom(config));
+  const std::unique_ptr<nir::LiveRecorder> recorder = MakeServeRecorder(config, setup, server);
+
+  const std::vector<std::string> tool_names = setup.tool_names();
+  nir::PipelineOptions pipeline_options;
+  pipeline_options.max_frames = config.max_frames;
+  pipeline_options.utc_capture_timestamps = true;  // the stream's and the recordings' time
+  const std::string source_description = setup.source->Describe();
+  nir::Pipeline pipeline(std::move(setup.source), nir::MakeFrameFunction(processor), tool_names, pipeline_options);
+  nir::RunPublishers publishers;
+  publishers.server = &server;
+  nir::ConnectPublishers(pipeline, publishers);
+  if (recorder)
+    pipeline.AddPublisher([rec = recorder.get()](const nir::PublishedFrame& p) { rec->Offer(p.stereo, p.tracked); });
+
+  StartServing(server, pipeline, config, tool_names, source_description);
+  ServeUntilDone(server, pipeline, capture_health.get(), config);
+  const nir::ServerStats stats = StopServing(server, pipeline, recorder.get());
+  ReportServeTotals(pipeline.metrics(), capture_health.get(), stats, server.port(), config.json);
   if (auto error = pipeline.error()) throw std::runtime_error(*error);
   return 0;
 }
