@@ -30,16 +30,15 @@ struct PivotArguments {
 };
 
 std::vector<Eigen::Isometry3d> KeepOnly(const std::vector<Eigen::Isometry3d>& poses,
-                                        const std::vector<bool>& kept,
-                                        std::vector<std::string>* labels) {
+                                        const std::vector<bool>& kept, std::vector<std::string>& labels) {
   std::vector<Eigen::Isometry3d> out;
   std::vector<std::string> out_labels;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     if (!kept[i]) continue;
     out.push_back(poses[i]);
-    if (labels) out_labels.push_back((*labels)[i]);
+    out_labels.push_back(labels[i]);
   }
-  if (labels) *labels = std::move(out_labels);
+  labels = std::move(out_labels);
   return out;
 }
 
@@ -64,83 +63,84 @@ int Refuse(const PivotArguments& args, const std::string& step,
   return 1;
 }
 
-int RunPivot(const PivotArguments& args) {
-  nir::PivotOptions options = args.options;
-  options.method = nir::PivotMethodFromString(args.method);
-  const nir::LoadedPoses poses = nir::LoadPoses(args.input, args.tool);
-  std::vector<std::string> labels = poses.labels;
-  const std::vector<bool> kept =
-      nir::FilterPoses(poses.tracker_from_tool, {args.min_step_mm, args.min_step_deg});
-  const std::vector<Eigen::Isometry3d> tracker_from_tool =
-      KeepOnly(poses.tracker_from_tool, kept, &labels);
-  const int skipped_close =
-      static_cast<int>(poses.tracker_from_tool.size() - tracker_from_tool.size());
-  nir::PivotResult result;
-  try {
-    result = nir::CalibratePivot(tracker_from_tool, options);
-  } catch (const nir::PivotCalibrationError& e) {
-    return Refuse(args, "pivot", e);
-  }
-  std::optional<nir::SpinResult> spin;
-  int spin_skipped_close = 0;
-  if (!args.spin_input.empty()) {
-    const nir::LoadedPoses spin_poses = nir::LoadPoses(args.spin_input, args.tool);
-    const std::vector<bool> spin_kept =
-        nir::FilterPoses(spin_poses.tracker_from_tool, {0.0, args.min_step_deg});
-    const auto spin_used = KeepOnly(spin_poses.tracker_from_tool, spin_kept, nullptr);
-    spin_skipped_close = static_cast<int>(spin_poses.tracker_from_tool.size() - spin_used.size());
-    try {
-      spin = nir::CalibrateSpin(spin_used, args.spin_options, result.tip_in_tool);
-    } catch (const nir::PivotCalibrationError& e) {
-      return Refuse(args, "spin", e);
-    }
-    if (args.flip) spin->tool_from_tip = nir::FlipShaftDirection(spin->tool_from_tip);
-    spin->shaft_in_tool = spin->tool_from_tip.linear() * Eigen::Vector3d(0.0, 0.0, -1.0);
-  }
-  // tool_from_tip: the spin's orientation when there is one, identity otherwise.
-  Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
-  if (spin) tool_from_tip = spin->tool_from_tip;
-  tool_from_tip.translation() = result.tip_in_tool;
+// Poses read from a file, those IGSIO's input filter kept, and how many it skipped as too close to
+// the last kept one.
+struct FilteredPoses {
+  std::vector<Eigen::Isometry3d> tracker_from_tool;  // kept
+  std::vector<std::string> labels;                   // of the kept
+  int skipped_not_visible = 0;                       // JSON Lines: frames where the tool was not visible
+  int skipped_close = 0;
+};
 
-  std::vector<std::string> dropped;
-  for (std::size_t i = 0; i < result.used.size(); ++i) {
-    if (!result.used[i]) dropped.push_back(labels[i]);
+FilteredPoses LoadFilteredPoses(const std::string& path, const std::string& tool,
+                                const nir::PoseInputFilterOptions& filter) {
+  const nir::LoadedPoses loaded = nir::LoadPoses(path, tool);
+  FilteredPoses poses;
+  poses.labels = loaded.labels;
+  poses.skipped_not_visible = loaded.skipped_not_visible;
+  const std::vector<bool> kept = nir::FilterPoses(loaded.tracker_from_tool, filter);
+  poses.tracker_from_tool = KeepOnly(loaded.tracker_from_tool, kept, poses.labels);
+  poses.skipped_close = static_cast<int>(loaded.tracker_from_tool.size() - poses.tracker_from_tool.size());
+  return poses;
+}
+
+// The spin calibration of --spin's poses about the pivot's tip, the shaft direction in the tool
+// frame set from its (optionally flipped) tip frame. Throws PivotCalibrationError when refused.
+nir::SpinResult CalibrateSpinPoses(const FilteredPoses& spin_poses, const PivotArguments& args,
+                                   const Eigen::Vector3d& tip_in_tool) {
+  nir::SpinResult spin = nir::CalibrateSpin(spin_poses.tracker_from_tool, args.spin_options, tip_in_tool);
+  if (args.flip) spin.tool_from_tip = nir::FlipShaftDirection(spin.tool_from_tip);
+  spin.shaft_in_tool = spin.tool_from_tip.linear() * Eigen::Vector3d(0.0, 0.0, -1.0);
+  return spin;
+}
+
+// The calibration's outcome, whichever way it is printed.
+struct PivotOutcome {
+  nir::PivotResult result;
+  std::optional<nir::SpinResult> spin;
+  Eigen::Isometry3d tool_from_tip = Eigen::Isometry3d::Identity();
+  std::vector<std::string> outliers;  // labels of the poses the pivot dropped
+  int skipped_not_visible = 0, skipped_close = 0, spin_skipped_close = 0;
+};
+
+void PrintPivotJson(const PivotOutcome& o, const PivotArguments& args) {
+  const nir::PivotResult& result = o.result;
+  nlohmann::json out = {
+      {"outcome", nir::ToString(nir::CalibrationOutcome::kSuccess)},
+      {"method", nir::ToString(result.method)},
+      {"tip", {result.tip_in_tool.x(), result.tip_in_tool.y(), result.tip_in_tool.z()}},
+      {"pivot",
+       {result.pivot_in_tracker.x(), result.pivot_in_tracker.y(), result.pivot_in_tracker.z()}},
+      {"rms_mm", result.rms_mm},
+      {"rms_coordinate_mm", result.rms_coordinate_mm},
+      {"rms_distance_mm", result.rms_distance_mm},
+      {"mean_distance_mm", result.mean_distance_mm},
+      {"max_mm", result.max_mm},
+      {"poses_given", result.poses_given},
+      {"poses_used", result.poses_used},
+      {"skipped_not_visible", o.skipped_not_visible},
+      {"skipped_close", o.skipped_close},
+      {"rotation_range_deg", result.rotation_range_deg},
+      {"orientation_difference_deg", result.orientation_difference_deg},
+      {"weakest_spread_deg", result.weakest_spread_deg},
+      {"outliers", o.outliers},
+      {"tool_from_tip", RowMajor(o.tool_from_tip)}};
+  if (o.spin) {
+    const nir::SpinResult& spin = *o.spin;
+    out["spin"] = {{"shaft", {spin.shaft_in_tool.x(), spin.shaft_in_tool.y(), spin.shaft_in_tool.z()}},
+                   {"error", spin.error},
+                   {"error_deg", spin.error_deg},
+                   {"poses_used", spin.poses_used},
+                   {"skipped_close", o.spin_skipped_close},
+                   {"orientation_difference_deg", spin.orientation_difference_deg},
+                   {"flipped_by_auto_orient", spin.flipped_by_auto_orient},
+                   {"flipped_by_request", args.flip}};
   }
-  if (args.json) {
-    nlohmann::json out = {
-        {"outcome", nir::ToString(nir::CalibrationOutcome::kSuccess)},
-        {"method", nir::ToString(result.method)},
-        {"tip", {result.tip_in_tool.x(), result.tip_in_tool.y(), result.tip_in_tool.z()}},
-        {"pivot",
-         {result.pivot_in_tracker.x(), result.pivot_in_tracker.y(), result.pivot_in_tracker.z()}},
-        {"rms_mm", result.rms_mm},
-        {"rms_coordinate_mm", result.rms_coordinate_mm},
-        {"rms_distance_mm", result.rms_distance_mm},
-        {"mean_distance_mm", result.mean_distance_mm},
-        {"max_mm", result.max_mm},
-        {"poses_given", result.poses_given},
-        {"poses_used", result.poses_used},
-        {"skipped_not_visible", poses.skipped_not_visible},
-        {"skipped_close", skipped_close},
-        {"rotation_range_deg", result.rotation_range_deg},
-        {"orientation_difference_deg", result.orientation_difference_deg},
-        {"weakest_spread_deg", result.weakest_spread_deg},
-        {"outliers", dropped},
-        {"tool_from_tip", RowMajor(tool_from_tip)}};
-    if (spin) {
-      out["spin"] = {{"shaft", {spin->shaft_in_tool.x(), spin->shaft_in_tool.y(),
-                                spin->shaft_in_tool.z()}},
-                     {"error", spin->error},
-                     {"error_deg", spin->error_deg},
-                     {"poses_used", spin->poses_used},
-                     {"skipped_close", spin_skipped_close},
-                     {"orientation_difference_deg", spin->orientation_difference_deg},
-                     {"flipped_by_auto_orient", spin->flipped_by_auto_orient},
-                     {"flipped_by_request", args.flip}};
-    }
-    std::cout << out.dump() << "\n";
-    return 0;
-  }
+  std::cout << out.dump() << "\n";
+}
+
+void PrintPivotText(const PivotOutcome& o, const PivotArguments& args) {
+  const nir::PivotResult& result = o.result;
   std::cout << fmt::format("method          {}\n", nir::ToString(result.method));
   std::cout << fmt::format("tip (tool)      {:.3f} {:.3f} {:.3f} mm\n", result.tip_in_tool.x(),
                            result.tip_in_tool.y(), result.tip_in_tool.z());
@@ -155,37 +155,68 @@ int RunPivot(const PivotArguments& args) {
   std::cout << fmt::format("                mean tip-to-pivot distance {:.3f} mm (SlicerIGT)\n",
                            result.mean_distance_mm);
   std::cout << fmt::format("poses           {} used of {}", result.poses_used, result.poses_given);
-  if (poses.skipped_not_visible > 0) {
-    std::cout << fmt::format(" ({} frames skipped: tool not visible)", poses.skipped_not_visible);
+  if (o.skipped_not_visible > 0) {
+    std::cout << fmt::format(" ({} frames skipped: tool not visible)", o.skipped_not_visible);
   }
-  if (skipped_close > 0) {
+  if (o.skipped_close > 0) {
     std::cout << fmt::format(" ({} skipped: within {} mm or {} deg of the last kept)",
-                             skipped_close, args.min_step_mm, args.min_step_deg);
+                             o.skipped_close, args.min_step_mm, args.min_step_deg);
   }
   std::cout << "\n";
   std::cout << fmt::format(
       "rotation        range {:.1f} deg, {:.1f} deg from the first pose, weakest direction "
       "{:.1f} deg\n",
       result.rotation_range_deg, result.orientation_difference_deg, result.weakest_spread_deg);
-  if (!dropped.empty()) {
+  if (!o.outliers.empty()) {
     std::cout << "outliers       ";
-    for (const auto& label : dropped) std::cout << " " << label;
+    for (const auto& label : o.outliers) std::cout << " " << label;
     std::cout << "\n";
   }
-  if (spin) {
+  if (o.spin) {
     std::cout << fmt::format("shaft (tool)    {:.5f} {:.5f} {:.5f} (tip frame -Z), spin error "
                              "{:.5f} ({:.3f} deg), {} poses\n",
-                             spin->shaft_in_tool.x(), spin->shaft_in_tool.y(),
-                             spin->shaft_in_tool.z(), spin->error, spin->error_deg,
-                             spin->poses_used);
+                             o.spin->shaft_in_tool.x(), o.spin->shaft_in_tool.y(),
+                             o.spin->shaft_in_tool.z(), o.spin->error, o.spin->error_deg,
+                             o.spin->poses_used);
   }
   std::cout << "tool_from_tip  ";
   for (int r = 0; r < 3; ++r) {
-    std::cout << fmt::format(" [{:.5f} {:.5f} {:.5f} {:.3f}]", tool_from_tip.matrix()(r, 0),
-                             tool_from_tip.matrix()(r, 1), tool_from_tip.matrix()(r, 2),
-                             tool_from_tip.matrix()(r, 3));
+    std::cout << fmt::format(" [{:.5f} {:.5f} {:.5f} {:.3f}]", o.tool_from_tip.matrix()(r, 0),
+                             o.tool_from_tip.matrix()(r, 1), o.tool_from_tip.matrix()(r, 2),
+                             o.tool_from_tip.matrix()(r, 3));
   }
   std::cout << "\n";
+}
+
+int RunPivot(const PivotArguments& args) {
+  nir::PivotOptions options = args.options;
+  options.method = nir::PivotMethodFromString(args.method);
+  const FilteredPoses poses = LoadFilteredPoses(args.input, args.tool, {args.min_step_mm, args.min_step_deg});
+  PivotOutcome o;
+  o.skipped_not_visible = poses.skipped_not_visible;
+  o.skipped_close = poses.skipped_close;
+  try {
+    o.result = nir::CalibratePivot(poses.tracker_from_tool, options);
+  } catch (const nir::PivotCalibrationError& e) {
+    return Refuse(args, "pivot", e);
+  }
+  if (!args.spin_input.empty()) {
+    const FilteredPoses spin_poses = LoadFilteredPoses(args.spin_input, args.tool, {0.0, args.min_step_deg});
+    o.spin_skipped_close = spin_poses.skipped_close;
+    try {
+      o.spin = CalibrateSpinPoses(spin_poses, args, o.result.tip_in_tool);
+    } catch (const nir::PivotCalibrationError& e) {
+      return Refuse(args, "spin", e);
+    }
+  }
+  // tool_from_tip: the spin's orientation when there is one, identity otherwise.
+  if (o.spin) o.tool_from_tip = o.spin->tool_from_tip;
+  o.tool_from_tip.translation() = o.result.tip_in_tool;
+  for (std::size_t i = 0; i < o.result.used.size(); ++i) {
+    if (!o.result.used[i]) o.outliers.push_back(poses.labels[i]);
+  }
+  if (args.json) PrintPivotJson(o, args);
+  else PrintPivotText(o, args);
   return 0;
 }
 
