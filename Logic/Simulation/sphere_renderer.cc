@@ -13,7 +13,7 @@ namespace nir {
 namespace {
 
 struct SphereInView {
-  int index;                  // into the input list
+  int index = -1;             // into the input list
   Eigen::Vector3d centre;     // camera frame
   double radius, radius2, centre_dot_minus_r2;
   double peak_e;
