@@ -5,8 +5,10 @@
 #include <fmt/format.h>
 
 #include <iostream>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
+#include "Calibration/axis_pivot_calibration.h"
 #include "Calibration/pivot_calibration.h"
 #include "Calibration/pose_file.h"
 #include "Calibration/pose_input_filter.h"
@@ -27,6 +29,7 @@ struct PivotArguments {
   std::string spin_input;
   nir::SpinOptions spin_options;
   bool flip = false;
+  int dof = 6;
 };
 
 std::vector<Eigen::Isometry3d> KeepOnly(const std::vector<Eigen::Isometry3d>& poses,
@@ -191,12 +194,15 @@ void PrintPivotText(const PivotOutcome& o, const PivotArguments& args) {
 int RunPivot(const PivotArguments& args) {
   nir::PivotOptions options = args.options;
   options.method = nir::PivotMethodFromString(args.method);
+  if (args.dof == 5 && (options.method != nir::PivotMethod::kAlgebraicOneStep || !args.spin_input.empty()))
+    throw std::invalid_argument("--dof 5 takes the one-step method (aos) and no --spin: the tool's roll is unknown");
   const FilteredPoses poses = LoadFilteredPoses(args.input, args.tool, {args.min_step_mm, args.min_step_deg});
   PivotOutcome o;
   o.skipped_not_visible = poses.skipped_not_visible;
   o.skipped_close = poses.skipped_close;
   try {
-    o.result = nir::CalibratePivot(poses.tracker_from_tool, options);
+    o.result = args.dof == 5 ? nir::CalibrateAxisPivot(poses.tracker_from_tool, options)
+                             : nir::CalibratePivot(poses.tracker_from_tool, options);
   } catch (const nir::PivotCalibrationError& e) {
     return Refuse(args, "pivot", e);
   }
@@ -266,6 +272,10 @@ NIR_REGISTER_COMMAND(pivot, [](CLI::App& app) -> std::function<int()> {
                  "Refuse a spin error above this (negative: no limit; SlicerIGT's target: 0.01)")
       ->capture_default_str();
   app.add_flag("--flip", args->flip, "Reverse the shaft direction found by the spin");
+  app.add_option("--dof", args->dof,
+                 "5 for a 5-DOF tool (markers on one axis): the tip is sought on the tool's Z axis")
+      ->check(CLI::IsMember({5, 6}))
+      ->capture_default_str();
   app.add_flag("--json", args->json, "Print one JSON object");
   return [args] { return RunPivot(*args); };
 });

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "Recognition/tracking_mode.h"
+
 namespace nir {
 namespace {
 
@@ -32,9 +34,19 @@ FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
     if (!found)
       throw std::invalid_argument("reference tool '" + *options.pose.reference_tool +
                                   "' is not one of the configured tools");
+    for (const auto& tool : tools)
+      if (tool.name == *options.pose.reference_tool && tool.dof == 5)
+        throw std::invalid_argument("reference tool '" + tool.name + "' is a 5-DOF tool: its roll is unknown");
   }
   impl_->detector = MakeMarkerDetector(options.detector);
-  impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);
+  if (options.full_search_every < 1) throw std::invalid_argument("FrameProcessor: full_search_every must be at least 1");
+  if (options.recognizer == "default" && options.full_search_every > 1) {
+    TrackingModeOptions tracking;
+    tracking.full_search_every = options.full_search_every;
+    impl_->recognizer = std::make_unique<TrackingRecognizer>(rig, tools, tracking);
+  } else {
+    impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);
+  }
   impl_->rig = std::move(rig);
   impl_->tools = std::move(tools);
   impl_->options = std::move(options);
