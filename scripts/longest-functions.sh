@@ -2,7 +2,7 @@
 # Lists the longest C++ functions under the given folders (default: Logic Apps), longest first, as
 # "LINES FILE:LINE NAME"; LINES = last line - first line + 1, from universal-ctags' line/end fields.
 # Usage: scripts/longest-functions.sh [-n COUNT] [FOLDER...]   (the project's limit: 120 lines)
-set -euo pipefail
+set -eu  # no pipefail: head closing the pipe early is not a failure
 count=10
 if [[ "${1:-}" == "-n" ]]; then count=$2; shift 2; fi
 folders=("$@")
