@@ -107,7 +107,10 @@ int vtkSlicerNIRTrackerSceneSaveTest(int vtkNotUsed(argc), char* vtkNotUsed(argv
                            "ToolBTipToToolB", "ToolCTipToToolC"})
   {
     NIR_CHECK(made.count(name) == 1);
-    NIR_CHECK(made.at(name).attributes.size() == 3);
+    // OpenIGTLinkIF's three, and on a tool's node the rig's health (NIRTracker.RigHealth).
+    const bool toolNode = std::string(name).find("ToTracker") != std::string::npos;
+    NIR_CHECK(made.at(name).attributes.size() == (toolNode ? 4u : 3u));
+    NIR_CHECK(!toolNode || made.at(name).attributes.count(vtkSlicerNIRTrackerLogic::RigHealthAttributeName()) == 1);
   }
   NIR_CHECK(made.at("ToolAToTracker").attributes.at("OpenIGTLink.TransformValid") == "1");
   NIR_CHECK(made.at("ToolAToTracker").attributes.at("TransformStatus") == "OK");
