@@ -54,8 +54,9 @@
 
 namespace
 {
-// Long enough for the simulator to render its first frames on a loaded 2-core machine.
-const int kTrackingDeadlineMs = 30000;
+// Long enough on a loaded 2-core machine for the simulator's first frames and the rig check that
+// comes before any valid pose (14 s seen beside a compile).
+const int kTrackingDeadlineMs = 60000;
 // Transform updates that must reach the scene before the tool counts as tracked.
 const int kUpdatesWanted = 10;
 
