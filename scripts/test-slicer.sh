@@ -9,7 +9,7 @@
 #      (TrackerModule/Testing/App), and the extension package, unpacked and loaded on its own. Without
 #      the application in the SDK, the Qt classes are type-checked (check.sh) instead.
 # The kit's libraries and the application are built once per machine into the kit's cache (about
-# 10 + 8 + 4 + 26 minutes on an idle 2-core machine), then found in seconds.
+# 10 + 7 + 26 minutes on an idle 2-core machine: docs/slicer.md, "CI time"), then found in seconds.
 # Without the SDK folder it says so and exits 0 (the Slicer layer is then not tested).
 #   NIR_SLICER_SDK        the slicer-sdk folder (default: ../shared/slicer-sdk beside the project)
 #   NIR_SLICER_BUILD_DIR  build folder of part 1 (default: build/slicer-mrml); part 2 builds in

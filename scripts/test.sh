@@ -21,7 +21,7 @@ hardening="${NIR_HARDENING:-0}"
 optimised_only='^python_(bench|calibration|charuco)$'
 mkdir -p "$build"
 # The Slicer kit's MRML libraries, SlicerOpenIGTLink's and SlicerIGT's logic and a whole Slicer
-# application (built once per machine, about 50 minutes on an idle 2-core machine; found in seconds
+# application (built once per machine, about 45 minutes on an idle 2-core machine; found in seconds
 # after that) build in the background at nice 19, on what the compilers and tests below leave idle;
 # the Slicer step at the end waits for them.
 NIR_SLICER_BUILD_DIR="$build" NICE=19 NIR_SLICER_KITS_ONLY=1 bash "$here/scripts/test-slicer.sh" \
