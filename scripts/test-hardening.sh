@@ -102,6 +102,9 @@ leaky_gl='^python_view_snapshot$'
 
 # Reports go to files (log_path) so that a test expecting a non-zero exit cannot hide one; any file
 # there fails the stage.
+# OpenCV's chessboard detector would dlopen the OpenCL loader, whose dynamic TLS block LeakSanitizer's
+# thread tracer cannot read (it crashes at exit: "Tracer caught signal 11"). The tracker uses no OpenCL.
+export OPENCV_OPENCL_RUNTIME=disabled
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=0:log_path=$logs/asan:suppressions=$supp/asan.supp"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan:suppressions=$supp/ubsan.supp"
@@ -117,7 +120,7 @@ tail -1 "$results/asan-python-gl.log"
 if ls "$logs"/* >/dev/null 2>&1; then
   echo "hardening: sanitizer reports:"; head -80 "$logs"/*; exit 1
 fi
-unset ASAN_OPTIONS LSAN_OPTIONS UBSAN_OPTIONS
+unset ASAN_OPTIONS LSAN_OPTIONS UBSAN_OPTIONS OPENCV_OPENCL_RUNTIME
 
 # ---- 4. ThreadSanitizer: pipeline, server, capture; beside it, the soak ----------------------------
 soak_pid=""
