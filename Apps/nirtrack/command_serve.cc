@@ -135,6 +135,26 @@ void PublishRigHealth(const nir::RigHealthMonitor& monitor, nir::OpenIGTLinkServ
     spdlog::warn("{}", text);
 }
 
+// AcceptRig: the user's word that a rig found BUMPED may be used as it is (docs/calibration.md). PLUS has
+// no such command; it is answered in PlusServer's reply forms like the others.
+void AddAcceptRigCommand(nir::OpenIGTLinkServer& server, std::shared_ptr<nir::RigHealthMonitor> rig_health) {
+  server.AddCommand("AcceptRig", [rig_health](const nir::PlusCommand&) {
+    nir::CommandResult result;
+    const std::optional<std::string> refused =
+        rig_health ? rig_health->AcceptIfBumped() : std::optional<std::string>("the rig check is off (--rig-check off)");
+    result.success = !refused;
+    if (refused) {
+      result.message = "Command failed. See error message.";
+      result.error = "AcceptRig: " + *refused;
+    } else {
+      result.message = "AcceptRig: the rig is accepted as it is; its tools are valid again. " +
+                       rig_health->Snapshot().StatusText();
+      spdlog::warn("{}", result.message);
+    }
+    return result;
+  });
+}
+
 // Camera state goes to clients as it changes (keep-alive STATUS text), not only with the metrics. Back
 // after an outage, the rig is checked again before any tool is valid.
 void ForwardCaptureHealth(const nir::CaptureHealth& capture_health, nir::PipelineMetrics& metrics,
@@ -251,6 +271,7 @@ int RunServe(ServeArguments& args) {
     processor->SetRigHealthMonitor(rig_health);
   }
   nir::OpenIGTLinkServer server(setup.tools, reference, ServerOptionsFrom(config));
+  AddAcceptRigCommand(server, rig_health);
   const std::unique_ptr<nir::LiveRecorder> recorder = MakeServeRecorder(config, setup, server);
 
   const std::vector<std::string> tool_names = setup.tool_names();

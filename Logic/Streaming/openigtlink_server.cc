@@ -656,8 +656,18 @@ CommandResult OpenIGTLinkServer::Execute(const PlusCommand& command, int header_
   }
   if (name == "GetTransform") return GetTransform(command);
   if (name == "StartRecording" || name == "StopRecording") return Recording(command);
+  if (auto extra = extra_commands_.find(name); extra != extra_commands_.end()) return extra->second(command);
   // vtkPlusCommandProcessor::QueueCommand, command not created.
   return Fail("Error attempting to process command.", "Unknown command type requested.");
+}
+
+void OpenIGTLinkServer::AddCommand(const std::string& name, CommandHandler handler) {
+  static const char* const kPlusCommands[] = {"RequestChannelIds", "RequestDeviceIds", "RequestDeviceChannelIds",
+                                               "GetTransform",      "StartRecording",   "StopRecording"};
+  for (const char* plus : kPlusCommands)
+    if (name == plus) throw std::invalid_argument("command " + name + " is PlusServer's own");
+  if (name.empty() || !handler) throw std::invalid_argument("a command needs a name and a handler");
+  extra_commands_[name] = std::move(handler);
 }
 
 CommandResult OpenIGTLinkServer::GetTransform(const PlusCommand& command) {

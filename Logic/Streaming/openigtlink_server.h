@@ -16,7 +16,8 @@
 // Commands (plus_commands.h): COMMAND and STRING CMD_<uid> are answered as PlusServer answers them:
 // RequestChannelIds, RequestDeviceIds, RequestDeviceChannelIds, GetTransform (the latest frame's pose,
 // FAIL when the tool is not valid), StartRecording / StopRecording (with a LiveRecorder), FAIL
-// "Unknown command type requested." for anything else. One device "NIRTracker" with one output
+// "Unknown command type requested." for anything else, unless the owner added a command of its own
+// (AddCommand: nirtrack serve's AcceptRig). One device "NIRTracker" with one output
 // channel "TrackerStream", and "CaptureDevice" (a VirtualCapture) when recording is enabled.
 //
 // At most max_clients clients: one more gets a STATUS (code BUSY, error name "TooManyClients") saying
@@ -32,6 +33,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -124,6 +126,10 @@ class OpenIGTLinkServer {
   void SetFrameWrittenObserver(std::function<void(const FrameWritten&)> observer);
   // Enables StartRecording / StopRecording. Set before Start(); must outlive the server's run.
   void SetRecorder(LiveRecorder* recorder) { recorder_ = recorder; }
+  // A command beyond PlusServer's, answered by `handler` on the client's thread in both command forms.
+  // Set before Start(); a name PlusServer's commands use is refused (std::invalid_argument).
+  using CommandHandler = std::function<CommandResult(const PlusCommand&)>;
+  void AddCommand(const std::string& name, CommandHandler handler);
 
   ServerStats stats() const;
   std::size_t client_count() const;
@@ -160,6 +166,7 @@ class OpenIGTLinkServer {
   std::atomic<std::int64_t> last_publish_ns_{0};
   std::atomic<double> last_frame_timestamp_{0.0};
   LiveRecorder* recorder_ = nullptr;
+  std::map<std::string, CommandHandler> extra_commands_;
   mutable std::mutex latest_mutex_;
   std::optional<TrackedFrame> latest_frame_;  // for GetTransform
   SteadyClock::time_point latest_published_{};

@@ -399,6 +399,16 @@ TEST(OpenIGTLinkServer, RejectsDeviceNamesOverTwentyCharacters) {
   EXPECT_THROW(OpenIGTLinkServer(tools, std::string("Nope")), std::invalid_argument);
 }
 
+TEST(OpenIGTLinkServer, AnAddedCommandMayNotTakeAPlusServerCommandsName) {
+  OpenIGTLinkServer server(TestTools(), std::nullopt, TestOptions());
+  const auto handler = [](const PlusCommand&) { return CommandResult{}; };
+  EXPECT_THROW(server.AddCommand("GetTransform", handler), std::invalid_argument);
+  EXPECT_THROW(server.AddCommand("StartRecording", handler), std::invalid_argument);
+  EXPECT_THROW(server.AddCommand("", handler), std::invalid_argument);
+  EXPECT_THROW(server.AddCommand("AcceptRig", nullptr), std::invalid_argument);
+  EXPECT_NO_THROW(server.AddCommand("AcceptRig", handler));
+}
+
 // A raw-socket client that greets like Slicer's OpenIGTLinkIF (vtkMRMLIGTLConnectorNode.cxx: a STATUS
 // with metadata, so header v2) and decodes every message with igtl_header_v2.
 struct V2Message {

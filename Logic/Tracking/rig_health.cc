@@ -305,6 +305,19 @@ void RigHealthMonitor::Accept() {
   Evaluate();
 }
 
+std::optional<std::string> RigHealthMonitor::AcceptIfBumped() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (snapshot_.accepted) return std::string("the rig was already accepted");
+    if (snapshot_.state == RigHealthState::kUnchecked)
+      return "the rig is still being checked against the tools in view (" + snapshot_.reason + ")";
+    if (snapshot_.state != RigHealthState::kBumped)
+      return std::string("the rig is ") + ToString(snapshot_.state) + ": its tools are valid, nothing to accept";
+  }
+  Accept();
+  return std::nullopt;
+}
+
 void RigHealthMonitor::SetRig(StereoRig rig) {
   std::lock_guard<std::mutex> lock(mutex_);
   rig_ = std::move(rig);

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <deque>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -113,6 +114,9 @@ class RigHealthMonitor {
   void Recheck(const std::string& why);
   // The user accepts the rig as it is: tools valid again; the statistic is still reported.
   void Accept();
+  // Accept() for a rig found BUMPED and not yet accepted, as a user's command: nullopt when accepted,
+  // otherwise why there was nothing to accept (a rig still UNCHECKED is never accepted unchecked).
+  std::optional<std::string> AcceptIfBumped();
   // A new (refined) rig file: checked again from scratch.
   void SetRig(StereoRig rig);
   RigHealthSnapshot Snapshot() const;

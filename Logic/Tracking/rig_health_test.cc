@@ -148,6 +148,55 @@ TEST(RigHealth, AcceptRecheckAndANewRigChangeTheState) {
   EXPECT_NE(frame.tools[0].reason.find("UNCHECKED"), std::string::npos) << frame.tools[0].reason;
 }
 
+// The user's AcceptRig (nirtrack serve's command, the module's button): refused while the rig is being
+// checked or trusted; a BUMPED rig accepted makes its tools valid again, the statistic still reported.
+TEST(RigHealth, OnlyABumpedRigIsAcceptedAndThenItsToolsAreValid) {
+  const StereoRig file_rig = PaperRig();
+  const std::vector<ToolDefinition> tools = {PaperTool('A')};
+  FrameProcessor processor(file_rig, tools);
+  auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);
+  processor.SetRigHealthMonitor(monitor);
+  std::mt19937 rng(21);
+  RigMotion yaw;
+  yaw.bumps.push_back({0.0, {}});
+  // 0.05 deg: most poses still pass their own gates (a larger turn fails them, accepted or not).
+  yaw.bumps[0].move.rotation_deg = {0, 0.05, 0};
+  StereoRig true_rig = file_rig;
+  const auto run_frames = [&](int frames) {
+    int valid = 0;
+    for (int i = 0; i < frames; ++i) {
+      SyntheticScene scene;
+      scene.tracker_from_tool.push_back(RandomFacingPose(true_rig, tools[0], 1200, 1800, 35, rng));
+      const SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, tools, scene, {}, rng);
+      valid += processor.ProcessDetections(synthetic.left, synthetic.right).tracked.tools[0].visible;
+    }
+    return valid;
+  };
+  const std::optional<std::string> unchecked = monitor->AcceptIfBumped();
+  ASSERT_TRUE(unchecked.has_value());
+  EXPECT_NE(unchecked->find("still being checked"), std::string::npos) << *unchecked;
+  run_frames(60);
+  ASSERT_EQ(monitor->Snapshot().state, RigHealthState::kOk);
+  const std::optional<std::string> ok = monitor->AcceptIfBumped();
+  ASSERT_TRUE(ok.has_value());
+  EXPECT_NE(ok->find("nothing to accept"), std::string::npos) << *ok;
+  EXPECT_FALSE(monitor->Snapshot().accepted);
+
+  true_rig.right_from_left = MovedRightFromLeft(yaw, file_rig.right_from_left, 1.0);
+  run_frames(40);
+  ASSERT_EQ(monitor->Snapshot().state, RigHealthState::kBumped);
+  EXPECT_EQ(run_frames(20), 0);
+  EXPECT_EQ(monitor->AcceptIfBumped(), std::nullopt);
+  const RigHealthSnapshot accepted = monitor->Snapshot();
+  EXPECT_TRUE(accepted.accepted);
+  EXPECT_NE(accepted.state, RigHealthState::kBumped);
+  EXPECT_GT(run_frames(40), 5);  // where its own pose gates pass (13 of 40 here)
+  EXPECT_GT(monitor->Snapshot().statistic_sigma, 3.29);  // still reported as it is
+  const std::optional<std::string> again = monitor->AcceptIfBumped();
+  ASSERT_TRUE(again.has_value());
+  EXPECT_NE(again->find("already accepted"), std::string::npos) << *again;
+}
+
 TEST(RigHealth, ChiSquareDeviateMatchesKnownQuantiles) {
   // chi-square upper 0.1 % points: 1 dof 10.83, 10 dof 29.59, 100 dof 149.45 (z = 3.09).
   EXPECT_NEAR(ChiSquareAsNormalDeviate(29.59, 10), 3.09, 0.05);

@@ -273,3 +273,12 @@ def is_type(kind, device=None):
         d = m[1]["device_name"] if isinstance(m, tuple) else m.device_name
         return t == kind and (device is None or d == device)
     return check
+
+
+def ask(client, command_id, name, xml):
+    """Sends a COMMAND and returns its RTS_COMMAND reply, parsed."""
+    client.send_raw(command_message(command_id, name, xml))
+    reply = next_matching(client, lambda m: isinstance(m, tuple) and m[0] == "RTS_COMMAND"
+                          and parse_rts_command(m)["id"] == command_id)
+    assert reply is not None, f"no RTS_COMMAND for {name}"
+    return parse_rts_command(reply)

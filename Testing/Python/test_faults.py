@@ -87,6 +87,12 @@ def read_for(reader, seconds):
     return messages
 
 
+def tool_a_arrives(reader, timeout=30.0):
+    """True once a ToolAToTracker TRANSFORM arrives. serve checks the rig against the tools in view before
+    any pose is valid (about 20 frames), which a loaded machine under a sanitizer can stretch to seconds."""
+    return next_matching(reader, is_type("TRANSFORM", "ToolAToTracker"), timeout) is not None
+
+
 # ---- sequences with bad images ----------------------------------------------------------------------
 def test_track_leaves_out_truncated_and_unreadable_images_and_keeps_the_rest(nirtrack, sequence, scratch):
     seq, truth, tracked = sequence
@@ -149,6 +155,7 @@ def test_rig_and_tool_files_changed_and_deleted_while_serving(nirtrack, sequence
     with Server(nirtrack, "--input", seq, "--loop", "--rate", 30, "--json", "--rig", rig, "--tools", tools) as server:
         client = StreamReader(server.port)
         client.send(v2_hello())
+        assert tool_a_arrives(client), server.stderr
         before = read_for(client, 1.0)
         rig.write_text("image_width: [garbage\n")           # changed under the server
         for f in tools.glob("*.json"):
@@ -172,6 +179,7 @@ def proc_counts(pid):
 def test_hundreds_of_clients_connect_and_vanish(nirtrack):
     with Server(nirtrack, "--rate", 60, "--json") as server:
         reader = StreamReader(server.port)
+        assert tool_a_arrives(reader), server.stderr
         read_for(reader, 0.5)
         base_fds, base_threads = proc_counts(server.proc.pid)
         rng = random.Random(5)
@@ -184,8 +192,7 @@ def test_hundreds_of_clients_connect_and_vanish(nirtrack):
             if how == 2:  # vanish with a reset, not a close
                 s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
             s.close()
-        got = read_for(reader, 2.0)
-        assert any(m.device_name == "ToolAToTracker" for m in transforms(got)), "the reading client was starved"
+        assert tool_a_arrives(reader, 10.0), "the reading client was starved"
         deadline = time.time() + 10
         while proc_counts(server.proc.pid) != (base_fds, base_threads) and time.time() < deadline:
             time.sleep(0.1)
@@ -206,6 +213,7 @@ def test_stalled_clients_do_not_delay_others_and_memory_stays_bounded(nirtrack):
             s.sendall(v2_hello().pack())
             stalled.append(s)
         reader = StreamReader(server.port)
+        assert tool_a_arrives(reader), server.stderr
         read_for(reader, 1.0)
         rss0 = int(next(l for l in open(f"/proc/{server.proc.pid}/status") if l.startswith("VmRSS:")).split()[1])
         got = read_for(reader, 3.0)
@@ -249,6 +257,7 @@ def test_oversized_and_lying_headers_are_disconnected_and_others_go_on(nirtrack,
         data = igtl_header(type_name=b"\xff\xfe\x00GET")
     with Server(nirtrack, "--rate", 60, "--json") as server:
         good = StreamReader(server.port)
+        assert tool_a_arrives(good), server.stderr
         bad = socket.create_connection(("127.0.0.1", server.port), timeout=5)
         bad.sendall(data)
         t0 = time.time()
@@ -260,8 +269,7 @@ def test_oversized_and_lying_headers_are_disconnected_and_others_go_on(nirtrack,
                 chunk = b""
             closed = chunk == b""
         assert closed, "the server kept a client that sent " + case
-        got = read_for(good, 1.0)
-        assert any(m.device_name == "ToolAToTracker" for m in transforms(got))
+        assert tool_a_arrives(good, 10.0)
         good.close()
         assert server.stop() == 0, server.stderr
     assert summary_of(server)["server"]["clients_rejected_garbage"] == 1
@@ -272,8 +280,7 @@ def test_a_header_promising_more_than_it_sends_does_not_block_anyone(nirtrack):
         liar = socket.create_connection(("127.0.0.1", server.port))
         liar.sendall(igtl_header(type_name=b"STRING", body_size=1000) + b"0123456789")  # then silence
         good = StreamReader(server.port)
-        got = read_for(good, 1.5)
-        assert any(m.device_name == "ToolAToTracker" for m in transforms(got))
+        assert tool_a_arrives(good), server.stderr
         liar.close()
         good.close()
         assert server.stop() == 0, server.stderr
@@ -304,8 +311,7 @@ def test_more_connections_than_allowed_are_refused_and_the_rest_served(nirtrack)
             s.close()
         time.sleep(0.5)
         late = StreamReader(server.port)  # room again once the others left
-        got = read_for(late, 1.0)
-        assert any(m.device_name == "ToolAToTracker" for m in transforms(got))
+        assert tool_a_arrives(late), server.stderr
         late.close()
         assert server.stop() == 0, server.stderr
 

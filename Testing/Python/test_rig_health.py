@@ -2,13 +2,14 @@
 every change of state (PlusServer-style: a STATUS to each client, vtkPlusOpenIGTLinkServer.cxx), read here
 by a header-v2 client on pyigtl's parser. The simulated right camera is turned 0.2 deg about its vertical
 axis at 2 s of scene time (the rig file is the one before): the client is told UNCHECKED, then OK, then
-BUMPED, and no pose reaches it after BUMPED."""
+BUMPED, and no pose reaches it after BUMPED. The AcceptRig command (a PLUS-form COMMAND) is the user's word
+that the bumped rig may be used as it is."""
 import json
 import time
 
 import pyigtl
 
-from serve_helpers import Server, StreamReader, v2_hello
+from serve_helpers import Server, StreamReader, ask, is_type, next_matching, slicer_hello, v2_hello
 
 
 def status_parts(message):
@@ -63,3 +64,32 @@ def test_a_bump_reaches_the_client_as_status_and_stops_the_poses(nirtrack, scrat
     assert not poses_after, "a pose was sent after the rig was found BUMPED"
     summary = json.loads(server.stdout.strip().splitlines()[-1])
     assert summary["rig_health"]["state"] == "BUMPED"
+
+
+def test_accept_rig_is_refused_until_bumped_then_the_poses_come_back(nirtrack, scratch):
+    scene = {"frames": 0, "frame_rate_hz": 30, "seed": 4,
+             "tools": [{"definition": "ToolA",
+                        "motion": {"type": "smooth_random", "centre": [215, 20, 1400], "extent": [200, 120, 200],
+                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": 8}}],
+             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, 0.05, 0]}]}
+    path = scratch / "bumped_scene.json"
+    path.write_text(json.dumps(scene))
+    with Server(nirtrack, "--scene", path, "--rate", 30, "--metrics-interval", 0, "--json") as server:
+        client = StreamReader(server.port)
+        client.send_raw(slicer_hello())
+        assert next_matching(client, is_type("TRANSFORM", "ToolAToTracker"), 40) is not None, server.stderr
+        r = ask(client, 1, "AcceptRig", '<Command Name="AcceptRig" />')
+        assert r["metadata"]["Status"] == "FAIL", r
+        assert r["metadata"]["Error"] == "AcceptRig: the rig is OK: its tools are valid, nothing to accept", r
+        bumped = next_matching(client, lambda m: (status_parts(m) or ("",))[0] == "RigBUMPED", 40)
+        assert bumped is not None, server.stderr
+        r = ask(client, 2, "AcceptRig", '<Command Name="AcceptRig" />')
+        assert r["metadata"]["Status"] == "SUCCESS", r
+        assert r["metadata"]["Message"].startswith("AcceptRig: the rig is accepted as it is"), r
+        assert next_matching(client, is_type("TRANSFORM", "ToolAToTracker"), 10) is not None, server.stderr
+        r = ask(client, 3, "AcceptRig", '<Command Name="AcceptRig" />')
+        assert r["metadata"]["Error"] == "AcceptRig: the rig was already accepted", r
+        client.close()
+        assert server.stop() == 0, server.stderr
+    summary = json.loads(server.stdout.strip().splitlines()[-1])
+    assert summary["rig_health"]["accepted"] is True

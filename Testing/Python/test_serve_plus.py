@@ -11,7 +11,7 @@ import numpy as np
 import pyigtl
 import pytest
 
-from serve_helpers import (Server, StreamReader, command_message, is_type, next_matching, old_command_message,
+from serve_helpers import (Server, StreamReader, ask, command_message, is_type, next_matching, old_command_message,
                            parse_rts_command, slicer_hello, split_body, transforms)
 
 TOOLB_IN = [60, -150, 1550]
@@ -120,14 +120,6 @@ def test_v3_greeting_is_served_at_v2_and_tips_come_back_every_second(nirtrack, s
     tip = [m for _, m in timed if isinstance(m, pyigtl.TransformMessage) and m.device_name == "ToolATipToToolA"][-1]
     np.testing.assert_allclose(tip.matrix[:3, 3], [0, 214.14, -13.77], atol=1e-3)
     assert tip.metadata == {"TransformStatus": "OK", "TransformValid": "1"}
-
-
-def ask(client, command_id, name, xml):
-    client.send_raw(command_message(command_id, name, xml))
-    reply = next_matching(client, lambda m: isinstance(m, tuple) and m[0] == "RTS_COMMAND"
-                          and parse_rts_command(m)["id"] == command_id)
-    assert reply is not None, f"no RTS_COMMAND for {name}"
-    return parse_rts_command(reply)
 
 
 def ask_old(client, uid, xml):
