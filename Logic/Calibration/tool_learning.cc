@@ -11,6 +11,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "Calibration/axis_pivot_calibration.h"
 #include "Calibration/pivot_calibration.h"
 #include "Geometry/axis_pose.h"
 #include "Geometry/rigid_fit.h"
@@ -80,6 +81,70 @@ ProcrustesFit FitProcrustes(const std::vector<std::vector<Eigen::Vector3d>>& vie
   return fit;
 }
 
+// Collinear markers (a 5-DOF tool): the same alternation with each view's axis fit (TryFitAxisPose)
+// in place of the rigid fit; the model is the markers' positions along the axis, centred, and a
+// marker's uncertainty the standard error of its mean position along the axis.
+ProcrustesFit FitAxisProcrustes(const std::vector<std::vector<Eigen::Vector3d>>& views) {
+  ProcrustesFit fit;
+  const std::size_t n = views.front().size();
+  const std::vector<Eigen::Vector3d>& first = views.front();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : first) centre += p / static_cast<double>(n);
+  const auto farthest = std::max_element(first.begin(), first.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return (a - centre).squaredNorm() < (b - centre).squaredNorm();
+  });
+  const Eigen::Vector3d direction = (*farthest - centre).normalized();
+  for (const auto& p : first) fit.model.push_back(Eigen::Vector3d(0.0, 0.0, (p - centre).dot(direction)));
+  fit.tracker_from_model.assign(views.size(), Eigen::Isometry3d::Identity());
+  const auto fit_view = [&](std::size_t v) {
+    const std::optional<RigidFitResult> pose = TryFitAxisPose(fit.model, views[v]);
+    if (!pose) throw ToolLearningError("the markers along the line coincide: no axis can be fitted");
+    return pose->target_from_source;
+  };
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    std::vector<double> mean(n, 0.0);
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      fit.tracker_from_model[v] = fit_view(v);
+      const Eigen::Isometry3d model_from_tracker = fit.tracker_from_model[v].inverse();
+      for (std::size_t j = 0; j < n; ++j) mean[j] += (model_from_tracker * views[v][j]).z() / static_cast<double>(views.size());
+    }
+    double mean_centre = 0.0;
+    for (double m : mean) mean_centre += m / static_cast<double>(n);
+    double change = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      change = std::max(change, std::abs(mean[j] - mean_centre - fit.model[j].z()));
+      fit.model[j].z() = mean[j] - mean_centre;
+    }
+    if (change < 1e-7) break;
+  }
+  fit.uncertainty_mm.assign(n, 0.0);
+  double sum_sq = 0.0;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    fit.tracker_from_model[v] = fit_view(v);
+    const Eigen::Isometry3d model_from_tracker = fit.tracker_from_model[v].inverse();
+    for (std::size_t j = 0; j < n; ++j) {
+      const Eigen::Vector3d r = model_from_tracker * views[v][j] - fit.model[j];
+      fit.uncertainty_mm[j] += r.z() * r.z();
+      sum_sq += r.squaredNorm();
+    }
+  }
+  const double f = static_cast<double>(views.size());
+  for (double& u : fit.uncertainty_mm) u = f > 1 ? std::sqrt(u / (f * (f - 1.0))) : 0.0;
+  fit.rms_mm = std::sqrt(sum_sq / (f * n));
+  return fit;
+}
+
+bool IsCollinear(const std::vector<Eigen::Vector3d>& markers) { return OffLineDistance(markers) <= kCollinearToleranceMm; }
+
+// How far the views turn: the largest rotation from the first, or for a line its axis's turn.
+double RotationSpreadDeg(const ProcrustesFit& fit, bool collinear) {
+  return collinear ? AxisSpreadDeg(fit.tracker_from_model) : MaxOrientationDifferenceFromFirstDeg(fit.tracker_from_model);
+}
+
+ProcrustesFit FitViews(const std::vector<std::vector<Eigen::Vector3d>>& views, bool collinear) {
+  return collinear ? FitAxisProcrustes(views) : FitProcrustes(views);
+}
+
 // The learned frame (tool_learning.h) as model_from_tool.
 Eigen::Isometry3d LearnedFrame(const std::vector<Eigen::Vector3d>& model, const Eigen::Vector3d& toward_cameras) {
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
@@ -127,6 +192,16 @@ std::vector<int> MatchByDistances(const std::vector<Eigen::Vector3d>& reference,
   };
   extend(0, 0.0);
   return best;
+}
+
+PivotResult PivotTip(ToolDefinition* tool, const std::vector<Eigen::Isometry3d>& tracker_from_tool,
+                     const PivotOptions& options) {
+  PivotOptions one_step = options;
+  one_step.method = PivotMethod::kAlgebraicOneStep;
+  const PivotResult result = tool->dof == 5 ? CalibrateAxisPivot(tracker_from_tool, one_step)
+                                            : CalibratePivot(tracker_from_tool, one_step);
+  tool->tip = result.tip_in_tool;
+  return result;
 }
 
 ToolLearner::ToolLearner(ToolLearningOptions options) : options_(options) {}
@@ -184,9 +259,11 @@ ToolLearningProgress ToolLearner::Progress() const {
   progress.marker_count = views.marker_count;
   progress.views = static_cast<int>(views.markers.size());
   progress.non_rigid = views.non_rigid;
-  if (progress.views >= 2 && OffLineDistance(views.markers.front()) > kCollinearToleranceMm) {
-    const ProcrustesFit fit = FitProcrustes(views.markers);
-    progress.rotation_spread_deg = MaxOrientationDifferenceFromFirstDeg(fit.tracker_from_model);
+  if (progress.views >= 2) {
+    const bool collinear = IsCollinear(views.markers.front());
+    const ProcrustesFit fit = FitViews(views.markers, collinear);
+    progress.dof = collinear ? 5 : 6;
+    progress.rotation_spread_deg = RotationSpreadDeg(fit, collinear);
     progress.uncertainty_mm = *std::max_element(fit.uncertainty_mm.begin(), fit.uncertainty_mm.end());
   }
   return progress;
@@ -197,6 +274,38 @@ bool ToolLearner::Done() const {
   return p.views >= options_.min_views && p.rotation_spread_deg >= options_.min_rotation_deg &&
          p.uncertainty_mm > 0.0 && p.uncertainty_mm <= options_.target_uncertainty_mm;
 }
+
+namespace {
+
+ToolDefinition ParseLearned(const nlohmann::json& j, const std::string& name) {
+  try {
+    return ParseToolDefinition(j, name + " (learned)");
+  } catch (const ToolFileError& e) {
+    throw ToolLearningError(std::string("the learned constellation is no valid tool: ") + e.what());
+  }
+}
+
+// A 5-DOF tool (tool_learning.h): origin at the centroid, markers on Z, Z toward the marker farthest
+// from the centroid; no facing (a line is seen from around it). Its poses are refitted in that frame,
+// so that their roll is the published rule's (AxisRotation), as the tracker reports them.
+LearnedTool FinishAxisTool(const std::string& name, const LearningViews& views, const ProcrustesFit& fit) {
+  const auto farthest = std::max_element(fit.model.begin(), fit.model.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::abs(a.z()) < std::abs(b.z());
+  });
+  const double sign = farthest->z() < 0.0 ? -1.0 : 1.0;
+  nlohmann::json j = {{"name", name}, {"dof", 5}, {"markers", nlohmann::json::array()},
+                      {"min_visible_markers", std::min(4, views.marker_count)}};
+  for (const auto& m : fit.model) j["markers"].push_back({0.0, 0.0, sign * m.z()});
+  LearnedTool learned;
+  learned.tool = ParseLearned(j, name);
+  learned.marker_uncertainty_mm = fit.uncertainty_mm;
+  learned.rms_residual_mm = fit.rms_mm;
+  for (const auto& view : views.markers)
+    learned.tracker_from_tool.push_back(TryFitAxisPose(learned.tool.markers, view)->target_from_source);
+  return learned;
+}
+
+}  // namespace
 
 LearnedTool ToolLearner::Finish(const std::string& name) const {
   std::vector<std::vector<Eigen::Vector3d>> markers;
@@ -219,13 +328,18 @@ LearnedTool ToolLearner::Finish(const std::string& name) const {
   if (view_count < options_.min_views)
     throw ToolLearningError(fmt::format("only {} views of the {} markers, at least {} needed", view_count,
                                         views.marker_count, options_.min_views));
-  if (OffLineDistance(views.markers.front()) <= kCollinearToleranceMm)
-    throw ToolLearningError("the markers lie on one line: write a 5-DOF tool (\"dof\": 5, markers on its Z axis)");
-  const ProcrustesFit fit = FitProcrustes(views.markers);
-  const double spread = MaxOrientationDifferenceFromFirstDeg(fit.tracker_from_model);
+  const bool collinear = IsCollinear(views.markers.front());
+  const ProcrustesFit fit = FitViews(views.markers, collinear);
+  const double spread = RotationSpreadDeg(fit, collinear);
   if (spread < options_.min_rotation_deg)
-    throw ToolLearningError(fmt::format("too little rotation: the views turn by at most {:.1f} deg from the first, at least "
-                                        "{:.1f} deg needed; turn the tool while showing it", spread, options_.min_rotation_deg));
+    throw ToolLearningError(fmt::format("too little rotation: the views turn {}by at most {:.1f} deg from the first, at least "
+                                        "{:.1f} deg needed; turn the tool while showing it", collinear ? "their line " : "",
+                                        spread, options_.min_rotation_deg));
+  if (collinear) {
+    LearnedTool learned = FinishAxisTool(name, views, fit);
+    learned.progress = Progress();
+    return learned;
+  }
   // The side the cameras saw, in the model frame: the mean direction toward them.
   std::vector<Eigen::Vector3d> toward;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -251,11 +365,7 @@ LearnedTool ToolLearner::Finish(const std::string& name) const {
   }
   j["min_visible_markers"] = std::min(4, views.marker_count);
   LearnedTool learned;
-  try {
-    learned.tool = ParseToolDefinition(j, name + " (learned)");
-  } catch (const ToolFileError& e) {
-    throw ToolLearningError(std::string("the learned constellation is no valid tool: ") + e.what());
-  }
+  learned.tool = ParseLearned(j, name);
   learned.marker_uncertainty_mm = fit.uncertainty_mm;
   learned.rms_residual_mm = fit.rms_mm;
   for (const auto& pose : fit.tracker_from_model) learned.tracker_from_tool.push_back(pose * model_from_tool);

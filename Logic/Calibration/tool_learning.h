@@ -11,7 +11,10 @@
 // Learned tool frame (docs/tools.md): origin at the markers' centroid; X along the direction of
 // largest marker spread, Z along the smallest (the normal of a flat tool), Y = Z x X; Z points to the
 // side the cameras saw the tool from, and X toward the marker farthest along it. Markers in the order
-// of the first frame used.
+// of the first frame used. Markers on one line (within kCollinearToleranceMm) give a 5-DOF tool
+// ("dof": 5, Geometry/axis_pose.h): the same alternation with each view's axis fit, the markers'
+// positions along the axis estimated; origin at their centroid, every marker on Z, Z toward the
+// marker farthest from the centroid; no facing.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -19,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "Calibration/pivot_calibration.h"
 #include "Geometry/tool_definition.h"
 
 namespace nir {
@@ -42,8 +46,9 @@ struct ToolLearningProgress {
   int marker_count = 0;      // the usual count (most frequent of at least 3), 0 before any
   int views = 0;             // frames used in the fit
   int non_rigid = 0;         // frames with the usual count that failed the distance test
-  double rotation_spread_deg = 0.0;
-  double uncertainty_mm = 0.0;  // the largest marker uncertainty; 0 before a fit
+  double rotation_spread_deg = 0.0;  // for markers on a line: how far the line turned
+  double uncertainty_mm = 0.0;  // the largest marker uncertainty (along the line for 5-DOF); 0 before a fit
+  int dof = 0;                  // 6, or 5 for markers on one line; 0 before a fit
 };
 
 struct LearnedTool {
@@ -55,7 +60,7 @@ struct LearnedTool {
 };
 
 // Why no tool can be learned from what was shown (fewer than 3 markers, not rigid, too little
-// rotation, too few views, markers on one line).
+// rotation, too few views).
 class ToolLearningError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -83,6 +88,13 @@ class ToolLearner {
   ToolLearningOptions options_;
   std::vector<Frame> frames_;
 };
+
+// The tip of a (learned) tool from its poses while it pivoted about the tip in a divot: the one-step
+// pivot (Calibration/pivot_calibration.h), or for a 5-DOF tool the tip on its axis
+// (Calibration/axis_pivot_calibration.h); the tip is set in *tool. Throws PivotCalibrationError as
+// those do (too few poses, too little rotation, an error above options.max_error_mm).
+PivotResult PivotTip(ToolDefinition* tool, const std::vector<Eigen::Isometry3d>& tracker_from_tool,
+                     const PivotOptions& options = {});
 
 // The best correspondence of `points` to `reference` (same size, at most 9): perm[i] is the point that
 // plays reference marker i, chosen to minimise the largest inter-marker distance change, which is

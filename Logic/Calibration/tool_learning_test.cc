@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -112,6 +113,143 @@ TEST_P(LearnRendered, MarkersWithinFiveHundredthsAndTipAsGoodAsTheTrueFile) {
 
 INSTANTIATE_TEST_SUITE_P(FourFiveSix, LearnRendered, ::testing::Values(4, 5, 6));
 
+// A needle guide with NDI 8700248's spacing (0, 50, 105 mm), tip 120 mm before the first marker.
+ToolDefinition UnknownGuide() {
+  return ParseToolDefinition(nlohmann::json::parse(
+      R"({"name": "Guide", "dof": 5, "markers": [[0,0,0],[0,0,50],[0,0,105]], "tip": [0,0,-120]})"));
+}
+
+// Tip and axis errors of a 5-DOF tool file tracked on a scene whose tool 0 is the truth; the file's
+// Z runs along the truth's Z times axis_sign.
+struct AxisErrors {
+  double tip_rms_mm = 0.0, axis_rms_deg = 0.0, predicted_tip_rms_mm = 0.0;
+  int seen = 0;
+};
+AxisErrors AxisTracking(const ToolDefinition& tool, const Scene& scene, double axis_sign) {
+  StereoSimulator simulator(scene);
+  FrameProcessor processor(scene.rig, {tool});
+  AxisErrors e;
+  for (int i = 0; i < scene.frames; ++i) {
+    const SimulatedFrame frame = simulator.Render(i);
+    const ToolPose pose = processor.Process(frame.frame).tracked.tools[0];
+    if (!pose.visible) continue;
+    EXPECT_EQ(pose.dof, 5);
+    const Eigen::Isometry3d& truth = frame.state.tracker_from_tool[0];
+    const Eigen::Vector3d axis = pose.tracker_from_tool.linear().col(2) * axis_sign;
+    const double angle = std::acos(std::min(1.0, axis.dot(truth.linear().col(2))));
+    e.axis_rms_deg += std::pow(angle * 180.0 / M_PI, 2);
+    e.tip_rms_mm += (*pose.tip - truth * *scene.tools[0].definition.tip).squaredNorm();
+    e.predicted_tip_rms_mm += pose.tip_error_mm * pose.tip_error_mm;
+    ++e.seen;
+  }
+  if (e.seen == 0) return e;
+  e.tip_rms_mm = std::sqrt(e.tip_rms_mm / e.seen);
+  e.axis_rms_deg = std::sqrt(e.axis_rms_deg / e.seen);
+  e.predicted_tip_rms_mm = std::sqrt(e.predicted_tip_rms_mm / e.seen);
+  return e;
+}
+
+TEST(LearnRenderedCollinear, ThreeMarkersOnALineGiveAFiveDofToolThatTracksAsTheTrueFile) {
+  const ToolDefinition truth = UnknownGuide();
+  const LearnedTool learned = LearnFromRendered(truth, 200);
+  ASSERT_EQ(learned.tool.dof, 5);
+  ASSERT_EQ(learned.tool.markers.size(), 3u);
+  EXPECT_EQ(learned.progress.dof, 5);
+  EXPECT_FALSE(learned.tool.facing);
+  EXPECT_EQ(learned.tool.min_visible_markers, 3);
+  // The stated frame: markers on Z, centroid at the origin, Z toward the marker farthest from it.
+  double centroid = 0.0, farthest = 0.0;
+  for (const auto& m : learned.tool.markers) {
+    EXPECT_EQ(m.head<2>().norm(), 0.0);
+    centroid += m.z() / 3.0;
+    if (std::abs(m.z()) > std::abs(farthest)) farthest = m.z();
+  }
+  EXPECT_LT(std::abs(centroid), 1e-6);
+  EXPECT_GT(farthest, 0.0);
+  // Alignment along the axis: z_truth = sign z_learned + shift, the correspondence by distances.
+  double misfit = 0.0;
+  const std::vector<int> perm = MatchByDistances(learned.tool.markers, truth.markers, 1.0, &misfit);
+  ASSERT_EQ(perm.size(), 3u);
+  double best_rms = 1e9, sign = 1.0, shift = 0.0;
+  for (double s : {1.0, -1.0}) {
+    double c = 0.0, sum_sq = 0.0;
+    for (int j = 0; j < 3; ++j) c += (truth.markers[perm[j]].z() - s * learned.tool.markers[j].z()) / 3.0;
+    for (int j = 0; j < 3; ++j) sum_sq += std::pow(s * learned.tool.markers[j].z() + c - truth.markers[perm[j]].z(), 2);
+    if (std::sqrt(sum_sq / 3.0) < best_rms) best_rms = std::sqrt(sum_sq / 3.0), sign = s, shift = c;
+  }
+  ToolDefinition with_tip = learned.tool;
+  with_tip.tip = Eigen::Vector3d(0.0, 0.0, (truth.tip->z() - shift) * sign);
+  const Scene fresh = ShowScene(truth, 60, 77);
+  const AxisErrors of_truth = AxisTracking(truth, fresh, 1.0);
+  const AxisErrors of_learned = AxisTracking(with_tip, fresh, sign);
+  std::cout << fmt::format(
+      "learn a 3-marker line (0, 50, 105 mm; 200 rendered frames, {} views, axis turned {:.1f} deg): marker RMS along "
+      "the axis after alignment {:.4f} mm, largest stated uncertainty {:.4f} mm, fit residual RMS {:.3f} mm; over 60 "
+      "fresh frames: true file tip RMS {:.3f} mm, axis RMS {:.4f} deg ({} seen); learned file tip RMS {:.3f} mm, axis "
+      "RMS {:.4f} deg ({} seen), tip ratio {:.3f}; predicted tip error RMS {:.3f} mm (true file)\n",
+      learned.progress.views, learned.progress.rotation_spread_deg, best_rms,
+      *std::max_element(learned.marker_uncertainty_mm.begin(), learned.marker_uncertainty_mm.end()),
+      learned.rms_residual_mm, of_truth.tip_rms_mm, of_truth.axis_rms_deg, of_truth.seen, of_learned.tip_rms_mm,
+      of_learned.axis_rms_deg, of_learned.seen, of_learned.tip_rms_mm / of_truth.tip_rms_mm,
+      of_truth.predicted_tip_rms_mm);
+  EXPECT_LT(best_rms, 0.05);
+  ASSERT_GT(of_truth.seen, 0);
+  EXPECT_GE(of_learned.seen, of_truth.seen * 9 / 10);
+  EXPECT_LE(of_learned.tip_rms_mm, 1.2 * of_truth.tip_rms_mm);
+  EXPECT_LT(of_learned.axis_rms_deg, 0.1);
+  // The predicted tip error of a 5-DOF tool (target_registration_error.h) is of the measured size.
+  EXPECT_GT(of_truth.predicted_tip_rms_mm, 0.5 * of_truth.tip_rms_mm);
+  EXPECT_LT(of_truth.predicted_tip_rms_mm, 2.0 * of_truth.tip_rms_mm);
+}
+
+// The tip by pivoting: the truth pivots about its tip (a second rendered sequence), tracked with the
+// learned file (no tip); the learned tool's poses go to the pivot (PivotTip).
+PivotResult PivotRendered(const ToolDefinition& truth, ToolDefinition* learned) {
+  const nlohmann::json motion = {{"type", "pivot"}, {"tip", {215, 0, 1350}}, {"max_angle_deg", 30}, {"period_s", 4}};
+  const nlohmann::json scene_json = {{"rig", "paper"}, {"frames", 120}, {"frame_rate_hz", 10}, {"seed", 5},
+                                     {"tools", {{{"definition", ToolDefinitionToJson(truth)}, {"motion", motion}}}}};
+  const Scene scene = ParseScene(scene_json, "", "pivot scene");
+  StereoSimulator simulator(scene);
+  FrameProcessor processor(scene.rig, {*learned});
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < scene.frames; ++i) {
+    const ToolPose pose = processor.Process(simulator.Render(i).frame).tracked.tools[0];
+    if (pose.visible) poses.push_back(pose.tracker_from_tool);
+  }
+  return PivotTip(learned, poses);
+}
+
+TEST(LearnRenderedPivot, TheLearnedToolsTipFromItsPivotAgainstTheTruth) {
+  // 6-DOF: the 4-marker tool, the true tip carried into the learned frame by the marker alignment.
+  const ToolDefinition truth = Unknown(4);
+  LearnedTool learned = LearnFromRendered(truth, 200);
+  Eigen::Isometry3d truth_from_learned;
+  AlignedRms(learned.tool, truth, &truth_from_learned);
+  const PivotResult six = PivotRendered(truth, &learned.tool);
+  const double six_error = (*learned.tool.tip - truth_from_learned.inverse() * *truth.tip).norm();
+  // 5-DOF: the guide, its tip on the learned axis.
+  const ToolDefinition guide = UnknownGuide();
+  LearnedTool line = LearnFromRendered(guide, 200);
+  double misfit = 0.0;
+  const std::vector<int> perm = MatchByDistances(line.tool.markers, guide.markers, 1.0, &misfit);
+  ASSERT_EQ(perm.size(), 3u);
+  // z_truth = sign z_learned + shift, from the two end markers' correspondence.
+  const double sign = (guide.markers[perm[2]].z() - guide.markers[perm[0]].z()) *
+                                  (line.tool.markers[2].z() - line.tool.markers[0].z()) > 0 ? 1.0 : -1.0;
+  double shift = 0.0;
+  for (int j = 0; j < 3; ++j) shift += (guide.markers[perm[j]].z() - sign * line.tool.markers[j].z()) / 3.0;
+  const PivotResult five = PivotRendered(guide, &line.tool);
+  ASSERT_TRUE(line.tool.tip);
+  const double five_error = std::abs(line.tool.tip->z() - (guide.tip->z() - shift) * sign);
+  EXPECT_EQ(line.tool.tip->head<2>().norm(), 0.0);
+  std::cout << fmt::format(
+      "pivot after learning (120 rendered frames pivoting up to 30 deg): 4-marker tool tip error {:.3f} mm vs truth "
+      "({} poses, pivot RMS {:.3f} mm); 3-marker line tip error along the axis {:.3f} mm ({} poses, pivot RMS {:.3f} mm)\n",
+      six_error, six.poses_used, six.rms_mm, five_error, five.poses_used, five.rms_mm);
+  EXPECT_LT(six_error, 0.5);
+  EXPECT_LT(five_error, 0.5);
+}
+
 // Hand-made views: the tool turned and moved, with small noise.
 std::vector<std::vector<Eigen::Vector3d>> Views(const std::vector<Eigen::Vector3d>& markers, int count, double max_angle_deg,
                                                 unsigned seed) {
@@ -170,6 +308,37 @@ TEST(ToolLearning, RefusesMarkersThatDoNotMoveRigidly) {
     learner.Add(both, kCameras);
   }
   EXPECT_NE(RefusalOf(learner).find("do not move rigidly together"), std::string::npos) << RefusalOf(learner);
+}
+
+TEST(ToolLearning, HandMadeViewsOfALineGiveItsSpacing) {
+  ToolLearner learner;
+  for (const auto& view : Views({{0, 0, 0}, {0, 0, 50}, {0, 0, 105}}, 80, 30.0, 7)) learner.Add(view, kCameras);
+  EXPECT_TRUE(learner.Done());
+  const LearnedTool learned = learner.Finish("Line");
+  ASSERT_EQ(learned.tool.dof, 5);
+  std::vector<double> z;
+  for (const auto& m : learned.tool.markers) z.push_back(m.z());
+  std::sort(z.begin(), z.end());
+  // Centred spacing 0, 50, 105: centroid 155/3; the farthest marker (105) on +Z.
+  EXPECT_NEAR(z[0], -155.0 / 3.0, 0.02);
+  EXPECT_NEAR(z[1], 50.0 - 155.0 / 3.0, 0.02);
+  EXPECT_NEAR(z[2], 105.0 - 155.0 / 3.0, 0.02);
+}
+
+TEST(ToolLearning, RefusesALineThatDoesNotTurn) {
+  // Turned about the line only: its axis stays put, so the tip along it could not be told apart.
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  ToolLearner learner;
+  for (int i = 0; i < 60; ++i) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(5.0 * i, 0, 1500);
+    std::vector<Eigen::Vector3d> view;
+    for (double z : {0.0, 50.0, 105.0}) view.push_back(pose * Eigen::Vector3d(z, 0, 0) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    learner.Add(view, kCameras);
+  }
+  EXPECT_NE(RefusalOf(learner).find("too little rotation: the views turn their line"), std::string::npos) << RefusalOf(learner);
 }
 
 TEST(ToolLearning, RefusesTooLittleRotation) {
