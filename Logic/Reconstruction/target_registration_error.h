@@ -24,4 +24,17 @@ std::optional<Eigen::Matrix3d> PredictTargetCovariance(const std::vector<Eigen::
                                                        const Eigen::Vector3d& target,
                                                        const std::vector<double>& weights = {});
 
+// The same for a 5-DOF tool (markers on one line, Geometry/axis_pose.h): the fit has no roll, so the
+// rotation is linearised about the two directions perpendicular to the markers' line, w = a u + b v
+// (J_i = [-[q_i]x u, -[q_i]x v, I], 5 parameters), and the target is taken on that line (the tip of a
+// 5-DOF tool), where the roll does not move it. With isotropic marker errors sigma^2 I and the target
+// at distance L from the markers' centroid this is sigma^2 (1/N) along the line and
+// sigma^2 (1/N + L^2 / sum_i z_i^2) across it (z_i the centred positions along the line): the 1-D case
+// of Fitzpatrick, West & Maurer 1998. Nullopt with fewer than 2 markers, markers that coincide, or
+// markers not on one line (off it by more than 1 mm).
+std::optional<Eigen::Matrix3d> PredictAxisTargetCovariance(const std::vector<Eigen::Vector3d>& fitted_markers,
+                                                           const std::vector<Eigen::Matrix3d>& marker_covariances,
+                                                           const Eigen::Vector3d& target,
+                                                           const std::vector<double>& weights = {});
+
 }  // namespace nir

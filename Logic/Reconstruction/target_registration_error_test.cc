@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "Geometry/axis_pose.h"
 #include "Geometry/rigid_fit.h"
 #include "Geometry/tool_definition.h"
 #include "Testing/random_draws.h"
@@ -133,6 +134,71 @@ TEST(TargetRegistrationError, RefusesTooFewOrCollinearMarkers) {
   EXPECT_FALSE(
       PredictTargetCovariance({{0, 0, 0}, {10, 0, 0}, {25, 0, 0}}, {c, c, c}, {0, 0, 100}).has_value());
   EXPECT_FALSE(PredictTargetCovariance({{0, 0, 0}, {10, 0, 0}, {0, 10, 0}}, {c, c}, {0, 0, 100}).has_value());
+}
+
+// A 5-DOF guide (NDI 8700248's spacing 0, 50, 105 mm), tip 120 mm before the first marker, on its axis.
+TEST(TargetRegistrationError, FiveDofToolByHandWithIsotropicErrors) {
+  // Hand derivation: the fitted line passes through the markers' centroid, whose error is sigma^2/N
+  // in every direction; the line's direction tilts by angles of variance sigma^2 / sum z_i^2 about
+  // the two axes across it (z_i centred: -155/3, -5/3, 160/3, sum z_i^2 = 5516.7 mm^2), moving a
+  // point at L from the centroid by L times the tilt, across the line only.
+  const double sigma = 0.1;
+  const std::vector<double> z = {0.0, 50.0, 105.0};
+  const double mean = 155.0 / 3.0;
+  double sum_sq = 0.0;
+  for (double zi : z) sum_sq += (zi - mean) * (zi - mean);  // 5516.67 mm^2
+  const double tip_z = -120.0, length = mean - tip_z;        // 171.67 mm from the centroid
+  const double along = sigma * sigma / 3.0;
+  const double across = sigma * sigma * (1.0 / 3.0 + length * length / sum_sq);
+  const Eigen::Isometry3d pose = SomePose();
+  std::vector<Eigen::Vector3d> fitted;
+  for (double zi : z) fitted.push_back(pose * Eigen::Vector3d(0, 0, zi));
+  const std::vector<Eigen::Matrix3d> covariances(3, sigma * sigma * Eigen::Matrix3d::Identity());
+  const auto predicted = PredictAxisTargetCovariance(fitted, covariances, pose * Eigen::Vector3d(0, 0, tip_z));
+  ASSERT_TRUE(predicted);
+  const Eigen::Vector3d axis = pose.linear().col(2);
+  EXPECT_NEAR(axis.dot(*predicted * axis), along, 1e-9);
+  EXPECT_NEAR(predicted->trace(), along + 2.0 * across, 1e-9);  // = sigma^2 (3/N + 2 L^2 / sum z_i^2)
+  EXPECT_NEAR(std::sqrt(predicted->trace()), 0.1 * std::sqrt(1.0 + 2.0 * length * length / sum_sq), 1e-9);
+  // The 6-DOF form cannot give it (rotation about the line is free).
+  EXPECT_FALSE(PredictTargetCovariance(fitted, covariances, pose * Eigen::Vector3d(0, 0, tip_z)));
+}
+
+TEST(TargetRegistrationError, FiveDofToolMatchesMonteCarloOfTheAxisFit) {
+  const std::vector<Eigen::Vector3d> markers = {{0, 0, 0}, {0, 0, 50}, {0, 0, 105}};
+  const Eigen::Vector3d tip_in_tool(0, 0, -120);
+  const Eigen::Isometry3d pose = SomePose();
+  std::vector<Eigen::Vector3d> fitted;
+  std::vector<Eigen::Matrix3d> covariances;
+  for (const auto& m : markers) {
+    fitted.push_back(pose * m);
+    covariances.push_back(StereoLikeCovariance(0.03, 0.12, fitted.back()));
+  }
+  const Eigen::Vector3d tip = pose * tip_in_tool;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  Eigen::Matrix3d empirical = Eigen::Matrix3d::Zero();
+  const int trials = 20000;
+  for (int k = 0; k < trials; ++k) {
+    std::vector<Eigen::Vector3d> measured;
+    for (std::size_t i = 0; i < fitted.size(); ++i)
+      measured.push_back(fitted[i] + Eigen::Matrix3d(covariances[i].llt().matrixL()) * testing::DrawVector3(normal, rng));
+    const Eigen::Vector3d e = TryFitAxisPose(markers, measured)->target_from_source * tip_in_tool - tip;
+    empirical += e * e.transpose();
+  }
+  empirical /= trials;
+  const auto predicted = PredictAxisTargetCovariance(fitted, covariances, tip);
+  ASSERT_TRUE(predicted);
+  EXPECT_NEAR(std::sqrt(predicted->trace()), std::sqrt(empirical.trace()), 0.03 * std::sqrt(empirical.trace()));
+  EXPECT_LT((*predicted - empirical).norm(), 0.06 * empirical.norm());
+}
+
+TEST(TargetRegistrationError, FiveDofRefusesFewOrOffLineMarkers) {
+  const std::vector<Eigen::Matrix3d> c2(2, Eigen::Matrix3d::Identity()), c3(3, Eigen::Matrix3d::Identity());
+  EXPECT_FALSE(PredictAxisTargetCovariance({{0, 0, 0}}, {Eigen::Matrix3d::Identity()}, {0, 0, 1}));
+  EXPECT_FALSE(PredictAxisTargetCovariance({{0, 0, 0}, {0, 0, 0}}, c2, {0, 0, 1}));
+  EXPECT_FALSE(PredictAxisTargetCovariance({{0, 0, 0}, {0, 0, 50}, {5, 0, 100}}, c3, {0, 0, -10}));
+  EXPECT_TRUE(PredictAxisTargetCovariance({{0, 0, 0}, {0, 0, 50}}, c2, {0, 0, -10}));
 }
 
 }  // namespace

@@ -375,7 +375,9 @@ ToolPose EstimateToolPose(const ToolDefinition& tool, const ToolMatch& match,
       }
     const auto tip_covariance =
         ray_tip_covariance ? ray_tip_covariance
-                           : (known ? PredictTargetCovariance(fitted, covariances, *pose.tip, fit_weights) : std::nullopt);
+                           : !known ? std::nullopt
+                           : full_pose ? PredictTargetCovariance(fitted, covariances, *pose.tip, fit_weights)
+                                       : PredictAxisTargetCovariance(fitted, covariances, *pose.tip, fit_weights);
     if (tip_covariance) pose.tip_error_mm = std::sqrt(std::max(tip_covariance->trace(), 0.0));
     if (tip_covariance && options.max_tip_error_mm > 0.0 && pose.tip_error_mm > options.max_tip_error_mm)
       return NotVisible(tool, pose.markers);
