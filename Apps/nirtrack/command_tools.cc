@@ -92,6 +92,7 @@ int RunTools(const ToolsArguments& args) {
     learning.name = args.name;
     learning.known = args.paths;
     learning.tolerance_mm = args.tolerance_mm;
+    learning.json = args.json;
     return nirtrack::RunToolLearning(learning);
   }
   if (!args.check && args.import.empty()) throw std::invalid_argument("nothing to do: use --check F... or --import F --out tool.json");
@@ -204,6 +205,17 @@ NIR_REGISTER_COMMAND(tools, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--max-frames", l.max_frames, "With --learn: stop after this many frames (0: none)")->capture_default_str();
   app.add_option("--min-rotation", l.min_rotation_deg,
                  "With --learn: the views must turn by at least this from the first, degrees")
+      ->capture_default_str();
+  app.add_flag("--pivot", l.pivot,
+               "With --learn: then the tip by pivoting the tool in a divot, from the frames after the learning stopped");
+  app.add_option("--pivot-input", l.pivot_input, "With --learn: the tip by pivoting, from this recorded sequence");
+  app.add_option("--pivot-scene", l.pivot_scene, "With --learn: the tip by pivoting, from this simulated scene");
+  app.add_option("--pivot-time", l.pivot_time_s, "With --learn: seconds of pivot frames (0: to the source's end)")
+      ->capture_default_str();
+  app.add_option("--pivot-min-poses", l.pivot_options.min_poses, "With --learn: fewest pivot poses accepted")
+      ->capture_default_str();
+  app.add_option("--pivot-max-error", l.pivot_options.max_error_mm,
+                 "With --learn: refuse a mean tip-to-pivot distance above this, mm (negative: no limit)")
       ->capture_default_str();
   return [args] { return RunTools(*args); };
 });

@@ -88,3 +88,50 @@ def test_learn_refuses_fewer_than_three_markers_and_loose_spheres(nirtrack, scra
     result = run(nirtrack, "tools", "--learn", "--out", scratch / "Loose.json", "--input", loose, timeout=600)
     assert result.returncode == 1 and "do not move rigidly together" in result.stderr, result.stderr
     assert not (scratch / "Loose.json").exists()
+
+
+GUIDE_TIP = dict(GUIDE, tip=[0, 0, -120])
+
+
+def render_pivot(nirtrack, scratch, name, tool, frames=90):
+    scene = scratch / f"{name}.json"
+    scene.write_text(json.dumps({"rig": "paper", "frames": frames, "frame_rate_hz": 30, "seed": 4, "tools": [
+        {"definition": tool, "motion": {"type": "pivot", "tip": [215, 0, 1350], "max_angle_deg": 30,
+                                        "period_s": 1.5}}]}))
+    seq = scratch / name
+    run(nirtrack, "simulate", "--out", seq, "--scene", scene, check=True, timeout=600)
+    return seq
+
+
+def test_learn_a_line_as_five_dof_then_its_tip_by_pivoting(nirtrack, scratch):
+    shown = render(nirtrack, scratch, "line", [GUIDE_TIP], frames=120)
+    pivoted = render_pivot(nirtrack, scratch, "line-pivot", GUIDE_TIP)
+    out = scratch / "Needle.json"
+    result = run(nirtrack, "tools", "--learn", "--out", out, "--input", shown, "--pivot-input", pivoted, "--json",
+                 "--target-uncertainty", "0.001", timeout=600)
+    assert result.returncode == 0, result.stderr
+    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    progress = [line["progress"] for line in lines if "progress" in line]
+    assert progress and progress[-1]["dof"] == 5 and progress[-1]["marker_count"] == 3
+    assert {"markers_seen", "views", "rotation_spread_deg", "uncertainty_mm"} <= progress[-1].keys()
+    outcome = lines[-1]["learned"]
+    assert outcome["dof"] == 5 and outcome["identifiable"] and outcome["pivot"]["poses_used"] >= 30
+    learned = json.loads(out.read_text())
+    assert learned["dof"] == 5 and "facing" not in learned
+    z = sorted(m[2] for m in learned["markers"])
+    assert all(m[0] == 0 and m[1] == 0 for m in learned["markers"])
+    np.testing.assert_allclose(np.diff(z), [50, 55], atol=0.05)
+    # The tip: on the axis, 120 mm beyond the marker of the 50 mm gap's end (the truth's).
+    tip = learned["tip"]
+    assert tip[0] == 0 and tip[1] == 0
+    ends = (z[0], z[2]) if z[1] - z[0] < z[2] - z[1] else (z[2], z[0])  # (end of the 50 mm gap, other end)
+    assert abs(abs(tip[2] - ends[0]) - 120) < 0.5 and abs(tip[2] - ends[1]) > 200, (tip, z)
+
+
+def test_learn_writes_no_tip_when_the_tool_did_not_pivot(nirtrack, scratch):
+    shown = render(nirtrack, scratch, "waved", [dict(NEW_TOOL, tip=[0, -150, -10])], frames=120)
+    out = scratch / "Drill.json"
+    result = run(nirtrack, "tools", "--learn", "--out", out, "--input", shown, "--pivot-input", shown, timeout=600)
+    assert result.returncode == 4, result.stderr
+    assert "written without a tip, the pivot was refused" in result.stderr
+    assert "tip" not in json.loads(out.read_text())
