@@ -341,6 +341,20 @@ TEST(ToolLearning, RefusesALineThatDoesNotTurn) {
   EXPECT_NE(RefusalOf(learner).find("too little rotation: the views turn their line"), std::string::npos) << RefusalOf(learner);
 }
 
+TEST(ToolLearning, RefusesTooFewViews) {
+  ToolLearner learner;
+  for (const auto& view : Views(Unknown(4).markers, 20, 30.0, 9)) learner.Add(view, kCameras);
+  EXPECT_NE(RefusalOf(learner).find("only 20 views of the 4 markers, at least 30 needed"), std::string::npos)
+      << RefusalOf(learner);
+}
+
+TEST(ToolLearning, RefusesAConstellationThatIsNoValidTool) {
+  // Two spheres 6 mm apart: closer than one marker diameter.
+  ToolLearner learner;
+  for (const auto& view : Views({{0, 0, 0}, {6, 0, 0}, {14, 47, 0}, {-38, 71, 6}}, 40, 30.0, 10)) learner.Add(view, kCameras);
+  EXPECT_NE(RefusalOf(learner).find("the learned constellation is no valid tool"), std::string::npos) << RefusalOf(learner);
+}
+
 TEST(ToolLearning, RefusesTooLittleRotation) {
   ToolLearner learner;
   for (const auto& view : Views(Unknown(4).markers, 60, 3.0, 5)) learner.Add(view, kCameras);

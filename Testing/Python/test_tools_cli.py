@@ -116,6 +116,7 @@ def test_learn_a_line_as_five_dof_then_its_tip_by_pivoting(nirtrack, scratch):
     assert {"markers_seen", "views", "rotation_spread_deg", "uncertainty_mm"} <= progress[-1].keys()
     outcome = lines[-1]["learned"]
     assert outcome["dof"] == 5 and outcome["identifiable"] and outcome["pivot"]["poses_used"] >= 30
+    assert "the target uncertainty 0.0010 mm was reached" in outcome["stopped"]
     learned = json.loads(out.read_text())
     assert learned["dof"] == 5 and "facing" not in learned
     z = sorted(m[2] for m in learned["markers"])
@@ -135,3 +136,52 @@ def test_learn_writes_no_tip_when_the_tool_did_not_pivot(nirtrack, scratch):
     assert result.returncode == 4, result.stderr
     assert "written without a tip, the pivot was refused" in result.stderr
     assert "tip" not in json.loads(out.read_text())
+    # Stopping at the time limit (of the frames' timestamps, 30 Hz): after 31 frames.
+    result = run(nirtrack, "tools", "--learn", "--out", out, "--input", shown, "--time-limit", 1,
+                 "--target-uncertainty", "1e-9", timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert "refused" not in result.stderr and "from 31 views, the time limit 1 s was reached" in result.stderr
+    # A tip needs a name of at most 7 characters.
+    result = run(nirtrack, "tools", "--learn", "--out", scratch / "LongName.json", "--input", shown, "--pivot")
+    assert result.returncode != 0 and "at most 11 characters (7 with a tip" in result.stderr
+
+
+def concatenate(first, second, out):
+    """One sequence folder: the frames of `first`, then those of `second` (renumbered, later times)."""
+    import shutil
+    (out / "left").mkdir(parents=True)
+    (out / "right").mkdir()
+    shutil.copy(first / "rig.yml", out / "rig.yml")
+    rows, end = [], 0.0
+    for seq in (first, second):
+        lines = (seq / "timestamps.csv").read_text().splitlines()[1:]
+        offset = end
+        for line in lines:
+            name, left_t, right_t = line.split(",")
+            index = f"{len(rows):06d}"
+            for side in ("left", "right"):
+                shutil.copy(seq / side / f"{name}.png", out / side / f"{index}.png")
+            rows.append(f"{index},{float(left_t) + offset:.9f},{float(right_t) + offset:.9f}")
+            end = float(left_t) + offset + 1.0 / 30
+    (out / "timestamps.csv").write_text("name,left_timestamp_s,right_timestamp_s\n" + "\n".join(rows) + "\n")
+    return out
+
+
+def test_learn_then_pivot_in_the_same_source(nirtrack, scratch):
+    # Shown for 90 frames, then pivoted for 90: learning stops at the frame limit, the rest is the pivot.
+    shown = render(nirtrack, scratch, "shown4", [dict(NEW_TOOL, tip=[0, -150, -10])], frames=90)
+    pivoted = render_pivot(nirtrack, scratch, "pivot4", dict(NEW_TOOL, tip=[0, -150, -10]))
+    both = concatenate(shown, pivoted, scratch / "both")
+    out = scratch / "Drill.json"
+    result = run(nirtrack, "tools", "--learn", "--out", out, "--input", both, "--pivot", "--max-frames", 90,
+                 "--target-uncertainty", "1e-9", "--pivot-time", 0, timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert "pivot the tool about its tip now" in result.stderr and "pivot from 90 poses of 90 frames" in result.stderr
+    learned = json.loads(out.read_text())
+    # The tip's distance to each marker is the shown tool's (a rigid-motion invariant of the truth).
+    truth = np.array(NEW_TOOL["markers"], float)
+    true_tip = np.array([0, -150, -10.0])
+    markers = np.array(learned["markers"])
+    tip = np.array(learned["tip"])
+    np.testing.assert_allclose(np.sort(np.linalg.norm(markers - tip, axis=1)),
+                               np.sort(np.linalg.norm(truth - true_tip, axis=1)), atol=0.3)
