@@ -5,7 +5,8 @@
 // .ini into a tool definition, then checks it together with the other tools given (as --check does).
 // --check also reads .rom and .ini files directly.
 // nirtrack tools --learn --out NAME.json [--input SEQ | --cameras L,R | --simulate --scene S] [known F...]:
-// a new tool from the markers no known tool explains (command_tools_learn.cc).
+// a new tool from the markers no known tool explains (command_tools_learn.cc), with its tip by pivoting
+// (--pivot, --pivot-input SEQ, --pivot-scene S) and the progress as JSON Lines (--json).
 #include <fmt/format.h>
 
 #include <cctype>
