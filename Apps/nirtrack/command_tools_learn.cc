@@ -88,7 +88,10 @@ std::string PivotForTip(nir::RunSetup& run, const LearnArguments& args, nir::Too
   nir::RunSetup other;
   nir::FrameSource* source = run.source.get();
   if (!args.pivot_input.empty() || !args.pivot_scene.empty()) {
-    other = nir::OpenRun(SourceRequest(args, args.pivot_input, args.pivot_scene));
+    nir::RunRequest request = SourceRequest(args, args.pivot_input, args.pivot_scene);
+    request.cameras.clear();  // the pivot frames come from the sequence or scene, not the cameras
+    request.rate_hz = 0.0;
+    other = nir::OpenRun(request);
     source = other.source.get();
   } else {
     std::cerr << "learn: pivot the tool about its tip now\n";
