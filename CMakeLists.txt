@@ -82,6 +82,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Ceres REQUIRED)  # bundle adjustment of the rig (Calibration/rig_refinement.h)
 find_package(Threads REQUIRED)
 find_package(OpenIGTLink REQUIRED PATHS /usr/lib/openigtlink)
 find_package(VTK COMPONENTS CommonCore RenderingCore RenderingOpenGL2 InteractionStyle IOImage

@@ -11,6 +11,7 @@ packages=(
   libopenigtlink-dev libvtk9-dev qtbase5-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
+  libceres-dev  # bundle adjustment of the rig (Calibration/rig_refinement.h)
   python3-venv xvfb
   iproute2  # `ip netns`: the camera tests put a second fake camera on 127.0.0.2 in a namespace of their own
   qtmultimedia5-dev  # the Slicer kit's application: CTK's Qt setup asks for Qt5Multimedia (scripts/test-slicer.sh)

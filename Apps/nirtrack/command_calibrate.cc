@@ -1,6 +1,8 @@
 // nirtrack calibrate: stereo calibration from a checkerboard or ChArUco sequence (docs/interfaces.md,
 // docs/calibration.md). Zhang per camera, then the pair seeded by those results; ChArUco corners
 // (ArUco markers: Garrido-Jurado et al. 2014; OpenCV's ChArUco detection) matched between views by id.
+// With --refine: no board; the right camera's pose refined from the tools seen in a recorded sequence
+// (Calibration/rig_refinement.h), the old rig file kept.
 #include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -8,11 +10,17 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include <ctime>
+#include <filesystem>
+
 #include "Calibration/calibration_target.h"
+#include "Calibration/rig_refinement.h"
 #include "Calibration/stereo_calibration.h"
 #include "Geometry/triangulation.h"
 #include "Sequence/sequence_folder.h"
 #include "Sequence/sequence_messages.h"
+#include "Session/run_setup.h"
+#include "Tracking/frame_processor.h"
 #include "command_registry.h"
 
 namespace {
@@ -25,6 +33,10 @@ struct CalibrateArguments {
   std::string truth;
   bool json = false;
   nir::StereoCalibrationOptions options;
+  bool refine = false;              // --refine: from the tools, with --rig and --tools
+  std::string rig;
+  std::vector<std::string> tools;
+  nir::RigRefinementOptions refinement;
 };
 
 std::shared_ptr<spdlog::logger> ProgressLogger() {
@@ -208,20 +220,141 @@ int RunCalibrate(const CalibrateArguments& args) {
   return 0;
 }
 
+
+std::string TodayUtc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[16];
+  std::strftime(text, sizeof text, "%Y-%m-%d", &utc);
+  return text;
+}
+
+// Every frame of the sequence tracked with the old rig; the sightings of the tools the recognizer
+// matched (whether or not their poses passed the gates: a bumped rig fails many).
+std::vector<nir::RefinementFrame> CollectSequenceSightings(const nir::SequenceReader& sequence, const nir::StereoRig& rig,
+                                                           const std::vector<nir::ToolDefinition>& tools,
+                                                           const nir::RigRefinementOptions& options) {
+  nir::FrameProcessor processor(rig, tools);
+  std::vector<nir::RefinementFrame> window;
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    const nir::StereoFrame frame = sequence.Read(i);
+    nir::ProcessedFrame processed;
+    try {
+      processed = processor.Process(frame);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("frame {}: {}", frame.name, e.what()));
+    }
+    nir::RefinementFrame sightings =
+        nir::CollectSightings(tools, processed.matches, processed.left, processed.right, options.default_sigma_px);
+    sightings.name = frame.name;
+    window.push_back(std::move(sightings));
+  }
+  return window;
+}
+
+nlohmann::json RefinementToJson(const nir::RigRefinementResult& r) {
+  const auto degrees = [](double rad) { return rad * 180.0 / M_PI; };
+  nlohmann::json sigma = nlohmann::json::array();
+  for (int i = 0; i < 6; ++i) sigma.push_back(i < 3 ? degrees(std::sqrt(r.covariance(i, i))) : std::sqrt(r.covariance(i, i)));
+  std::vector<double> covariance(r.covariance.data(), r.covariance.data() + 36);
+  return {{"accepted", r.accepted}, {"reason", r.reason}, {"solved", r.solved},
+          {"frames", r.frames}, {"fit_frames", r.fit_frames}, {"held_out_frames", r.held_out_frames},
+          {"markers", r.markers}, {"spread_mm", r.spread_mm},
+          {"rotation_deg", {degrees(r.update(0)), degrees(r.update(1)), degrees(r.update(2))}},
+          {"translation_mm", Vector(r.update.tail<3>())},
+          {"sigma", sigma}, {"covariance", covariance}, {"variance_factor", r.variance_factor},
+          {"point_sigma_mm", r.point_sigma_mm},
+          {"fit_rms_before_px", r.fit_rms_before_px}, {"fit_rms_after_px", r.fit_rms_after_px},
+          {"held_out_rms_before_px", r.held_out_rms_before_px}, {"held_out_rms_after_px", r.held_out_rms_after_px},
+          {"iterations", r.iterations}, {"seconds", r.seconds}};
+}
+
+// calibrate --refine: exit 0 with the new rig written, 1 when the window is refused (nothing written).
+int RunRefine(const CalibrateArguments& args) {
+  if (args.rig.empty()) throw std::invalid_argument("--refine needs --rig (the rig file to refine)");
+  if (!args.board.empty()) throw std::invalid_argument("--refine takes no --board: it refines from the tools");
+  namespace fs = std::filesystem;
+  std::error_code ec_rig, ec_out, ec_same;
+  const fs::path old_path = fs::weakly_canonical(args.rig, ec_rig), new_path = fs::weakly_canonical(args.out, ec_out);
+  if ((!ec_rig && !ec_out && old_path == new_path) || fs::equivalent(args.rig, args.out, ec_same))
+    throw std::invalid_argument(fmt::format("--out {} is the old rig file: write the refined rig to a new file", args.out));
+  const nir::StereoRig rig = nir::LoadRig(args.rig);
+  const nir::SequenceReader sequence(args.input);
+  if (sequence.size() == 0) throw std::runtime_error(nir::NoFramesMessage(args.input));
+  const std::vector<nir::ToolDefinition> tools = nir::ResolveSequenceTools(args.tools, sequence);
+  auto logger = ProgressLogger();
+  logger->info("tracking {} frames of {} with {}", sequence.size(), args.input, args.rig);
+  const std::vector<nir::RefinementFrame> window = CollectSequenceSightings(sequence, rig, tools, args.refinement);
+  nir::RigRefinementResult result = nir::RefineRig(rig, tools, window, args.refinement);
+  if (result.accepted) {
+    result.rig.calibrated_at = TodayUtc();
+    nir::SaveRig(result.rig, args.out);
+    logger->info("wrote {} (the old rig {} kept)", args.out, args.rig);
+  }
+  nlohmann::json comparison;
+  if (!args.truth.empty() && result.solved) {
+    nir::StereoRig proposed = rig;
+    proposed.right_from_left = result.proposed_right_from_left;
+    comparison = {{"old", CompareRigs(rig, nir::LoadRig(args.truth))}, {"refined", CompareRigs(proposed, nir::LoadRig(args.truth))}};
+  }
+  if (args.json) {
+    nlohmann::json out = RefinementToJson(result);
+    out["rig"] = args.rig;
+    if (result.accepted) out["out"] = args.out;
+    if (!comparison.is_null()) out["versus_truth"] = comparison;
+    std::cout << out.dump() << "\n";
+  } else {
+    std::cout << fmt::format("{} frames with tools in both views ({} fitted, {} held out), {} markers, spread {:.0f} mm\n",
+                             result.frames, result.fit_frames, result.held_out_frames, result.markers, result.spread_mm);
+    if (result.solved) {
+      const auto d = [](double rad) { return rad * 180.0 / M_PI; };
+      std::cout << fmt::format(
+          "right camera update: rotation [{:.4f}, {:.4f}, {:.4f}] deg (1 sigma {:.4f}, {:.4f}, {:.4f}), translation "
+          "[{:.3f}, {:.3f}, {:.3f}] mm (1 sigma {:.3f}, {:.3f}, {:.3f}); adds {:.3f} mm (1 sigma) to a triangulated point\n",
+          d(result.update(0)), d(result.update(1)), d(result.update(2)), d(std::sqrt(result.covariance(0, 0))),
+          d(std::sqrt(result.covariance(1, 1))), d(std::sqrt(result.covariance(2, 2))), result.update(3), result.update(4),
+          result.update(5), std::sqrt(result.covariance(3, 3)), std::sqrt(result.covariance(4, 4)),
+          std::sqrt(result.covariance(5, 5)), result.point_sigma_mm);
+      std::cout << fmt::format("reprojection RMS: fitted frames {:.3f} -> {:.3f} px, held-out frames {:.3f} -> {:.3f} px; {} "
+                               "iterations, {:.3f} s\n", result.fit_rms_before_px, result.fit_rms_after_px,
+                               result.held_out_rms_before_px, result.held_out_rms_after_px, result.iterations, result.seconds);
+    }
+    if (!comparison.is_null())
+      std::cout << fmt::format("versus {}: old rig T off by {:.3f} mm, R off by {:.4f} deg; refined T off by {:.3f} mm, R off "
+                               "by {:.4f} deg; 100 mm distances RMS {:.4f} -> {:.4f} mm\n", args.truth,
+                               comparison["old"]["translation_mm"].get<double>(), comparison["old"]["rotation_deg"].get<double>(),
+                               comparison["refined"]["translation_mm"].get<double>(),
+                               comparison["refined"]["rotation_deg"].get<double>(),
+                               comparison["old"]["triangulation"]["distance_100mm_rms_mm"].get<double>(),
+                               comparison["refined"]["triangulation"]["distance_100mm_rms_mm"].get<double>());
+    std::cout << (result.accepted ? fmt::format("{}; wrote {}\n", result.reason, args.out)
+                                  : fmt::format("not refined: {}; nothing written\n", result.reason));
+  }
+  return result.accepted ? 0 : 1;
+}
+
+int RunCalibrateCommand(const CalibrateArguments& args) {
+  if (args.refine) return RunRefine(args);
+  if (args.board.empty()) throw std::invalid_argument("--board is required (or --refine, to refine a rig from tools)");
+  if (!args.rig.empty() || !args.tools.empty()) throw std::invalid_argument("--rig and --tools apply to --refine only");
+  return RunCalibrate(args);
+}
+
 }  // namespace
 
 NIR_REGISTER_COMMAND(calibrate, [](CLI::App& app) -> std::function<int()> {
   auto args = std::make_shared<CalibrateArguments>();
   app.description(
       "Stereo calibration (Zhang per camera, then the pair) from a checkerboard or ChArUco image "
-      "sequence; writes the rig file");
-  app.add_option("--input", args->input, "Sequence folder with left/ and right/ board images")
+      "sequence; writes the rig file. With --refine: the right camera's pose refined from tools seen in a "
+      "recorded sequence (no board)");
+  app.add_option("--input", args->input, "Sequence folder with left/ and right/ board images (with --refine: of tools)")
       ->required();
   app.add_option("--board", args->board,
                  "checkerboard:COLSxROWS:SQUARE_MM (inner corners, square side in mm) or "
                  "charuco:SQUARESXxSQUARESY:SQUARE_MM:MARKER_MM[:DICT] (squares; DICT an OpenCV "
-                 "dictionary, default DICT_4X4_50)")
-      ->required();
+                 "dictionary, default DICT_4X4_50); required unless --refine")
   app.add_option("--out", args->out, "Rig file to write (rig.yml, or .json)")->required();
   app.add_option("--detector", args->detector,
                  "Checkerboards: classic (findChessboardCorners + cornerSubPix) | sb "
@@ -245,5 +378,20 @@ NIR_REGISTER_COMMAND(calibrate, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--truth", args->truth,
                  "A known rig file to compare the result with (e.g. a simulated sequence's rig.yml)");
   app.add_flag("--json", args->json, "Print one JSON object with every figure");
-  return [args] { return RunCalibrate(*args); };
+  app.add_flag("--refine", args->refine,
+               "Refine the right camera's pose against the left from the tools seen in --input, tracked with --rig "
+               "(docs/calibration.md, \"Refinement\"); writes --out only when the refinement is accepted (exit 1 when refused)");
+  app.add_option("--rig", args->rig, "--refine: the rig file to refine (kept as it is)");
+  app.add_option("--tools", args->tools, "--refine: tool definition files or folders of *.json (default: SEQ/tools/)");
+  app.add_option("--min-frames", args->refinement.min_frames, "--refine: fewest frames with tools in both views")
+      ->capture_default_str()->check(CLI::Range(2, 1000000));
+  app.add_option("--min-markers", args->refinement.min_markers, "--refine: fewest markers seen in both views")
+      ->capture_default_str()->check(CLI::Range(1, 100000000));
+  app.add_option("--min-spread", args->refinement.min_spread_mm,
+                 "--refine: smallest spread of the tool positions across their second principal axis, mm")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e5));
+  app.add_option("--max-point-sigma", args->refinement.max_point_sigma_mm,
+                 "--refine: most uncertainty the update may leave on a triangulated point (1 sigma), mm")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e3));
+  return [args] { return RunCalibrateCommand(*args); };
 });
