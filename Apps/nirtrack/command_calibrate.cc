@@ -354,7 +354,7 @@ NIR_REGISTER_COMMAND(calibrate, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--board", args->board,
                  "checkerboard:COLSxROWS:SQUARE_MM (inner corners, square side in mm) or "
                  "charuco:SQUARESXxSQUARESY:SQUARE_MM:MARKER_MM[:DICT] (squares; DICT an OpenCV "
-                 "dictionary, default DICT_4X4_50); required unless --refine")
+                 "dictionary, default DICT_4X4_50); required unless --refine");
   app.add_option("--out", args->out, "Rig file to write (rig.yml, or .json)")->required();
   app.add_option("--detector", args->detector,
                  "Checkerboards: classic (findChessboardCorners + cornerSubPix) | sb "

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/calib3d.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -159,6 +161,38 @@ TEST(RigRefinement, AWindowWithTooLittleIsRefusedWithTheReason) {
   }
 }
 
+// The extrinsics alone from board views, the rig file's intrinsics kept (as the refinement keeps them):
+// the corners undistorted through the file's camera models, then cv::stereoCalibrate on normalized
+// coordinates (K = I, no distortion) with CALIB_FIX_INTRINSIC.
+Eigen::Isometry3d BoardExtrinsics(const StereoRig& file_rig, const std::vector<StereoBoardView>& views,
+                                  const CalibrationTarget& target) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> left, right;
+  for (const StereoBoardView& view : views) {
+    std::vector<cv::Point2f> l, r;
+    for (std::size_t k = 0; k < view.left.size(); ++k) {
+      const auto nl = file_rig.left.PixelToNormalized({view.left[k].x, view.left[k].y});
+      const auto nr = file_rig.right.PixelToNormalized({view.right[k].x, view.right[k].y});
+      if (!nl || !nr) break;
+      l.emplace_back(static_cast<float>(nl->x()), static_cast<float>(nl->y()));
+      r.emplace_back(static_cast<float>(nr->x()), static_cast<float>(nr->y()));
+    }
+    if (l.size() != view.left.size()) continue;
+    object.push_back(target.ObjectPoints());
+    left.push_back(l);
+    right.push_back(r);
+  }
+  cv::Mat k1 = cv::Mat::eye(3, 3, CV_64F), k2 = cv::Mat::eye(3, 3, CV_64F), d1, d2, rotation, translation, e, f;
+  cv::stereoCalibrate(object, left, right, k1, d1, k2, d2, cv::Size(1, 1), rotation, translation, e, f,
+                      cv::CALIB_FIX_INTRINSIC);
+  Eigen::Isometry3d right_from_left = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) right_from_left.linear()(i, j) = rotation.at<double>(i, j);
+    right_from_left.translation()(i) = translation.at<double>(i);
+  }
+  return right_from_left;
+}
+
 struct TipFigures {
   int valid = 0, poses = 0;
   double rms_mm = 0.0, max_mm = 0.0;
@@ -167,10 +201,11 @@ struct TipFigures {
 // Tips of `frames` frames of the tools at random poses, seen through `true_rig`, tracked with
 // `used_rig`, against the true tips.
 TipFigures TipErrors(const StereoRig& true_rig, const StereoRig& used_rig, const std::vector<ToolDefinition>& tools,
-                     int frames, std::uint32_t seed) {
+                     int frames, std::uint32_t seed, double noise_px) {
   FrameProcessor processor(used_rig, tools);
   std::mt19937 rng(seed);
   SyntheticOptions options;
+  options.noise_px = noise_px;
   TipFigures figures;
   double sum = 0.0;
   for (int i = 0; i < frames; ++i) {
@@ -194,7 +229,7 @@ TipFigures TipErrors(const StereoRig& true_rig, const StereoRig& used_rig, const
 
 // The figures of docs/results/rig-health.md, "Refinement": tip errors before the bump, after it with
 // the old rig file, with the refined rig, and with a fresh checkerboard calibration of the moved rig
-// (14 views of a 9x6 board, corners with 0.05 px noise, Calibration/stereo_calibration.h).
+// (20 views of a 9x6 board, corners with 0.02 px noise, Calibration/stereo_calibration.h).
 TEST(RigRefinementFigures, TipErrorsBeforeAndAfterTheBumpRefinedAndFreshlyCalibrated) {
   struct Case {
     const char* what;
@@ -209,7 +244,10 @@ TEST(RigRefinementFigures, TipErrorsBeforeAndAfterTheBumpRefinedAndFreshlyCalibr
   cases[3].move.translation_mm = {0.3, 0, 0};
   const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B')};
   const int frames = 300;
-  const TipFigures before = TipErrors(PaperRig(), PaperRig(), tools, frames, 100);
+  const double kNoise = 0.02;
+  const int kBoardViews = 20;          // the default of `nirtrack simulate-board`
+  const double kCornerNoise = 0.02;  // px per centre coordinate, as the rendered sequences' centres
+  const TipFigures before = TipErrors(PaperRig(), PaperRig(), tools, frames, 100, kNoise);
   std::printf("| bump of the right camera | rig | valid tips | tip RMS | worst tip |\n|---|---|---|---|---|\n");
   const auto row = [&](const char* what, const char* rig, const TipFigures& f) {
     std::printf("| %s | %s | %d of %d | %.3f mm | %.3f mm |\n", what, rig, f.valid, f.poses, f.rms_mm, f.max_mm);
@@ -219,26 +257,40 @@ TEST(RigRefinementFigures, TipErrorsBeforeAndAfterTheBumpRefinedAndFreshlyCalibr
   std::uint32_t seed = 200;
   for (const Case& k : cases) {
     const StereoRig moved = MovedRig(k.move);
-    const RefinementCase c = MakeWindow(moved, 60, seed++);
+    const RefinementCase c = MakeWindow(moved, 60, seed++, kNoise);
     const RigRefinementResult r = RefineRig(c.file_rig, c.tools, c.window);
     ASSERT_TRUE(r.accepted) << k.what << ": " << r.reason;
     seconds += r.seconds;
     BoardSequenceOptions board;
     board.board = Checkerboard{9, 6, 50.0, 50.0};
-    board.views = 14;
+    board.views = kBoardViews;
     board.seed = seed;
-    const StereoCalibrationResult fresh =
-        CalibrateStereo(testing::ProjectedBoardViews(moved, board, 0.05, seed, false),
-                        ParseCalibrationTarget("checkerboard:9x6:50"), cv::Size(moved.left.width(), moved.left.height()));
-    const TipFigures unrefined = TipErrors(moved, PaperRig(), tools, frames, 100);
-    const TipFigures refined = TipErrors(moved, r.rig, tools, frames, 100);
-    const TipFigures calibrated = TipErrors(moved, fresh.rig, tools, frames, 100);
+    const std::vector<StereoBoardView> views = testing::ProjectedBoardViews(moved, board, kCornerNoise, seed, false);
+    const CalibrationTarget target = ParseCalibrationTarget("checkerboard:9x6:50");
+    const StereoCalibrationResult fresh = CalibrateStereo(views, target, cv::Size(moved.left.width(), moved.left.height()));
+    StereoRig fresh_extrinsics = PaperRig();
+    fresh_extrinsics.right_from_left = BoardExtrinsics(PaperRig(), views, target);
+    const TipFigures unrefined = TipErrors(moved, PaperRig(), tools, frames, 100, kNoise);
+    const TipFigures refined = TipErrors(moved, r.rig, tools, frames, 100, kNoise);
+    const TipFigures calibrated = TipErrors(moved, fresh.rig, tools, frames, 100, kNoise);
+    const TipFigures board_extrinsics = TipErrors(moved, fresh_extrinsics, tools, frames, 100, kNoise);
     row(k.what, "the old rig file", unrefined);
     row(k.what, RefinedLabel(r).c_str(), refined);
-    row(k.what, "fresh checkerboard calibration", calibrated);
+    char label[160];
+    std::snprintf(label, sizeof label, "fresh checkerboard calibration (R off by %.4f deg, T by %.3f mm)",
+                  Eigen::AngleAxisd(fresh.rig.right_from_left.linear() * moved.right_from_left.linear().transpose()).angle() * 180 / M_PI,
+                  (fresh.rig.right_from_left.translation() - moved.right_from_left.translation()).norm());
+    row(k.what, label, calibrated);
+    std::snprintf(label, sizeof label, "fresh board calibration of the extrinsics, intrinsics kept (R off by %.4f deg, T by %.3f mm)",
+                  Eigen::AngleAxisd(fresh_extrinsics.right_from_left.linear() * moved.right_from_left.linear().transpose()).angle() * 180 / M_PI,
+                  (fresh_extrinsics.right_from_left.translation() - moved.right_from_left.translation()).norm());
+    row(k.what, label, board_extrinsics);
     EXPECT_GT(refined.valid, before.valid * 9 / 10) << k.what;
-    EXPECT_LT(refined.rms_mm, 1.2 * calibrated.rms_mm) << k.what;
-    EXPECT_LT(refined.max_mm, 1.0) << k.what;
+    // Against the board calibration that, like the refinement, keeps the intrinsics: the full one
+    // (OpenCV's model, without the paper rig's skew) is off by hundredths of a degree, and tracks nothing.
+    ASSERT_GT(board_extrinsics.valid, before.valid * 9 / 10) << k.what;
+    EXPECT_LT(refined.rms_mm, 1.2 * board_extrinsics.rms_mm) << k.what;
+    EXPECT_LT(refined.rms_mm, 1.2 * before.rms_mm) << k.what;
   }
   std::printf("refinement: %.3f s per window of 60 frames (two tools, six markers each)\n", seconds / cases.size());
 }

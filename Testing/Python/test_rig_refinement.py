@@ -61,8 +61,8 @@ def test_refine_a_bumped_rig_from_a_waved_tool(nirtrack, scratch):
     assert out["accepted"], out["reason"]
     assert new_rig.exists() and (wave / "rig.yml").read_text() == old_text
     assert out["held_out_rms_after_px"] < out["held_out_rms_before_px"]
-    # The turn found, within 4 of its own standard deviations plus 0.005 deg of rendering bias.
-    assert abs(out["rotation_deg"][1] - 0.05) < 4 * out["sigma"][1] + 0.005, out
+    # The update undoes the turn (new_right_from_old), within 4 of its standard deviations plus 0.005 deg.
+    assert abs(out["rotation_deg"][1] + 0.05) < 4 * out["sigma"][1] + 0.005, out
     versus = out["versus_truth"]
     assert versus["refined"]["rotation_deg"] < versus["old"]["rotation_deg"] / 4, versus
     assert versus["refined"]["triangulation"]["distance_100mm_rms_mm"] < 0.05, versus
