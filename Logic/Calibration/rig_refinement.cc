@@ -21,7 +21,7 @@
 namespace nir {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kRefinementRadToDeg = 180.0 / M_PI;
 
 // p_tracker = R(pose[0..2]) * model + pose[3..5].
 template <typename T>
@@ -379,8 +379,8 @@ RigRefinementResult RefineRig(const StereoRig& rig, const std::vector<ToolDefini
 std::string RigRefinementResult::Summary() const {
   const Vector6d& u = update;
   const std::string change =
-      solved ? fmt::format("turned {:.4f} deg, moved {:.3f} mm (1 sigma {:.4f} deg, {:.3f} mm)", u.head<3>().norm() * kRadToDeg,
-                           u.tail<3>().norm(), LargestSigma(covariance.topLeftCorner<3, 3>()) * kRadToDeg,
+      solved ? fmt::format("turned {:.4f} deg, moved {:.3f} mm (1 sigma {:.4f} deg, {:.3f} mm)", u.head<3>().norm() * kRefinementRadToDeg,
+                           u.tail<3>().norm(), LargestSigma(covariance.topLeftCorner<3, 3>()) * kRefinementRadToDeg,
                            LargestSigma(covariance.bottomRightCorner<3, 3>()))
              : std::string("no fit");
   if (!accepted) return fmt::format("not refined: {}", reason);
