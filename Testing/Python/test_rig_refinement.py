@@ -55,6 +55,12 @@ def test_refine_a_bumped_rig_from_a_waved_tool(nirtrack, scratch):
                "--out", wave / "rig.yml")
     assert same.returncode != 0 and "old rig file" in same.stderr
 
+    # A window below the rules is refused with the reason, and nothing is written.
+    refused = run(nirtrack, "calibrate", "--refine", "--input", wave, "--rig", wave / "rig.yml", "--out", new_rig,
+                  "--min-frames", 100, "--json")
+    assert refused.returncode == 1 and not new_rig.exists()
+    assert "too few frames" in json.loads(refused.stdout)["reason"]
+
     out = json.loads(run(nirtrack, "calibrate", "--refine", "--input", wave, "--rig", wave / "rig.yml",
                          "--tools", wave / "tools", "--out", new_rig, "--truth", wave / "rig_moved.yml", "--json",
                          check=True, timeout=900).stdout)
