@@ -125,6 +125,10 @@ void qSlicerNIRTrackerModuleWidget::setup()
   connect(d->StartButton, SIGNAL(clicked()), this, SLOT(startTracking()));
   connect(d->StopButton, SIGNAL(clicked()), this, SLOT(stopTracking()));
   connect(d->SaveTipButton, SIGNAL(clicked()), this, SLOT(saveTipToToolFile()));
+  connect(d->AcceptRigButton, SIGNAL(clicked()), this, SLOT(acceptRig()));
+  connect(d->LearnToolButton, SIGNAL(clicked()), this, SLOT(startLearningTool()));
+  connect(d->CancelLearnToolButton, SIGNAL(clicked()), this, SLOT(cancelLearningTool()));
+  connect(d->SaveLearnedToolButton, SIGNAL(clicked()), this, SLOT(saveLearnedTool()));
   connect(d->SourceComboBox, SIGNAL(currentIndexChanged(int)), this, SLOT(updateSourceRows()));
   connect(d->PivotCalibrationWidget, SIGNAL(tipAccepted(QString, double, double, double, double)),
           this, SLOT(onTipAccepted(QString, double, double, double, double)));
@@ -297,6 +301,91 @@ void qSlicerNIRTrackerModuleWidget::saveTipToToolFile()
 }
 
 //-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::acceptRig()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  std::string why;
+  if (d->logic() && !d->logic()->AcceptRig(&why))
+  {
+    d->RigHealthLabel->setText(tr("Not accepted: %1").arg(QString::fromStdString(why)));
+    return;
+  }
+  this->updateGUIFromLogic();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::startLearningTool()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  std::string error;
+  if (d->logic() && !d->logic()->StartLearningTool(error))
+  {
+    d->NewToolStatusLabel->setText(tr("Cannot start: %1").arg(QString::fromStdString(error)));
+    return;
+  }
+  d->NewToolStatusLabel->clear();
+  this->updateNewToolStep();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::cancelLearningTool()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  if (d->logic())
+  {
+    d->logic()->CancelLearningTool();
+  }
+  d->NewToolStatusLabel->setText(tr("Cancelled"));
+  this->updateNewToolStep();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::saveLearnedTool()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  const QString path = d->NewToolPathLineEdit->currentPath();
+  if (!d->logic())
+  {
+    return;
+  }
+  if (path.isEmpty())
+  {
+    d->NewToolStatusLabel->setText(tr("Not saved: choose the new tool's file (NAME.json)"));
+    return;
+  }
+  std::string message;
+  const bool saved = d->logic()->SaveLearnedTool(path.toStdString(), message);
+  d->NewToolStatusLabel->setText((saved ? tr("Saved: %1") : tr("Not saved: %1")).arg(QString::fromStdString(message)));
+  this->updateNewToolStep();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::updateNewToolStep()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  vtkSlicerNIRTrackerLogic* logic = d->logic();
+  const bool tracking = logic && logic->IsTracking();
+  const vtkSlicerNIRTrackerLogic::ToolLearningStatus status =
+    logic ? logic->GetToolLearningStatus() : vtkSlicerNIRTrackerLogic::ToolLearningStatus();
+  const bool learning = tracking && status.Active;
+  d->LearnToolButton->setEnabled(tracking && !learning);
+  d->CancelLearnToolButton->setEnabled(learning);
+  d->SaveLearnedToolButton->setEnabled(learning && status.Views > 0);
+  if (learning)
+  {
+    d->NewToolStatusLabel->setText(tr("%1 frames, %2 unexplained markers seen, %3 views of %4 markers, rotation %5 deg, "
+                                      "uncertainty %6 mm%7")
+                                     .arg(status.Frames)
+                                     .arg(status.MarkersSeen)
+                                     .arg(status.Views)
+                                     .arg(status.MarkerCount)
+                                     .arg(status.RotationDeg, 0, 'f', 1)
+                                     .arg(status.UncertaintyMm, 0, 'f', 4)
+                                     .arg(status.Done ? tr(": ready to save") : QString()));
+  }
+}
+
+//-----------------------------------------------------------------------------
 void qSlicerNIRTrackerModuleWidget::updateRate()
 {
   Q_D(qSlicerNIRTrackerModuleWidget);
@@ -341,6 +430,12 @@ void qSlicerNIRTrackerModuleWidget::updateGUIFromLogic()
                                           .arg(port)
                                       : tr("Tracking"));
   }
+
+  // The rig's health line (empty when not tracking); accepting is offered only while it holds every
+  // tool back.
+  d->RigHealthLabel->setText(QString::fromStdString(logic->GetRigHealth()));
+  d->AcceptRigButton->setEnabled(tracking && logic->IsRigBumped());
+  this->updateNewToolStep();
 
   const std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> rows = logic->GetToolStatus();
   QTableWidget* table = d->ToolTableWidget;

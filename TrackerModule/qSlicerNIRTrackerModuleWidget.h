@@ -42,11 +42,18 @@ public slots:
   /// tool_from_tip, 16 numbers row-major.
   void onTipTransformAccepted(const QString& tool, const QVector<double>& toolFromTipRowMajor);
   void saveTipToToolFile();
+  /// The rig found BUMPED is used as it is (vtkSlicerNIRTrackerLogic::AcceptRig).
+  void acceptRig();
+  /// "New tool": start collecting, cancel, learn and save (vtkSlicerNIRTrackerLogic::SaveLearnedTool).
+  void startLearningTool();
+  void cancelLearningTool();
+  void saveLearnedTool();
 
 protected slots:
   void updateGUIFromLogic();
   void updateRate();
   void updateSourceRows();
+  void updateNewToolStep();
 
 protected:
   QScopedPointer<qSlicerNIRTrackerModuleWidgetPrivate> d_ptr;

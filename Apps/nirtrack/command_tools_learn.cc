@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "Calibration/tool_learning.h"
+#include "Calibration/tool_learning_session.h"
 #include "Geometry/tool_symmetry.h"
 #include "Session/run_setup.h"
 #include "tools_learn.h"
@@ -124,37 +125,6 @@ std::string PivotForTip(nir::RunSetup& run, const LearnArguments& args, nir::Too
   }
 }
 
-// The ambiguity check of the learned tool against the known ones and itself; true when ambiguous.
-bool CheckLearned(const std::vector<nir::ToolDefinition>& known, const nir::ToolDefinition& learned, double tolerance_mm,
-                  bool json) {
-  std::vector<nir::ToolDefinition> tools = known;
-  tools.push_back(learned);
-  const nir::ToolSetReport report = nir::CheckToolSet(tools, tolerance_mm);
-  bool ambiguous = false;
-  for (const auto& c : report.coincidences) {
-    if (c.first != learned.name && c.second != learned.name) continue;
-    ambiguous = ambiguous || !c.facing_distinguishes;
-    (json ? std::cerr : std::cout) << fmt::format("same rigid body: {} and {} (rms {:.3f} mm){}\n", c.first, c.second,
-                                                  c.rms_mm, c.facing_distinguishes ? ", told apart by the side seen" : ", NOT told apart");
-  }
-  for (const auto& c : report.self_symmetries) {
-    if (c.first != learned.name) continue;
-    ambiguous = ambiguous || !c.facing_distinguishes;
-    (json ? std::cerr : std::cout) << fmt::format("self-symmetric: {} (rms {:.3f} mm){}\n", c.first, c.rms_mm,
-                                                  c.facing_distinguishes ? ", told apart by the side seen" : ", its pose is ambiguous");
-  }
-  return ambiguous;
-}
-
-void WriteTool(const nir::ToolDefinition& tool, const std::string& path) {
-  // min_visible_markers written even at its default, so the file says what it was learned with.
-  nlohmann::json written = nir::ToolDefinitionToJson(tool);
-  written["min_visible_markers"] = tool.min_visible_markers;
-  std::ofstream file(path);
-  file << written.dump(2) << "\n";
-  if (!file) throw nir::ToolFileError(path, "cannot write tool file");
-}
-
 void CheckArguments(const LearnArguments& args, const std::string& name) {
   if (args.out.empty()) throw std::invalid_argument("--learn needs --out NAME.json");
   if (args.input.empty() && args.cameras.empty() && !args.simulate)
@@ -197,7 +167,7 @@ int RunToolLearning(const LearnArguments& args) {
   std::string pivot_refusal;
   if (args.pivot || !args.pivot_input.empty() || !args.pivot_scene.empty())
     pivot_refusal = PivotForTip(run, args, &learned.tool, &summary);
-  WriteTool(learned.tool, args.out);
+  nir::WriteLearnedToolFile(learned.tool, args.out);
   double worst = 0.0;
   for (double u : learned.marker_uncertainty_mm) worst = std::max(worst, u);
   std::cerr << fmt::format("learned {} -> {} ({} markers{}{}, at least {} visible{}) from {} views, {}: marker uncertainty "
@@ -206,7 +176,9 @@ int RunToolLearning(const LearnArguments& args) {
                            learned.tool.facing ? ", facing side" : "", learned.tool.min_visible_markers,
                            learned.tool.tip ? ", tip from the pivot" : "", learned.progress.views, collected.stopped,
                            worst, learned.rms_residual_mm);
-  const bool ambiguous = CheckLearned(run.tools, learned.tool, args.tolerance_mm, args.json);
+  const nir::LearnedToolCheck check = nir::CheckLearnedTool(learned.tool, run.tools, args.tolerance_mm);
+  for (const std::string& finding : check.findings) (args.json ? std::cerr : std::cout) << finding << "\n";
+  const bool ambiguous = !check.identifiable;
   const std::string verdict = ambiguous ? "the learned tool cannot be told apart" : "the learned tool is identifiable";
   summary["identifiable"] = !ambiguous;
   if (!pivot_refusal.empty())

@@ -20,6 +20,7 @@
 #include <vtkSmartPointer.h>
 
 // NIRTracker libraries (MRML-free, tested without Slicer)
+#include "Calibration/tool_learning_session.h"
 #include "Geometry/tool_definition.h"
 #include "Geometry/tool_pose.h"
 #include "Session/run_publishers.h"
@@ -36,9 +37,12 @@
 // STD includes
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace
@@ -121,6 +125,8 @@ struct vtkSlicerNIRTrackerLogic::Internal
   }
   std::shared_ptr<const nir::CaptureHealth> CaptureHealth;
   std::shared_ptr<nir::RigHealthMonitor> RigHealth;
+  // The "New tool" step: fed the unexplained markers of every frame by the pipeline thread.
+  std::shared_ptr<nir::ToolLearningSession> Learning;
 };
 
 //----------------------------------------------------------------------------
@@ -227,6 +233,11 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     nir::RunPublishers publishers;
     publishers.poses = d.Poses.get();
     nir::ConnectLocalPublishers(*d.Pipeline, publishers);
+    d.Learning = std::make_shared<nir::ToolLearningSession>(
+      std::vector<Eigen::Vector3d>{Eigen::Vector3d::Zero(), setup.rig.left_from_right().translation()});
+    d.Pipeline->AddPublisher([learning = d.Learning](const nir::PublishedFrame& published) {
+      learning->Offer(published.tracked.stray_markers);
+    });
     d.Pipeline->Start();
   }
   catch (const std::exception& e)
@@ -273,11 +284,117 @@ std::string vtkSlicerNIRTrackerLogic::GetRigHealth() const
 }
 
 //----------------------------------------------------------------------------
-void vtkSlicerNIRTrackerLogic::AcceptRig()
+bool vtkSlicerNIRTrackerLogic::IsRigBumped() const
 {
-  if (this->Internals->RigHealth)
+  const Internal& d = *this->Internals;
+  if (!d.RigHealth)
   {
-    this->Internals->RigHealth->Accept();
+    return false;
+  }
+  const nir::RigHealthSnapshot health = d.RigHealth->Snapshot();
+  return health.state == nir::RigHealthState::kBumped && !health.accepted;
+}
+
+//----------------------------------------------------------------------------
+bool vtkSlicerNIRTrackerLogic::AcceptRig(std::string* why)
+{
+  const std::optional<std::string> refused = this->Internals->RigHealth
+                                               ? this->Internals->RigHealth->AcceptIfBumped()
+                                               : std::optional<std::string>("not tracking");
+  if (refused && why)
+  {
+    *why = *refused;
+  }
+  return !refused;
+}
+
+//----------------------------------------------------------------------------
+bool vtkSlicerNIRTrackerLogic::StartLearningTool(std::string& error)
+{
+  Internal& d = *this->Internals;
+  if (!this->IsTracking() || !d.Learning)
+  {
+    error = "start tracking first: a new tool is learned from the markers the tracked tools do not explain";
+    return false;
+  }
+  d.Learning->Start();
+  return true;
+}
+
+//----------------------------------------------------------------------------
+void vtkSlicerNIRTrackerLogic::CancelLearningTool()
+{
+  if (this->Internals->Learning)
+  {
+    this->Internals->Learning->Cancel();
+  }
+}
+
+//----------------------------------------------------------------------------
+vtkSlicerNIRTrackerLogic::ToolLearningStatus vtkSlicerNIRTrackerLogic::GetToolLearningStatus() const
+{
+  ToolLearningStatus status;
+  const Internal& d = *this->Internals;
+  if (!d.Learning)
+  {
+    return status;
+  }
+  const nir::ToolLearningStatus s = d.Learning->Status();
+  status.Active = s.active;
+  status.Done = s.done;
+  status.Frames = s.progress.frames;
+  status.MarkersSeen = s.progress.markers_seen;
+  status.MarkerCount = s.progress.marker_count;
+  status.Views = s.progress.views;
+  status.RotationDeg = s.progress.rotation_spread_deg;
+  status.UncertaintyMm = s.progress.uncertainty_mm;
+  return status;
+}
+
+//----------------------------------------------------------------------------
+bool vtkSlicerNIRTrackerLogic::SaveLearnedTool(const std::string& path, std::string& message)
+{
+  Internal& d = *this->Internals;
+  const std::string name = std::filesystem::path(path).stem().string();
+  if (!nir::IsValidToolName(name) || name.size() > 11)
+  {
+    message = "the file name \"" + name + "\" is not a tool name: letters and digits, starting with a letter, at most "
+              "11 characters (7 to add a tip later)";
+    return false;
+  }
+  if (!d.Learning)
+  {
+    message = "no tool is being learned";
+    return false;
+  }
+  try
+  {
+    const nir::LearnedTool learned = d.Learning->Finish(name);
+    nir::WriteLearnedToolFile(learned.tool, path);
+    const nir::LearnedToolCheck check = nir::CheckLearnedTool(learned.tool, d.Tools);
+    double worst = 0.0;
+    for (double u : learned.marker_uncertainty_mm)
+    {
+      worst = std::max(worst, u);
+    }
+    std::ostringstream text;
+    text.setf(std::ios::fixed);
+    text.precision(4);
+    text << name << " (" << learned.tool.markers.size() << " markers" << (learned.tool.dof == 5 ? " on a line, 5-DOF" : "")
+         << ") written to " << path << " from " << learned.progress.views << " views, marker uncertainty up to "
+         << worst << " mm; ";
+    for (const std::string& finding : check.findings)
+    {
+      text << finding << "; ";
+    }
+    text << (check.identifiable ? "identifiable among the tracked tools" : "NOT identifiable among the tracked tools");
+    message = text.str();
+    return true;
+  }
+  catch (const std::exception& e)
+  {
+    message = e.what();
+    return false;
   }
 }
 

@@ -105,8 +105,36 @@ public:
   /// The rig's calibration health, one line (nir::RigHealthSnapshot::StatusText); empty when not
   /// tracking. Any thread.
   std::string GetRigHealth() const;
-  /// The user accepts the rig as it is after it was found BUMPED: tools are valid again.
-  void AcceptRig();
+  /// True while the rig is BUMPED and not accepted: no tool is valid. Any thread.
+  bool IsRigBumped() const;
+  /// The user accepts the rig as it is after it was found BUMPED: tools are valid again (where their
+  /// own pose checks pass). False, with the reason in `why`, when there is nothing to accept (the rig
+  /// still being checked, OK or DEGRADED, already accepted, or not tracking).
+  bool AcceptRig(std::string* why = nullptr);
+
+  /// "New tool": while tracking, the markers no tracked tool explains are collected, frame by frame,
+  /// while the user shows the new tool to the cameras, moving and turning it
+  /// (Logic/Calibration/tool_learning_session.h; docs/tools.md). Main thread.
+  struct ToolLearningStatus
+  {
+    bool Active = false;        ///< collecting
+    bool Done = false;          ///< the target uncertainty is reached with enough views and rotation
+    int Frames = 0;             ///< frames kept
+    int MarkersSeen = 0;        ///< unexplained markers in the last frame kept
+    int MarkerCount = 0;        ///< the usual count, 0 before any
+    int Views = 0;              ///< frames used in the fit
+    double RotationDeg = 0.0;   ///< largest rotation of a view from the first
+    double UncertaintyMm = 0.0; ///< the largest marker uncertainty; 0 before a fit
+  };
+  /// Starts collecting afresh; false with \a error when not tracking.
+  bool StartLearningTool(std::string& error);
+  void CancelLearningTool();
+  ToolLearningStatus GetToolLearningStatus() const;
+  /// Learns the tool shown, named after the file (its stem), writes its tool file to \a path and says in
+  /// \a message what was written and whether it can be told apart from the tracked tools. False, with
+  /// the reason in \a message, when it cannot be learned (too few markers, not rigid, too little
+  /// rotation) or written. Collecting stops either way.
+  bool SaveLearnedTool(const std::string& path, std::string& message);
 
   /// Configured tool names, in configuration order.
   std::vector<std::string> GetToolNames() const;

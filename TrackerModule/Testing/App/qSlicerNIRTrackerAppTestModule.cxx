@@ -41,6 +41,7 @@
 // Qt includes
 #include <QComboBox>
 #include <QElapsedTimer>
+#include <QLabel>
 #include <QMainWindow>
 #include <QPixmap>
 #include <QPushButton>
@@ -241,12 +242,34 @@ bool qSlicerNIRTrackerAppTestModulePrivate::waitForTool()
   {
     return this->fail("the widget's tool table is empty");
   }
+  // The panel's rig line (refreshed every 250 ms) follows the check that let the tool be valid; the
+  // Accept button is offered only for a BUMPED rig.
+  QLabel* rigHealth = this->Widget->findChild<QLabel*>("RigHealthLabel");
+  QPushButton* acceptRig = this->Widget->findChild<QPushButton*>("AcceptRigButton");
+  if (!rigHealth || !acceptRig)
+  {
+    return this->fail("the widget has no RigHealthLabel or AcceptRigButton");
+  }
+  const QString rigLine = rigHealth->text();
+  if (!rigLine.startsWith("rig OK") && !rigLine.startsWith("rig DEGRADED"))
+  {
+    if (this->StepClock.elapsed() > kTrackingDeadlineMs)
+    {
+      return this->fail("the tool is valid but the panel's rig line reads '" + rigLine.toStdString() + "'");
+    }
+    return false;
+  }
+  if (acceptRig->isEnabled())
+  {
+    return this->fail("Accept rig is offered for a rig that is not BUMPED: '" + rigLine.toStdString() + "'");
+  }
   const double t[3] = { this->LastMatrix->GetElement(0, 3), this->LastMatrix->GetElement(1, 3),
                         this->LastMatrix->GetElement(2, 3) };
   Say("ToolAToTracker updated " + std::to_string(this->Updates) + " times in " +
       std::to_string(this->StepClock.elapsed()) + " ms, valid, TransformStatus OK, at (" +
       std::to_string(t[0]) + ", " + std::to_string(t[1]) + ", " + std::to_string(t[2]) +
-      ") mm; ToolATipToToolA under it; tool table " + std::to_string(table->rowCount()) + " rows");
+      ") mm; ToolATipToToolA under it; tool table " + std::to_string(table->rowCount()) + " rows; panel: " +
+      rigLine.left(rigLine.indexOf(':')).toStdString());
   if (!this->Screenshot.isEmpty())
   {
     QMainWindow* window = qSlicerApplication::application()->mainWindow();

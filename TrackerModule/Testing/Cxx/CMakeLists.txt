@@ -7,6 +7,7 @@ set(KIT_TEST_SRCS
   vtkSlicer${MODULE_NAME}NodeEventsTest.cxx
   vtkSlicer${MODULE_NAME}TipTest.cxx
   vtkSlicer${MODULE_NAME}SceneSaveTest.cxx
+  vtkSlicer${MODULE_NAME}LearnToolTest.cxx
   )
 set(KIT_TEST_LIBRARIES vtkSlicer${MODULE_NAME}ModuleLogic)
 
@@ -56,6 +57,7 @@ simple_test(vtkSlicer${MODULE_NAME}LogicTest1)
 simple_test(vtkSlicer${MODULE_NAME}NodeEventsTest)
 simple_test(vtkSlicer${MODULE_NAME}TipTest)
 simple_test(vtkSlicer${MODULE_NAME}SceneSaveTest)
+simple_test(vtkSlicer${MODULE_NAME}LearnToolTest)
 if(SlicerIGT_FOUND)
   simple_test(vtkSlicer${MODULE_NAME}PivotCalibrationTest)
   simple_test(vtkSlicer${MODULE_NAME}WatchdogTest)
