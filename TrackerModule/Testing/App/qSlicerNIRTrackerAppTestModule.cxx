@@ -286,6 +286,24 @@ bool qSlicerNIRTrackerAppTestModulePrivate::waitForTool()
 //-----------------------------------------------------------------------------
 bool qSlicerNIRTrackerAppTestModulePrivate::stop()
 {
+  // The New tool step's buttons reach the logic (what it learns is vtkSlicerNIRTrackerLearnToolTest's).
+  QPushButton* learn = this->Widget->findChild<QPushButton*>("LearnToolButton");
+  QPushButton* cancel = this->Widget->findChild<QPushButton*>("CancelLearnToolButton");
+  if (!learn || !cancel || !learn->isEnabled() || cancel->isEnabled())
+  {
+    return this->fail("the New tool step does not offer Show tool (and only it) while tracking");
+  }
+  learn->click();
+  if (!this->Logic->GetToolLearningStatus().Active || !cancel->isEnabled())
+  {
+    return this->fail("Show tool did not start collecting");
+  }
+  cancel->click();
+  if (this->Logic->GetToolLearningStatus().Active || !learn->isEnabled())
+  {
+    return this->fail("Cancel did not stop collecting");
+  }
+  Say("New tool: Show tool started collecting, Cancel stopped it");
   QPushButton* stop = this->Widget->findChild<QPushButton*>("StopButton");
   if (!stop)
   {
