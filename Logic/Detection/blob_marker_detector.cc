@@ -21,14 +21,11 @@
 
 #include "Detection/detector_input.h"
 #include "Detection/marker_size.h"
+#include "Detection/scanline_fill.h"
+#include "Detection/threshold_scan.h"
 
 namespace nir {
 namespace {
-
-struct RegionPixel {
-  int x, y;
-  float value;
-};
 
 // Visited flags reused across calls on the same thread; only the pixels that were set are cleared.
 std::vector<std::uint8_t>& VisitedBuffer(std::size_t size) {
@@ -42,7 +39,8 @@ float Pixel(const cv::Mat& image, int x, int y) {
   return static_cast<float>(image.ptr<T>(y)[x]);
 }
 
-// Flood fill of the pixels above `threshold`, 8-connected, from (x0, y0). Stops collecting beyond
+// Flood fill of the pixels above `threshold`, 8-connected, from (x0, y0), pixel by pixel (the
+// reference for GrowRegionByRuns, which grows the same region run by run). Stops collecting beyond
 // max_pixels (the rest of a huge region is still marked visited so it does not seed again).
 template <typename T>
 bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t max_pixels,
@@ -107,7 +105,7 @@ bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t m
 }
 
 // First x >= x_begin in the row with a value above threshold, or -1. Tests blocks of 32 pixels
-// with a vectorisable maximum first: almost all of a tracker image is dark.
+// with a maximum first (the reference for FirstAboveThreshold).
 template <typename T>
 int NextAbove(const T* row, int x_begin, int width, T threshold) {
   constexpr int kBlock = 32;
@@ -488,9 +486,21 @@ std::optional<SubPixelCentre> WeightedCentroid(const cv::Mat& image, const Eigen
   for (int yy = wy0; yy <= wy1; ++yy) {
     const T* wrow = image.ptr<T>(yy);
     const double dy = yy - shape_centre.y();
-    for (int xx = wx0; xx <= wx1; ++xx) {
+    // The row's pixels inside the disc, an interval: found from the circle, then settled by the same
+    // test per pixel, so that the loop below needs none.
+    auto inside = [&](int xx) {
       const double dx = xx - shape_centre.x();
-      if (dx * dx + dy * dy > disc_radius * disc_radius) continue;
+      return !(dx * dx + dy * dy > disc_radius * disc_radius);
+    };
+    const double half_chord = std::sqrt(std::max(0.0, disc_radius * disc_radius - dy * dy));
+    int x_first = std::max(wx0, static_cast<int>(std::ceil(shape_centre.x() - half_chord)));
+    int x_last = std::min(wx1, static_cast<int>(std::floor(shape_centre.x() + half_chord)));
+    while (x_first <= x_last && !inside(x_first)) ++x_first;
+    while (x_first > wx0 && inside(x_first - 1)) --x_first;
+    while (x_last >= x_first && !inside(x_last)) --x_last;
+    while (x_last < wx1 && inside(x_last + 1)) ++x_last;
+    for (int xx = x_first; xx <= x_last; ++xx) {
+      const double dx = xx - shape_centre.x();
       const double weight = static_cast<double>(wrow[xx]) - cut;
       if (weight <= 0.0) continue;
       sw += weight;
@@ -694,6 +704,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
 
   std::vector<std::uint8_t>& visited = VisitedBuffer(static_cast<std::size_t>(w) * h);
   std::vector<int> marked, stack;
+  std::vector<PixelRun> runs;
   std::vector<RegionPixel> region;
   marked.reserve(8192);
   stack.reserve(1024);
@@ -710,14 +721,28 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
       const char* ahead = reinterpret_cast<const char*>(image.ptr<T>(y + kPrefetchRows * step));
       for (std::size_t offset = 0; offset < w * sizeof(T); offset += 64) __builtin_prefetch(ahead + offset);
     }
-    for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
-         x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
-      if (visited[y * w + x]) continue;
-      const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
-      AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+    if (!options.run_length_regions) {
+      for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
+           x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
+        if (visited[y * w + x]) continue;
+        const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
+        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+      }
+      continue;
+    }
+    for (int x = FirstAboveThreshold<T>(row, 0, w, scan_threshold); x >= 0;
+         x = FirstAboveThreshold<T>(row, x + 1, w, scan_threshold)) {
+      if (!visited[y * w + x]) {
+        const bool complete =
+            GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
+        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+      }
+      // The rest of this run belongs to the same region: visited now.
+      while (x + 1 < w && row[x + 1] > scan_threshold) ++x;
     }
   }
   for (int index : marked) visited[index] = 0;
+  ClearVisitedRuns(runs, w, visited);
   return result;
 }
 
@@ -730,15 +755,23 @@ BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row, int r
   const bool sixteen = image.depth() == CV_16U;
   const int shift = sixteen ? 4 : 0;
   const int bins = sixteen ? 4096 : 256;
-  std::vector<int> histogram(bins, 0);
+  // Four interleaved histograms, summed after: most samples fall in the same few bins, and one
+  // histogram would make each increment wait for the previous one's store.
+  std::vector<int> partial(4 * bins, 0);
   int count = 0;
   for (int y = std::max(first_row, 0); y < image.rows; y += std::max(row_step, 1)) {
-    for (int x = 4; x < image.cols; x += 8) {
-      const int v = sixteen ? image.ptr<std::uint16_t>(y)[x] : image.ptr<std::uint8_t>(y)[x];
-      ++histogram[v >> shift];
+    int lane = 0;
+    const std::uint8_t* row8 = image.ptr<std::uint8_t>(y);
+    const std::uint16_t* row16 = image.ptr<std::uint16_t>(y);
+    for (int x = 4; x < image.cols; x += 8, lane = (lane + 1) & 3) {
+      const int v = sixteen ? row16[x] : row8[x];
+      ++partial[lane * bins + (v >> shift)];
       ++count;
     }
   }
+  std::vector<int> histogram(bins, 0);
+  for (int b = 0; b < bins; ++b)
+    histogram[b] = partial[b] + partial[bins + b] + partial[2 * bins + b] + partial[3 * bins + b];
   BackgroundEstimate estimate;
   if (count == 0) return estimate;
   const double bin_width = static_cast<double>(1 << shift);

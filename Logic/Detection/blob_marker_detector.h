@@ -23,6 +23,10 @@ struct BlobDetectorOptions {
   // far below the smallest marker (about 10 px at 2 m for the paper's cameras; the smallest accepted,
   // 0.65 of that, is still 6.5 px).
   int seed_row_step = 4;
+  // Regions grown run by run (scanline_fill.h) from a block-maximum seed scan (threshold_scan.h);
+  // false: the pixel-by-pixel flood fill and 32-pixel scan they replaced, which find the same regions
+  // (kept as the reference for tests and benchmarks).
+  bool run_length_regions = true;
   // Detection threshold above the background: max(threshold_sigmas * noise, min_contrast * full scale).
   double threshold_sigmas = 10.0;
   double min_contrast_fraction = 0.08;

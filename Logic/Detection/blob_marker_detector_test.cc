@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <thread>
 
 #include "Testing/rendered_views.h"
@@ -204,6 +205,84 @@ TEST_F(BlobDetectorTest, RenderedGlintsAreNotMarkersAndMergedPairsAreSplit) {
   }
   EXPECT_GE(not_round, 12);  // the 3 glints of each view
   EXPECT_GE(back_found, 4);  // of 8 back spheres: those with more than half their edge in view
+}
+
+// The run-length seed scan and region growing against the pixel-by-pixel reference they replaced
+// (run_length_regions = false): the same markers with the same centres, in the same order, and the
+// same rejections. Views: clutter with glints and merged pairs; grids at each depth; markers centred
+// on and beside the scan's 64- and 256-pixel block borders and its scanned rows; dim markers whose
+// brightest pixels barely pass the threshold.
+void ExpectSameDetections(const ViewDetections& fast, const ViewDetections& reference, const std::string& what) {
+  ASSERT_EQ(fast.markers.size(), reference.markers.size()) << what;
+  for (std::size_t i = 0; i < fast.markers.size(); ++i) {
+    EXPECT_LT((fast.markers[i].pixel - reference.markers[i].pixel).norm(), 1e-9) << what << " marker " << i;
+    EXPECT_NEAR(fast.markers[i].sigma_px, reference.markers[i].sigma_px, 1e-12) << what;
+    EXPECT_EQ(fast.markers[i].area_px, reference.markers[i].area_px) << what;
+    EXPECT_EQ(fast.markers[i].saturated, reference.markers[i].saturated) << what;
+  }
+  ASSERT_EQ(fast.rejected.size(), reference.rejected.size()) << what;
+  for (std::size_t i = 0; i < fast.rejected.size(); ++i) {
+    EXPECT_EQ(fast.rejected[i].reason, reference.rejected[i].reason) << what << " rejection " << i;
+    // A region cut off at the pixel limit keeps whichever pixels each fill reached first.
+    if (fast.rejected[i].reason == RejectReason::kTooLarge) continue;
+    EXPECT_EQ(fast.rejected[i].bounding_box, reference.rejected[i].bounding_box) << what;
+    EXPECT_LT((fast.rejected[i].pixel - reference.rejected[i].pixel).norm(), 1e-9) << what;
+  }
+}
+
+TEST_F(BlobDetectorTest, RunLengthRegionsMatchThePixelByPixelReference) {
+  BlobDetectorOptions reference_options;
+  reference_options.run_length_regions = false;
+  const BlobMarkerDetector reference(reference_options);
+  const CameraModel& camera = rig_.left;
+  SphereRenderer renderer(camera, SensorParameters{});
+  int markers = 0;
+  auto compare = [&](const cv::Mat& image, const std::string& what) {
+    const ViewDetections fast = detector_.Detect(image, camera);
+    ExpectSameDetections(fast, reference.Detect(image, camera), what);
+    cv::Mat image16;
+    image.convertTo(image16, CV_16U, 257.0);
+    ExpectSameDetections(detector_.Detect(image16, camera), reference.Detect(image16, camera), what + " 16-bit");
+    markers += static_cast<int>(fast.markers.size());
+    return fast;
+  };
+  for (unsigned seed = 1; seed <= 4; ++seed)
+    compare(testing::ClutteredView(renderer, seed, 2).image, "clutter " + std::to_string(seed));
+  for (double depth : {1200.0, 1600.0, 2000.0})
+    compare(testing::RenderSpheres(renderer, testing::SphereGrid(camera, depth, 3, 7, 6), {}, 5).image,
+            "grid at " + std::to_string(depth));
+  // Centres on block borders (x = 256, 512, ... and 64 px in between), half a marker either side of
+  // them, and on, between and just off the scanned rows (every 4th from row 2).
+  std::vector<RenderSphere> borders;
+  std::vector<Eigen::Vector2d> border_truth;
+  int column = 0;
+  for (int x = 128; x <= 1152; x += 64, ++column) {
+    const double shift = (column % 3 - 1) * 6.0;  // -6, 0, +6 px
+    for (double y : {100.0 + column % 4, 300.5, 520.0 + 0.25 * column, 760.0 + column % 4}) {
+      const Eigen::Vector2d pixel(x + shift + (y > 500 ? 0.5 : 0.0), y);
+      RenderSphere sphere;
+      sphere.centre = *testing::PointAtPixel(camera, pixel, 1800.0);
+      sphere.radius_mm = kRadiusMm;
+      borders.push_back(sphere);
+    }
+  }
+  const testing::RenderedView border_view = testing::RenderSpheres(renderer, borders, {}, 11);
+  const ViewDetections border_fast = compare(border_view.image, "block borders");
+  const std::vector<double> border_errors = Errors(border_fast, border_view.truth);
+  for (double e : border_errors) EXPECT_LT(e, 0.05) << "a marker at a block border";
+  EXPECT_EQ(border_fast.markers.size(), border_view.truth.size());
+  // Dim markers: at a fifth and a tenth of the default exposure, far away, many barely above the
+  // threshold (some found, some too faint or too small; both detectors alike).
+  for (double fraction : {0.14, 0.07}) {
+    SensorParameters dim;
+    dim.marker_peak_fraction = fraction;
+    SphereRenderer dim_renderer(camera, dim);
+    for (double depth : {1600.0, 2000.0})
+      compare(testing::RenderSpheres(dim_renderer, testing::SphereGrid(camera, depth, 4, 7, 6), {}, 6).image,
+              "dim " + std::to_string(fraction) + " at " + std::to_string(depth));
+    compare(testing::RenderSpheres(dim_renderer, borders, {}, 12).image, "dim at block borders");
+  }
+  EXPECT_GT(markers, 300);
 }
 
 TEST_F(BlobDetectorTest, FlagsSaturatedMarkersAndStillCentresThem) {
