@@ -395,20 +395,23 @@ struct BoundaryRadii {
 template <typename T>
 BoundaryRadii MeasureBoundary(const cv::Mat& image, const std::vector<RegionPixel>& region, double half,
                               const Eigen::Vector2d& centre, const Eigen::Matrix2d& to_undistorted) {
-  double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius = 0.0;
+  double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius_sq = 0.0;
   int boundary = 0;
+  const T* const origin = image.ptr<T>(0);
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
   for (const RegionPixel& p : region) {
     if (p.value < half) continue;
-    const bool edge = Pixel<T>(image, p.x - 1, p.y) < half || Pixel<T>(image, p.x + 1, p.y) < half ||
-                      Pixel<T>(image, p.x, p.y - 1) < half || Pixel<T>(image, p.x, p.y + 1) < half;
+    const T* pixel = origin + p.y * step + p.x;
+    const bool edge = pixel[-1] < half || pixel[1] < half || pixel[-step] < half || pixel[step] < half;
     if (!edge) continue;
     const Eigen::Vector2d offset = Eigen::Vector2d(p.x, p.y) - centre;
     const double r = (to_undistorted * offset).norm();
     radius_sum += r;
     radius_sq_sum += r * r;
-    max_radius = std::max(max_radius, offset.norm());
+    max_radius_sq = std::max(max_radius_sq, offset.squaredNorm());  // one square root, at the end
     ++boundary;
   }
+  const double max_radius = std::sqrt(max_radius_sq);
   BoundaryRadii b;
   const double mean_radius = boundary > 0 ? radius_sum / boundary : 0.0;
   b.radial_rmse =
@@ -499,24 +502,33 @@ std::optional<SubPixelCentre> WeightedCentroid(const cv::Mat& image, const Eigen
     while (x_first > wx0 && inside(x_first - 1)) --x_first;
     while (x_last >= x_first && !inside(x_last)) --x_last;
     while (x_last < wx1 && inside(x_last + 1)) ++x_last;
+    // Sums along the row (weights and variances times 1, dx, dx^2), then scaled by dy once per row.
+    // No branch per pixel: pixels at or below the cut carry neither weight nor variance.
+    double row_w = 0.0, row_wx = 0.0, row_wxx = 0.0, row_v = 0.0, row_vx = 0.0, row_vxx = 0.0;
     for (int xx = x_first; xx <= x_last; ++xx) {
       const double dx = xx - shape_centre.x();
-      const double weight = static_cast<double>(wrow[xx]) - cut;
-      if (weight <= 0.0) continue;
-      sw += weight;
-      swx += weight * dx;
-      swy += weight * dy;
-      swxx += weight * dx * dx;
-      swyy += weight * dy * dy;
-      swxy += weight * dx * dy;
-      const double variance =
-          noise * noise + shot * std::max(0.0, static_cast<double>(wrow[xx]) - local_background);
-      sv += variance;
-      svx += variance * dx;
-      svy += variance * dy;
-      svxx += variance * dx * dx;
-      svyy += variance * dy * dy;
+      const double value = static_cast<double>(wrow[xx]);
+      const bool weighted = value - cut > 0.0;
+      const double weight = weighted ? value - cut : 0.0;
+      const double variance = weighted ? noise * noise + shot * std::max(0.0, value - local_background) : 0.0;
+      row_w += weight;
+      row_wx += weight * dx;
+      row_wxx += weight * dx * dx;
+      row_v += variance;
+      row_vx += variance * dx;
+      row_vxx += variance * dx * dx;
     }
+    sw += row_w;
+    swx += row_wx;
+    swy += row_w * dy;
+    swxx += row_wxx;
+    swyy += row_w * dy * dy;
+    swxy += row_wx * dy;
+    sv += row_v;
+    svx += row_vx;
+    svy += row_v * dy;
+    svxx += row_vxx;
+    svyy += row_v * dy * dy;
   }
   if (sw <= 0.0) return std::nullopt;
   SubPixelCentre result;

@@ -41,12 +41,16 @@ const MarkerDetector& Variant(int index) {
     uncorrected.correct_distortion_bias = false;
     v.push_back(std::make_unique<BlobMarkerDetector>(uncorrected));
     v.push_back(std::make_unique<PaperMarkerDetector>());
+    BlobDetectorOptions pixel_by_pixel;
+    pixel_by_pixel.run_length_regions = false;
+    v.push_back(std::make_unique<BlobMarkerDetector>(pixel_by_pixel));
     return v;
   }();
   return *variants.at(index);
 }
 const char* kVariantNames[] = {"default", "default_binary_centroid", "default_no_weight_cut",
-                               "default_no_lens_bias_correction", "paper"};
+                               "default_no_lens_bias_correction", "paper",
+                               "default_pixel_by_pixel_regions"};
 
 // Sensors: 0 noiseless (still quantised), 1 the simulator's default, 2 half the exposure.
 SensorParameters Sensor(int kind) {
@@ -187,7 +191,7 @@ void BM_DetectView(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(frame.image, Rig().left));
   state.SetLabel(kVariantNames[state.range(0)]);
 }
-BENCHMARK(BM_DetectView)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectView)->Arg(0)->Arg(5)->Arg(4)->Unit(benchmark::kMillisecond);
 
 // A new image every call, as from a camera: 24 different cluttered views (50 MB with the pixel pass
 // below, beyond the caches), so neither the image nor the branch history is warm. The pixel pass
@@ -207,7 +211,7 @@ void BM_DetectFreshView(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(views[i++ % views.size()].image, Rig().left));
   state.SetLabel(kVariantNames[state.range(0)]);
 }
-BENCHMARK(BM_DetectFreshView)->Arg(0)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectFreshView)->Arg(0)->Arg(5)->Unit(benchmark::kMillisecond);
 void BM_PixelPassFreshView(benchmark::State& state) {
   const auto& views = FreshViews();
   std::size_t i = 0;
@@ -234,7 +238,7 @@ void BM_DetectView16Bit(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(image16, Rig().left));
   state.SetLabel(kVariantNames[state.range(0)]);
 }
-BENCHMARK(BM_DetectView16Bit)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectView16Bit)->Arg(0)->Arg(5)->Arg(4)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace nir
