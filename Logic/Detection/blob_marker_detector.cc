@@ -471,26 +471,31 @@ struct SubPixelCentre {
 
 // Background-subtracted, intensity-weighted centroid over a disc around the half-maximum centre, with
 // the propagation of independent pixel noise through it. Empty when no pixel carries weight.
+// The weighted pixels are those above the cut (an integer level); their counts and grey-level moments
+// about the window's corner are summed exactly in integers (a loop without branches), and the
+// weighted moments about the shape centre follow from them algebraically:
+// sum (I - cut) (u - c)^k = sum I (u - c)^k - cut sum (u - c)^k, expanded in powers of u.
 template <typename T>
 std::optional<SubPixelCentre> WeightedCentroid(const cv::Mat& image, const Eigen::Vector2d& shape_centre,
                                                double max_radius, double local_background, double noise,
                                                double full_scale, const BlobDetectorOptions& options) {
   const int w = image.cols, h = image.rows;
   const double disc_radius = max_radius + 0.5 + options.window_margin_px;
-  const double cut = local_background + options.weight_cut_sigmas * noise;
+  // Never below the background: the variance model counts shot noise above it only.
+  const double cut = std::max(local_background, local_background + options.weight_cut_sigmas * noise);
   const int wx0 = std::max(0, static_cast<int>(std::floor(shape_centre.x() - disc_radius)));
   const int wx1 = std::min(w - 1, static_cast<int>(std::ceil(shape_centre.x() + disc_radius)));
   const int wy0 = std::max(0, static_cast<int>(std::floor(shape_centre.y() - disc_radius)));
   const int wy1 = std::min(h - 1, static_cast<int>(std::ceil(shape_centre.y() + disc_radius)));
-  double sw = 0.0, swx = 0.0, swy = 0.0, swxx = 0.0, swyy = 0.0, swxy = 0.0;
-  // Noise sums: per-pixel variance v = noise^2 + shot * (I - background), times 1, dx, dx^2.
-  double sv = 0.0, svx = 0.0, svy = 0.0, svxx = 0.0, svyy = 0.0;
-  const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
+  const int first_weighted = std::max(0, static_cast<int>(std::floor(cut)) + 1);  // I > cut
+  // Over the weighted pixels, with u = x - wx0, t = y - wy0: counts n_* and grey-level sums i_*.
+  std::int64_t n = 0, n_u = 0, n_t = 0, n_uu = 0, n_tt = 0, n_ut = 0;
+  std::int64_t i_1 = 0, i_u = 0, i_t = 0, i_uu = 0, i_tt = 0, i_ut = 0;
   for (int yy = wy0; yy <= wy1; ++yy) {
     const T* wrow = image.ptr<T>(yy);
     const double dy = yy - shape_centre.y();
-    // The row's pixels inside the disc, an interval: found from the circle, then settled by the same
-    // test per pixel, so that the loop below needs none.
+    // The row's pixels inside the disc, an interval: found from the circle, then settled by the
+    // per-pixel test, so that the loop below needs none.
     auto inside = [&](int xx) {
       const double dx = xx - shape_centre.x();
       return !(dx * dx + dy * dy > disc_radius * disc_radius);
@@ -502,34 +507,56 @@ std::optional<SubPixelCentre> WeightedCentroid(const cv::Mat& image, const Eigen
     while (x_first > wx0 && inside(x_first - 1)) --x_first;
     while (x_last >= x_first && !inside(x_last)) --x_last;
     while (x_last < wx1 && inside(x_last + 1)) ++x_last;
-    // Sums along the row (weights and variances times 1, dx, dx^2), then scaled by dy once per row.
-    // No branch per pixel: pixels at or below the cut carry neither weight nor variance.
-    double row_w = 0.0, row_wx = 0.0, row_wxx = 0.0, row_v = 0.0, row_vx = 0.0, row_vxx = 0.0;
+    std::int64_t row_n = 0, row_nu = 0, row_nuu = 0, row_i = 0, row_iu = 0, row_iuu = 0;
     for (int xx = x_first; xx <= x_last; ++xx) {
-      const double dx = xx - shape_centre.x();
-      const double value = static_cast<double>(wrow[xx]);
-      const bool weighted = value - cut > 0.0;
-      const double weight = weighted ? value - cut : 0.0;
-      const double variance = weighted ? noise * noise + shot * std::max(0.0, value - local_background) : 0.0;
-      row_w += weight;
-      row_wx += weight * dx;
-      row_wxx += weight * dx * dx;
-      row_v += variance;
-      row_vx += variance * dx;
-      row_vxx += variance * dx * dx;
+      const std::int64_t u = xx - wx0;
+      const std::int64_t weighted = wrow[xx] >= first_weighted;
+      const std::int64_t value = weighted * wrow[xx];
+      row_n += weighted;
+      row_nu += weighted * u;
+      row_nuu += weighted * u * u;
+      row_i += value;
+      row_iu += value * u;
+      row_iuu += value * u * u;
     }
-    sw += row_w;
-    swx += row_wx;
-    swy += row_w * dy;
-    swxx += row_wxx;
-    swyy += row_w * dy * dy;
-    swxy += row_wx * dy;
-    sv += row_v;
-    svx += row_vx;
-    svy += row_v * dy;
-    svxx += row_vxx;
-    svyy += row_v * dy * dy;
+    const std::int64_t t = yy - wy0;
+    n += row_n;
+    n_u += row_nu;
+    n_uu += row_nuu;
+    n_t += row_n * t;
+    n_tt += row_n * t * t;
+    n_ut += row_nu * t;
+    i_1 += row_i;
+    i_u += row_iu;
+    i_uu += row_iuu;
+    i_t += row_i * t;
+    i_tt += row_i * t * t;
+    i_ut += row_iu * t;
   }
+  // Moments about the shape centre (cu, ct in window coordinates) of the counts and of the levels.
+  const double cu = shape_centre.x() - wx0, ct = shape_centre.y() - wy0;
+  struct CentralSums {
+    double s1, su, st, suu, stt, sut;
+  };
+  auto central = [&](double s1, double su, double st, double suu, double stt, double sut) {
+    return CentralSums{s1,
+                       su - cu * s1,
+                       st - ct * s1,
+                       suu - 2.0 * cu * su + cu * cu * s1,
+                       stt - 2.0 * ct * st + ct * ct * s1,
+                       sut - cu * st - ct * su + cu * ct * s1};
+  };
+  const CentralSums count = central(n, n_u, n_t, n_uu, n_tt, n_ut);
+  const CentralSums level = central(i_1, i_u, i_t, i_uu, i_tt, i_ut);
+  // Weights I - cut; per-pixel variances noise^2 + shot (I - background) = a + shot I.
+  const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
+  const double a = noise * noise - shot * local_background;
+  const double sw = level.s1 - cut * count.s1, swx = level.su - cut * count.su, swy = level.st - cut * count.st;
+  const double swxx = level.suu - cut * count.suu, swyy = level.stt - cut * count.stt;
+  const double swxy = level.sut - cut * count.sut;
+  const double sv = a * count.s1 + shot * level.s1, svx = a * count.su + shot * level.su;
+  const double svy = a * count.st + shot * level.st, svxx = a * count.suu + shot * level.suu;
+  const double svyy = a * count.stt + shot * level.stt;
   if (sw <= 0.0) return std::nullopt;
   SubPixelCentre result;
   const double mx = swx / sw, my = swy / sw;
