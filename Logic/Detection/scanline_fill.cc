@@ -37,6 +37,7 @@ bool GrowRegionByRuns(const cv::Mat& image, int x0, int y0, T threshold, std::si
   std::vector<RunSeed>& seeds = g_scanline_seeds;
   region.clear();
   seeds.clear();
+  if (image.ptr<T>(y0)[x0] <= threshold) return true;  // a dark seed has no region
   seeds.push_back({x0, y0, -1, 0, 0});
   bool overflow = false;
   while (!seeds.empty()) {

@@ -23,8 +23,8 @@ struct PixelRun {
   int y, x_begin, x_end;
 };
 
-// Grows the region of pixels > threshold 8-connected to (x0, y0), which must be above it and not yet
-// visited. `visited` has one flag per pixel (row-major, image.cols wide); the region's runs are set
+// Grows the region of pixels > threshold 8-connected to (x0, y0), which must not be visited yet (a
+// seed at or below the threshold gives an empty region). `visited` has one flag per pixel (row-major, image.cols wide); the region's runs are set
 // in it and appended to `visited_runs` (for the caller to clear). `region` receives the pixels, at
 // most max_pixels of them: the rest are still marked visited and the function returns false.
 // T: std::uint8_t or std::uint16_t, the image's depth.

@@ -116,6 +116,10 @@ TEST(ScanlineFill, StopsCollectingAtTheLimitButMarksTheWholeRegion) {
   ClearVisitedRuns(runs, image.cols, visited);
   EXPECT_TRUE(GrowRegionByRuns<std::uint8_t>(image, 24, 24, 100, 400, visited, runs, region));
   EXPECT_EQ(region.size(), 400u);
+  ClearVisitedRuns(runs, image.cols, visited);
+  EXPECT_TRUE(GrowRegionByRuns<std::uint8_t>(image, 2, 2, 100, 400, visited, runs, region));  // dark seed
+  EXPECT_TRUE(region.empty());
+  EXPECT_TRUE(runs.empty());
 }
 
 }  // namespace
