@@ -21,14 +21,11 @@
 
 #include "Detection/detector_input.h"
 #include "Detection/marker_size.h"
+#include "Detection/scanline_fill.h"
+#include "Detection/threshold_scan.h"
 
 namespace nir {
 namespace {
-
-struct RegionPixel {
-  int x, y;
-  float value;
-};
 
 // Visited flags reused across calls on the same thread; only the pixels that were set are cleared.
 std::vector<std::uint8_t>& VisitedBuffer(std::size_t size) {
@@ -42,7 +39,8 @@ float Pixel(const cv::Mat& image, int x, int y) {
   return static_cast<float>(image.ptr<T>(y)[x]);
 }
 
-// Flood fill of the pixels above `threshold`, 8-connected, from (x0, y0). Stops collecting beyond
+// Flood fill of the pixels above `threshold`, 8-connected, from (x0, y0), pixel by pixel (the
+// reference for GrowRegionByRuns, which grows the same region run by run). Stops collecting beyond
 // max_pixels (the rest of a huge region is still marked visited so it does not seed again).
 template <typename T>
 bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t max_pixels,
@@ -107,7 +105,7 @@ bool GrowRegion(const cv::Mat& image, int x0, int y0, T threshold, std::size_t m
 }
 
 // First x >= x_begin in the row with a value above threshold, or -1. Tests blocks of 32 pixels
-// with a vectorisable maximum first: almost all of a tracker image is dark.
+// with a maximum first (the reference for FirstAboveThreshold).
 template <typename T>
 int NextAbove(const T* row, int x_begin, int width, T threshold) {
   constexpr int kBlock = 32;
@@ -397,20 +395,23 @@ struct BoundaryRadii {
 template <typename T>
 BoundaryRadii MeasureBoundary(const cv::Mat& image, const std::vector<RegionPixel>& region, double half,
                               const Eigen::Vector2d& centre, const Eigen::Matrix2d& to_undistorted) {
-  double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius = 0.0;
+  double radius_sum = 0.0, radius_sq_sum = 0.0, max_radius_sq = 0.0;
   int boundary = 0;
+  const T* const origin = image.ptr<T>(0);
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
   for (const RegionPixel& p : region) {
     if (p.value < half) continue;
-    const bool edge = Pixel<T>(image, p.x - 1, p.y) < half || Pixel<T>(image, p.x + 1, p.y) < half ||
-                      Pixel<T>(image, p.x, p.y - 1) < half || Pixel<T>(image, p.x, p.y + 1) < half;
+    const T* pixel = origin + p.y * step + p.x;
+    const bool edge = pixel[-1] < half || pixel[1] < half || pixel[-step] < half || pixel[step] < half;
     if (!edge) continue;
     const Eigen::Vector2d offset = Eigen::Vector2d(p.x, p.y) - centre;
     const double r = (to_undistorted * offset).norm();
     radius_sum += r;
     radius_sq_sum += r * r;
-    max_radius = std::max(max_radius, offset.norm());
+    max_radius_sq = std::max(max_radius_sq, offset.squaredNorm());  // one square root, at the end
     ++boundary;
   }
+  const double max_radius = std::sqrt(max_radius_sq);
   BoundaryRadii b;
   const double mean_radius = boundary > 0 ? radius_sum / boundary : 0.0;
   b.radial_rmse =
@@ -470,44 +471,92 @@ struct SubPixelCentre {
 
 // Background-subtracted, intensity-weighted centroid over a disc around the half-maximum centre, with
 // the propagation of independent pixel noise through it. Empty when no pixel carries weight.
+// The weighted pixels are those above the cut (an integer level); their counts and grey-level moments
+// about the window's corner are summed exactly in integers (a loop without branches), and the
+// weighted moments about the shape centre follow from them algebraically:
+// sum (I - cut) (u - c)^k = sum I (u - c)^k - cut sum (u - c)^k, expanded in powers of u.
 template <typename T>
 std::optional<SubPixelCentre> WeightedCentroid(const cv::Mat& image, const Eigen::Vector2d& shape_centre,
                                                double max_radius, double local_background, double noise,
                                                double full_scale, const BlobDetectorOptions& options) {
   const int w = image.cols, h = image.rows;
   const double disc_radius = max_radius + 0.5 + options.window_margin_px;
-  const double cut = local_background + options.weight_cut_sigmas * noise;
+  // Never below the background: the variance model counts shot noise above it only.
+  const double cut = std::max(local_background, local_background + options.weight_cut_sigmas * noise);
   const int wx0 = std::max(0, static_cast<int>(std::floor(shape_centre.x() - disc_radius)));
   const int wx1 = std::min(w - 1, static_cast<int>(std::ceil(shape_centre.x() + disc_radius)));
   const int wy0 = std::max(0, static_cast<int>(std::floor(shape_centre.y() - disc_radius)));
   const int wy1 = std::min(h - 1, static_cast<int>(std::ceil(shape_centre.y() + disc_radius)));
-  double sw = 0.0, swx = 0.0, swy = 0.0, swxx = 0.0, swyy = 0.0, swxy = 0.0;
-  // Noise sums: per-pixel variance v = noise^2 + shot * (I - background), times 1, dx, dx^2.
-  double sv = 0.0, svx = 0.0, svy = 0.0, svxx = 0.0, svyy = 0.0;
-  const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
+  const int first_weighted = std::max(0, static_cast<int>(std::floor(cut)) + 1);  // I > cut
+  // Over the weighted pixels, with u = x - wx0, t = y - wy0: counts n_* and grey-level sums i_*.
+  std::int64_t n = 0, n_u = 0, n_t = 0, n_uu = 0, n_tt = 0, n_ut = 0;
+  std::int64_t i_1 = 0, i_u = 0, i_t = 0, i_uu = 0, i_tt = 0, i_ut = 0;
   for (int yy = wy0; yy <= wy1; ++yy) {
     const T* wrow = image.ptr<T>(yy);
     const double dy = yy - shape_centre.y();
-    for (int xx = wx0; xx <= wx1; ++xx) {
+    // The row's pixels inside the disc, an interval: found from the circle, then settled by the
+    // per-pixel test, so that the loop below needs none.
+    auto inside = [&](int xx) {
       const double dx = xx - shape_centre.x();
-      if (dx * dx + dy * dy > disc_radius * disc_radius) continue;
-      const double weight = static_cast<double>(wrow[xx]) - cut;
-      if (weight <= 0.0) continue;
-      sw += weight;
-      swx += weight * dx;
-      swy += weight * dy;
-      swxx += weight * dx * dx;
-      swyy += weight * dy * dy;
-      swxy += weight * dx * dy;
-      const double variance =
-          noise * noise + shot * std::max(0.0, static_cast<double>(wrow[xx]) - local_background);
-      sv += variance;
-      svx += variance * dx;
-      svy += variance * dy;
-      svxx += variance * dx * dx;
-      svyy += variance * dy * dy;
+      return !(dx * dx + dy * dy > disc_radius * disc_radius);
+    };
+    const double half_chord = std::sqrt(std::max(0.0, disc_radius * disc_radius - dy * dy));
+    int x_first = std::max(wx0, static_cast<int>(std::ceil(shape_centre.x() - half_chord)));
+    int x_last = std::min(wx1, static_cast<int>(std::floor(shape_centre.x() + half_chord)));
+    while (x_first <= x_last && !inside(x_first)) ++x_first;
+    while (x_first > wx0 && inside(x_first - 1)) --x_first;
+    while (x_last >= x_first && !inside(x_last)) --x_last;
+    while (x_last < wx1 && inside(x_last + 1)) ++x_last;
+    std::int64_t row_n = 0, row_nu = 0, row_nuu = 0, row_i = 0, row_iu = 0, row_iuu = 0;
+    for (int xx = x_first; xx <= x_last; ++xx) {
+      const std::int64_t u = xx - wx0;
+      const std::int64_t weighted = wrow[xx] >= first_weighted;
+      const std::int64_t value = weighted * wrow[xx];
+      row_n += weighted;
+      row_nu += weighted * u;
+      row_nuu += weighted * u * u;
+      row_i += value;
+      row_iu += value * u;
+      row_iuu += value * u * u;
     }
+    const std::int64_t t = yy - wy0;
+    n += row_n;
+    n_u += row_nu;
+    n_uu += row_nuu;
+    n_t += row_n * t;
+    n_tt += row_n * t * t;
+    n_ut += row_nu * t;
+    i_1 += row_i;
+    i_u += row_iu;
+    i_uu += row_iuu;
+    i_t += row_i * t;
+    i_tt += row_i * t * t;
+    i_ut += row_iu * t;
   }
+  // Moments about the shape centre (cu, ct in window coordinates) of the counts and of the levels.
+  const double cu = shape_centre.x() - wx0, ct = shape_centre.y() - wy0;
+  struct CentralSums {
+    double s1, su, st, suu, stt, sut;
+  };
+  auto central = [&](double s1, double su, double st, double suu, double stt, double sut) {
+    return CentralSums{s1,
+                       su - cu * s1,
+                       st - ct * s1,
+                       suu - 2.0 * cu * su + cu * cu * s1,
+                       stt - 2.0 * ct * st + ct * ct * s1,
+                       sut - cu * st - ct * su + cu * ct * s1};
+  };
+  const CentralSums count = central(n, n_u, n_t, n_uu, n_tt, n_ut);
+  const CentralSums level = central(i_1, i_u, i_t, i_uu, i_tt, i_ut);
+  // Weights I - cut; per-pixel variances noise^2 + shot (I - background) = a + shot I.
+  const double shot = options.shot_noise_dn2_per_dn * full_scale / 255.0;
+  const double a = noise * noise - shot * local_background;
+  const double sw = level.s1 - cut * count.s1, swx = level.su - cut * count.su, swy = level.st - cut * count.st;
+  const double swxx = level.suu - cut * count.suu, swyy = level.stt - cut * count.stt;
+  const double swxy = level.sut - cut * count.sut;
+  const double sv = a * count.s1 + shot * level.s1, svx = a * count.su + shot * level.su;
+  const double svy = a * count.st + shot * level.st, svxx = a * count.suu + shot * level.suu;
+  const double svyy = a * count.stt + shot * level.stt;
   if (sw <= 0.0) return std::nullopt;
   SubPixelCentre result;
   const double mx = swx / sw, my = swy / sw;
@@ -694,6 +743,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
 
   std::vector<std::uint8_t>& visited = VisitedBuffer(static_cast<std::size_t>(w) * h);
   std::vector<int> marked, stack;
+  std::vector<PixelRun> runs;
   std::vector<RegionPixel> region;
   marked.reserve(8192);
   stack.reserve(1024);
@@ -710,14 +760,28 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
       const char* ahead = reinterpret_cast<const char*>(image.ptr<T>(y + kPrefetchRows * step));
       for (std::size_t offset = 0; offset < w * sizeof(T); offset += 64) __builtin_prefetch(ahead + offset);
     }
-    for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
-         x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
-      if (visited[y * w + x]) continue;
-      const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
-      AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+    if (!options.run_length_regions) {
+      for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
+           x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
+        if (visited[y * w + x]) continue;
+        const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
+        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+      }
+      continue;
+    }
+    for (int x = FirstAboveThreshold<T>(row, 0, w, scan_threshold); x >= 0;
+         x = FirstAboveThreshold<T>(row, x + 1, w, scan_threshold)) {
+      if (!visited[y * w + x]) {
+        const bool complete =
+            GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
+        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+      }
+      // The rest of this run belongs to the same region: visited now.
+      while (x + 1 < w && row[x + 1] > scan_threshold) ++x;
     }
   }
   for (int index : marked) visited[index] = 0;
+  ClearVisitedRuns(runs, w, visited);
   return result;
 }
 
@@ -730,15 +794,23 @@ BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row, int r
   const bool sixteen = image.depth() == CV_16U;
   const int shift = sixteen ? 4 : 0;
   const int bins = sixteen ? 4096 : 256;
-  std::vector<int> histogram(bins, 0);
+  // Four interleaved histograms, summed after: most samples fall in the same few bins, and one
+  // histogram would make each increment wait for the previous one's store.
+  std::vector<int> partial(4 * bins, 0);
   int count = 0;
   for (int y = std::max(first_row, 0); y < image.rows; y += std::max(row_step, 1)) {
-    for (int x = 4; x < image.cols; x += 8) {
-      const int v = sixteen ? image.ptr<std::uint16_t>(y)[x] : image.ptr<std::uint8_t>(y)[x];
-      ++histogram[v >> shift];
+    int lane = 0;
+    const std::uint8_t* row8 = image.ptr<std::uint8_t>(y);
+    const std::uint16_t* row16 = image.ptr<std::uint16_t>(y);
+    for (int x = 4; x < image.cols; x += 8, lane = (lane + 1) & 3) {
+      const int v = sixteen ? row16[x] : row8[x];
+      ++partial[lane * bins + (v >> shift)];
       ++count;
     }
   }
+  std::vector<int> histogram(bins, 0);
+  for (int b = 0; b < bins; ++b)
+    histogram[b] = partial[b] + partial[bins + b] + partial[2 * bins + b] + partial[3 * bins + b];
   BackgroundEstimate estimate;
   if (count == 0) return estimate;
   const double bin_width = static_cast<double>(1 << shift);
