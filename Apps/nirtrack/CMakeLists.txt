@@ -1,7 +1,7 @@
 # nirtrack: a thin command-line shell over Logic/, one file per subcommand (command_*.cc). Each file
 # registers itself with the CommandRegistry, so adding a subcommand touches no other file.
 file(GLOB NIRTRACK_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/command_*.cc)
-add_executable(nirtrack main.cc command_registry.cc ${NIRTRACK_COMMANDS})
+add_executable(nirtrack main.cc command_registry.cc serve_refinement.cc ${NIRTRACK_COMMANDS})
 target_include_directories(nirtrack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nirtrack PRIVATE CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
 # nir_testing only for `nirtrack bench` (detection, recognition and streaming timing).

@@ -29,6 +29,7 @@
 #include "Tracking/pipeline.h"
 #include "Tracking/serve_config.h"
 #include "command_registry.h"
+#include "serve_refinement.h"
 
 namespace {
 
@@ -178,7 +179,7 @@ void ForwardCaptureHealth(const nir::CaptureHealth& capture_health, nir::Pipelin
 // frames are sent; prints the metrics every metrics_interval seconds.
 void ServeUntilDone(nir::OpenIGTLinkServer& server, nir::Pipeline& pipeline,
                     const nir::CaptureHealth* capture_health, nir::RigHealthMonitor* rig_health,
-                    const nir::ServeConfig& config) {
+                    nirtrack::ServeRefinement& refinement, const nir::ServeConfig& config) {
   nir::PipelineMetrics& metrics = pipeline.metrics();
   const auto interval = std::chrono::duration<double>(config.metrics_interval);
   auto next_print = std::chrono::steady_clock::now() + interval;
@@ -194,6 +195,7 @@ void ServeUntilDone(nir::OpenIGTLinkServer& server, nir::Pipeline& pipeline,
     const auto now = std::chrono::steady_clock::now();
     if (capture_health)
       ForwardCaptureHealth(*capture_health, metrics, server, capture_generation, rig_health, cameras_streaming);
+    refinement.Poll(server);
     if (rig_health) PublishRigHealth(*rig_health, server, metrics, rig_generation);
     if (config.metrics_interval > 0 && now >= next_print) {
       next_print = now + interval;
@@ -272,6 +274,9 @@ int RunServe(ServeArguments& args) {
   }
   nir::OpenIGTLinkServer server(setup.tools, reference, ServerOptionsFrom(config));
   AddAcceptRigCommand(server, rig_health);
+  nirtrack::ServeRefinement refinement(rig_health ? config.refine : "off", config.rig, setup.rig, setup.tools, processor,
+                             rig_health);
+  server.AddCommand("ApplyRigRefinement", [&refinement](const nir::PlusCommand&) { return refinement.ApplyCommand(); });
   const std::unique_ptr<nir::LiveRecorder> recorder = MakeServeRecorder(config, setup, server);
 
   const std::vector<std::string> tool_names = setup.tool_names();
@@ -287,7 +292,7 @@ int RunServe(ServeArguments& args) {
     pipeline.AddPublisher([rec = recorder.get()](const nir::PublishedFrame& p) { rec->Offer(p.stereo, p.tracked); });
 
   StartServing(server, pipeline, config, tool_names, source_description);
-  ServeUntilDone(server, pipeline, capture_health.get(), rig_health.get(), config);
+  ServeUntilDone(server, pipeline, capture_health.get(), rig_health.get(), refinement, config);
   const nir::ServerStats stats = StopServing(server, pipeline, recorder.get());
   ReportServeTotals(pipeline.metrics(), capture_health.get(), rig_health.get(), stats, server.port(), config.json);
   if (auto error = pipeline.error()) throw std::runtime_error(*error);
@@ -391,6 +396,11 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
                              "none while BUMPED; docs/calibration.md); off: trust the rig file (default on)")
                   ->check(CLI::IsMember({"on", "off"})),
        &nir::ServeConfig::rig_check);
+  Bind(*args, app.add_option("--refine", c.refine,
+                             "Refine a rig the check no longer trusts from the tracked tools: ask (propose; apply on "
+                             "the ApplyRigRefinement command), auto (apply), off (config key refine, default ask)")
+                  ->check(CLI::IsMember({"ask", "auto", "off"})),
+       &nir::ServeConfig::refine);
   Bind(*args, app.add_flag("--json", c.json, "At exit, print the metrics as one JSON object on stdout"), &nir::ServeConfig::json);
   app.add_option("--config", args->config_file, "JSON file holding any of these options (keys as flags, '-' as '_'); flags override it");
   return [args] { return RunServe(*args); };

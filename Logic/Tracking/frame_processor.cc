@@ -3,6 +3,8 @@
 #include "Tracking/frame_processor.h"
 
 #include <chrono>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "Recognition/tracking_mode.h"
@@ -16,6 +18,16 @@ double MillisecondsSince(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
+std::unique_ptr<Recognizer> MakeFrameRecognizer(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
+                                                const FrameProcessorOptions& options) {
+  if (options.recognizer == "default" && options.full_search_every > 1) {
+    TrackingModeOptions tracking;
+    tracking.full_search_every = options.full_search_every;
+    return std::make_unique<TrackingRecognizer>(rig, tools, tracking);
+  }
+  return MakeRecognizer(options.recognizer, rig, tools);
+}
+
 struct FrameProcessor::Impl {
   StereoRig rig;
   std::vector<ToolDefinition> tools;
@@ -23,6 +35,22 @@ struct FrameProcessor::Impl {
   std::unique_ptr<MarkerDetector> detector;
   std::unique_ptr<Recognizer> recognizer;
   std::shared_ptr<RigHealthMonitor> rig_health;
+  std::function<void(const ProcessedFrame&)> observer;
+  std::mutex pending_mutex;
+  std::optional<StereoRig> pending_rig;
+  StereoRig cameras;  // the rig as constructed, never changed: SetRig's intrinsics check reads it
+
+  // A rig set from another thread takes effect here, between frames.
+  void ApplyPendingRig() {
+    std::optional<StereoRig> next;
+    {
+      std::lock_guard<std::mutex> lock(pending_mutex);
+      next.swap(pending_rig);
+    }
+    if (!next) return;
+    recognizer = MakeFrameRecognizer(*next, tools, options);
+    rig = std::move(*next);
+  }
 };
 
 FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
@@ -41,13 +69,8 @@ FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
   }
   impl_->detector = MakeMarkerDetector(options.detector);
   if (options.full_search_every < 1) throw std::invalid_argument("FrameProcessor: full_search_every must be at least 1");
-  if (options.recognizer == "default" && options.full_search_every > 1) {
-    TrackingModeOptions tracking;
-    tracking.full_search_every = options.full_search_every;
-    impl_->recognizer = std::make_unique<TrackingRecognizer>(rig, tools, tracking);
-  } else {
-    impl_->recognizer = MakeRecognizer(options.recognizer, rig, tools);
-  }
+  impl_->recognizer = MakeFrameRecognizer(rig, tools, options);
+  impl_->cameras = rig;
   impl_->rig = std::move(rig);
   impl_->tools = std::move(tools);
   impl_->options = std::move(options);
@@ -58,6 +81,7 @@ FrameProcessor::FrameProcessor(FrameProcessor&&) noexcept = default;
 FrameProcessor& FrameProcessor::operator=(FrameProcessor&&) noexcept = default;
 
 ProcessedFrame FrameProcessor::Process(const StereoFrame& frame) {
+  impl_->ApplyPendingRig();
   const auto start = std::chrono::steady_clock::now();
   ViewDetections left = impl_->detector->Detect(frame.left, impl_->rig.left);
   const double detect_left_ms = MillisecondsSince(start);
@@ -76,6 +100,7 @@ ProcessedFrame FrameProcessor::Process(const StereoFrame& frame) {
 ProcessedFrame FrameProcessor::ProcessDetections(const ViewDetections& left,
                                                  const ViewDetections& right,
                                                  const std::string& frame_name, double timestamp) {
+  impl_->ApplyPendingRig();
   ProcessedFrame result;
   const auto start = std::chrono::steady_clock::now();
   result.matches = impl_->recognizer->Recognize(left, right);
@@ -88,11 +113,27 @@ ProcessedFrame FrameProcessor::ProcessDetections(const ViewDetections& left,
   result.timings.total_ms = MillisecondsSince(start);
   result.left = left;
   result.right = right;
+  if (impl_->observer) impl_->observer(result);
   return result;
 }
 
 void FrameProcessor::SetRigHealthMonitor(std::shared_ptr<RigHealthMonitor> monitor) {
   impl_->rig_health = std::move(monitor);
+}
+
+void FrameProcessor::SetRig(StereoRig rig) {
+  const auto same_camera = [](const CameraModel& a, const CameraModel& b) {
+    return a.width() == b.width() && a.height() == b.height() && a.camera_matrix() == b.camera_matrix() &&
+           a.distortion() == b.distortion();
+  };
+  if (!same_camera(rig.left, impl_->cameras.left) || !same_camera(rig.right, impl_->cameras.right))
+    throw std::invalid_argument("FrameProcessor::SetRig: the cameras' intrinsics or sizes changed");
+  std::lock_guard<std::mutex> lock(impl_->pending_mutex);
+  impl_->pending_rig = std::move(rig);
+}
+
+void FrameProcessor::SetProcessedFrameObserver(std::function<void(const ProcessedFrame&)> observer) {
+  impl_->observer = std::move(observer);
 }
 
 const StereoRig& FrameProcessor::rig() const { return impl_->rig; }

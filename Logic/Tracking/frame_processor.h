@@ -3,6 +3,7 @@
 // (nirtrack serve) runs one FrameProcessor per worker, or one behind a queue.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -66,8 +67,15 @@ class FrameProcessor {
   // Checks every frame's tracked tools against the rig (rig_health.h), which may make them not
   // visible; nullptr (the default): no check.
   void SetRigHealthMonitor(std::shared_ptr<RigHealthMonitor> monitor);
+  // A new rig (a refinement applied) for the frames from the next call on. Any thread; the cameras'
+  // intrinsics and sizes must stay (std::invalid_argument otherwise).
+  void SetRig(StereoRig rig);
+  // Called with every processed frame, after the rig check, on the processing thread (set before
+  // processing starts).
+  void SetProcessedFrameObserver(std::function<void(const ProcessedFrame&)> observer);
 
-  const StereoRig& rig() const;
+  const StereoRig& rig() const;  // the processing thread's
+
   const std::vector<ToolDefinition>& tools() const;
   const FrameProcessorOptions& options() const;
 

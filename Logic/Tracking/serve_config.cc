@@ -36,7 +36,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
       "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer", "full_search_every",
       "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "preload", "exit_at_end", "max_frames", "wait_clients",
       "metrics_interval", "client_queue", "keepalive", "stale_after", "send_invalid", "max_clients", "recordings", "seed", "json",
-      "pixel_format", "exposure", "gain", "trigger", "trigger_source", "give_up_after", "rig_check"};
+      "pixel_format", "exposure", "gain", "trigger", "trigger_source", "give_up_after", "rig_check", "refine"};
   for (const auto& item : j.items())
     if (!known.count(item.key())) throw ServeConfigError(Where(source, item.key()) + " is not a serve option");
   ServeConfig c;
@@ -84,6 +84,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "max_clients", c.max_clients, source);
   Read(j, "recordings", c.recordings, source);
   Read(j, "rig_check", c.rig_check, source);
+  Read(j, "refine", c.refine, source);
   Read(j, "seed", c.seed, source);
   Read(j, "json", c.json, source);
   ValidateServeConfig(c, source);
@@ -114,7 +115,7 @@ nlohmann::json ServeConfigToJson(const ServeConfig& c) {
           {"max_clients", c.max_clients}, {"recordings", c.recordings}, {"seed", c.seed}, {"json", c.json},
           {"pixel_format", c.pixel_format}, {"exposure", c.exposure}, {"gain", c.gain}, {"trigger", c.trigger},
           {"trigger_source", c.trigger_source}, {"give_up_after", c.give_up_after},
-          {"rig_check", c.rig_check}};
+          {"rig_check", c.rig_check}, {"refine", c.refine}};
 }
 
 void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
@@ -149,6 +150,8 @@ void ValidateServeConfig(const ServeConfig& c, const std::string& source) {
     throw ServeConfigError(Where(source, "gain") + " must be >= 0 (omit it to keep the camera's)");
   if (c.rig_check != "on" && c.rig_check != "off")
     throw ServeConfigError(Where(source, "rig_check") + " must be on or off");
+  if (c.refine != "ask" && c.refine != "auto" && c.refine != "off")
+    throw ServeConfigError(Where(source, "refine") + " must be ask, auto or off");
   if (c.trigger != "free-run" && c.trigger != "software" && c.trigger != "hardware")
     throw ServeConfigError(Where(source, "trigger") + " must be free-run, software or hardware, not \"" + c.trigger + "\"");
   if (c.trigger == "hardware" && c.trigger_source.empty())

@@ -63,6 +63,10 @@ struct ServeConfig {
   // Calibration health (Tracking/rig_health.h): "on" checks the rig against the tracked tools every
   // frame (no tool valid until checked, none while BUMPED); "off" trusts the rig file.
   std::string rig_check = "on";
+  // Refinement of a rig the check no longer trusts, from the tracked tools (Calibration/
+  // live_rig_refinement.h): "ask" proposes it and applies it on the ApplyRigRefinement command, "auto"
+  // applies it, "off" never refines. Needs rig_check "on".
+  std::string refine = "ask";
 
   std::string source_name() const;   // "simulate", "input" or "cameras"
 };

@@ -19,9 +19,9 @@ HEADER_SIZE = pyigtl.MessageBase.IGTL_HEADER_SIZE
 
 
 class Server:
-    def __init__(self, nirtrack, *args, startup_timeout=60.0):
+    def __init__(self, nirtrack, *args, startup_timeout=60.0, cwd=None):
         self.args = [nirtrack, "serve", "--port", "0", *map(str, args)]
-        self.proc = subprocess.Popen(self.args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(self.args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd)
         self.stdout_lines = []
         self.stderr_lines = []
         self._listening = threading.Event()

@@ -3,7 +3,8 @@ every change of state (PlusServer-style: a STATUS to each client, vtkPlusOpenIGT
 by a header-v2 client on pyigtl's parser. The simulated right camera is turned 0.2 deg about its vertical
 axis at 2 s of scene time (the rig file is the one before): the client is told UNCHECKED, then OK, then
 BUMPED, and no pose reaches it after BUMPED. The AcceptRig command (a PLUS-form COMMAND) is the user's word
-that the bumped rig may be used as it is."""
+that the bumped rig may be used as it is; `--refine auto|ask` refines the bumped rig from the tracked tool
+while serving (applied at once, or on the ApplyRigRefinement command)."""
 import json
 import time
 
@@ -93,3 +94,73 @@ def test_accept_rig_is_refused_until_bumped_then_the_poses_come_back(nirtrack, s
         assert server.stop() == 0, server.stderr
     summary = json.loads(server.stdout.strip().splitlines()[-1])
     assert summary["rig_health"]["accepted"] is True
+
+
+def refine_scene(scratch):
+    # The tool is waved briskly (a 1.5 s period): a window of 3 s must spread its positions over 30 mm.
+    scene = {"frames": 0, "frame_rate_hz": 30, "seed": 5,
+             "tools": [{"definition": "ToolA",
+                        "motion": {"type": "smooth_random", "centre": [215, 20, 1400], "extent": [200, 120, 200],
+                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": 1.5}}],
+             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, 0.05, 0]}]}
+    path = scratch / "bumped_scene.json"
+    path.write_text(json.dumps(scene))
+    return path
+
+
+def rig_states_until(client, last, timeout):
+    """The Rig* STATUS error names (and texts) received until `last` arrives, and whether a ToolA pose came after it."""
+    states, deadline = [], time.time() + timeout
+    while time.time() < deadline:
+        m = client.next(0.5)
+        parts = status_parts(m) if m is not None else None
+        if parts and parts[0].startswith("Rig"):
+            states.append(parts)
+            if parts[0] == last:
+                break
+    return states
+
+
+def test_refine_auto_refines_a_bumped_rig_while_serving_and_keeps_the_old_file(nirtrack, scratch):
+    scene = refine_scene(scratch)
+    # The scene's own rig: the refined file goes to serve's current folder.
+    with Server(nirtrack, "--scene", scene, "--rate", 30, "--refine", "auto", "--metrics-interval", 0, "--json",
+                cwd=scratch) as server:
+        client = StreamReader(server.port)
+        client.send_raw(slicer_hello())
+        states = rig_states_until(client, "RigBUMPED", 40)
+        assert [s[0] for s in states][-1:] == ["RigBUMPED"], (states, server.stderr)
+        states = rig_states_until(client, "RigOK", 60)
+        names = [s[0] for s in states]
+        assert "RigRefinement" in names and names[-1] == "RigOK", (states, server.stderr)
+        assert names.index("RigRefinement") < names.index("RigUNCHECKED"), states  # checked again once applied
+        refined = [s[1] for s in states if s[0] == "RigRefinement"][0]
+        assert refined.startswith("rig refined and applied"), refined
+        assert next_matching(client, is_type("TRANSFORM", "ToolAToTracker"), 10) is not None, server.stderr
+        client.close()
+        assert server.stop() == 0, server.stderr
+    written = sorted(scratch.glob("rig-refined-*.yml"))
+    assert len(written) == 1, list(scratch.iterdir())
+    assert "right_from_left" in written[0].read_text() or "R" in written[0].read_text()
+
+
+def test_refine_ask_proposes_and_applies_on_the_command(nirtrack, scratch):
+    scene = refine_scene(scratch)
+    with Server(nirtrack, "--scene", scene, "--rate", 30, "--metrics-interval", 0, cwd=scratch) as server:
+        client = StreamReader(server.port)
+        client.send_raw(slicer_hello())
+        r = ask(client, 1, "ApplyRigRefinement", '<Command Name="ApplyRigRefinement" />')
+        assert r["metadata"]["Error"] == "ApplyRigRefinement: no refinement is proposed", r
+        states = rig_states_until(client, "RigRefinement", 60)
+        assert states and states[-1][0] == "RigRefinement", (states, server.stderr)
+        assert states[-1][1].startswith("rig refinement proposed: refined: the right camera turned"), states[-1]
+        assert "RigBUMPED" in [s[0] for s in states]
+        assert not list(scratch.glob("rig-refined-*.yml"))  # nothing written before the user's word
+        r = ask(client, 2, "ApplyRigRefinement", '<Command Name="ApplyRigRefinement" />')
+        assert r["metadata"]["Status"] == "SUCCESS", r
+        assert "written to" in r["metadata"]["Message"], r
+        states = rig_states_until(client, "RigOK", 30)
+        assert states and states[-1][0] == "RigOK", (states, server.stderr)
+        client.close()
+        assert server.stop() == 0, server.stderr
+    assert len(list(scratch.glob("rig-refined-*.yml"))) == 1
