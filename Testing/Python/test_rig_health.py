@@ -24,14 +24,20 @@ def status_parts(message):
     return name, text
 
 
-def test_a_bump_reaches_the_client_as_status_and_stops_the_poses(nirtrack, scratch):
-    scene = {"frames": 0, "frame_rate_hz": 30, "seed": 3,
+def bumped_scene(scratch, seed, turn_deg, period_s=8):
+    """The scene file: ToolA moving, the right camera turned turn_deg about its vertical axis at 2 s."""
+    scene = {"frames": 0, "frame_rate_hz": 30, "seed": seed,
              "tools": [{"definition": "ToolA",
                         "motion": {"type": "smooth_random", "centre": [215, 20, 1400], "extent": [200, 120, 200],
-                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": 8}}],
-             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, 0.2, 0]}]}
+                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": period_s}}],
+             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, turn_deg, 0]}]}
     path = scratch / "bumped_scene.json"
     path.write_text(json.dumps(scene))
+    return path
+
+
+def test_a_bump_reaches_the_client_as_status_and_stops_the_poses(nirtrack, scratch):
+    path = bumped_scene(scratch, 3, 0.2)
     with Server(nirtrack, "--scene", path, "--rate", 30, "--wait-clients", 1, "--metrics-interval", 0,
                 "--json") as server:
         client = StreamReader(server.port)
@@ -68,13 +74,7 @@ def test_a_bump_reaches_the_client_as_status_and_stops_the_poses(nirtrack, scrat
 
 
 def test_accept_rig_is_refused_until_bumped_then_the_poses_come_back(nirtrack, scratch):
-    scene = {"frames": 0, "frame_rate_hz": 30, "seed": 4,
-             "tools": [{"definition": "ToolA",
-                        "motion": {"type": "smooth_random", "centre": [215, 20, 1400], "extent": [200, 120, 200],
-                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": 8}}],
-             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, 0.05, 0]}]}
-    path = scratch / "bumped_scene.json"
-    path.write_text(json.dumps(scene))
+    path = bumped_scene(scratch, 4, 0.05)
     with Server(nirtrack, "--scene", path, "--rate", 30, "--metrics-interval", 0, "--json") as server:
         client = StreamReader(server.port)
         client.send_raw(slicer_hello())
@@ -96,18 +96,6 @@ def test_accept_rig_is_refused_until_bumped_then_the_poses_come_back(nirtrack, s
     assert summary["rig_health"]["accepted"] is True
 
 
-def refine_scene(scratch):
-    # The tool is waved briskly (a 1.5 s period): a window of 3 s must spread its positions over 30 mm.
-    scene = {"frames": 0, "frame_rate_hz": 30, "seed": 5,
-             "tools": [{"definition": "ToolA",
-                        "motion": {"type": "smooth_random", "centre": [215, 20, 1400], "extent": [200, 120, 200],
-                                   "max_angle_deg": 20, "roll_deg": 20, "period_s": 1.5}}],
-             "rig_bumps": [{"time_s": 2.0, "rotation_deg": [0, 0.05, 0]}]}
-    path = scratch / "bumped_scene.json"
-    path.write_text(json.dumps(scene))
-    return path
-
-
 def rig_states_until(client, last, timeout):
     """The Rig* STATUS error names (and texts) received until `last` arrives, and whether a ToolA pose came after it."""
     states, deadline = [], time.time() + timeout
@@ -122,7 +110,8 @@ def rig_states_until(client, last, timeout):
 
 
 def test_refine_auto_refines_a_bumped_rig_while_serving_and_keeps_the_old_file(nirtrack, scratch):
-    scene = refine_scene(scratch)
+    # The tool waved briskly (a 1.5 s period): a window of 3 s must spread its positions over 30 mm.
+    scene = bumped_scene(scratch, 5, 0.05, period_s=1.5)
     # The scene's own rig: the refined file goes to serve's current folder.
     with Server(nirtrack, "--scene", scene, "--rate", 30, "--refine", "auto", "--metrics-interval", 0, "--json",
                 cwd=scratch) as server:
@@ -145,7 +134,7 @@ def test_refine_auto_refines_a_bumped_rig_while_serving_and_keeps_the_old_file(n
 
 
 def test_refine_ask_proposes_and_applies_on_the_command(nirtrack, scratch):
-    scene = refine_scene(scratch)
+    scene = bumped_scene(scratch, 5, 0.05, period_s=1.5)
     with Server(nirtrack, "--scene", scene, "--rate", 30, "--metrics-interval", 0, cwd=scratch) as server:
         client = StreamReader(server.port)
         client.send_raw(slicer_hello())
