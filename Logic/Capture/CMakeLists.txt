@@ -1,7 +1,7 @@
 # The Aravis files compile to nothing without NIR_HAVE_ARAVIS.
 nir_add_library(nir_capture
-  SOURCES aravis_camera.cc aravis_stereo_source.cc capture_health.cc capture_options.cc sequence_source.cc
-    timestamp_pairer.cc
+  SOURCES aravis_camera.cc aravis_stereo_source.cc capture_health.cc capture_options.cc frame_id_gap.cc
+    sequence_source.cc timestamp_pairer.cc
   PUBLIC nir_sequence opencv_core nlohmann_json::nlohmann_json
   PRIVATE spdlog::spdlog)
 if(NIR_WITH_ARAVIS)
@@ -9,5 +9,5 @@ if(NIR_WITH_ARAVIS)
   target_compile_definitions(nir_capture PUBLIC NIR_HAVE_ARAVIS)
 endif()
 nir_add_tests(nir_capture_tests
-  SOURCES aravis_stereo_source_test.cc sequence_source_test.cc timestamp_pairer_test.cc
+  SOURCES aravis_stereo_source_test.cc frame_id_gap_test.cc sequence_source_test.cc timestamp_pairer_test.cc
   LINKS nir_capture $<$<BOOL:${NIR_WITH_ARAVIS}>:PkgConfig::ARAVIS>)

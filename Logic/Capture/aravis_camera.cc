@@ -3,6 +3,7 @@
 #ifdef NIR_HAVE_ARAVIS
 
 #include "Capture/aravis_camera.h"
+#include "Capture/frame_id_gap.h"
 
 #include <arpa/inet.h>
 #include <arv.h>
@@ -224,16 +225,11 @@ struct AravisCamera::Impl {
   // A throwing constructor runs no destructor: releases what was opened.
   void ReleaseAfterRefusal();
 
-  // Frame ids between the last one seen and `id` that never came. GigE Vision 1.x block ids are 16
-  // bits and wrap from 65535 to 1 (0 is reserved), so ids below 2^16 are compared modulo 65535.
+  // Frame ids between the last one seen and `id` that never came (frame_id_gap.h).
   void CountGap(std::uint64_t id) {
-    if (last_frame_id) {
-      std::int64_t step = std::int64_t(id) - std::int64_t(*last_frame_id);
-      if (id <= 0xFFFF && *last_frame_id <= 0xFFFF && step < -32767) step += 65535;
-      if (step <= 0) return;  // late or repeated
-      if (step > 1 && step < 100000) missing += std::uint64_t(step - 1);
-    }
-    last_frame_id = id;
+    const FrameIdStep step = StepFrameId(last_frame_id, id);
+    missing += step.missing;
+    if (step.newer) last_frame_id = id;
   }
 };
 
