@@ -40,6 +40,19 @@ struct TrackArguments {
   bool json = false;
 };
 
+// The run's rig health into the summary (`rig_health`, with the frames spent in each state), and its
+// part of the summary line.
+std::string ReportRigHealth(const nir::RigHealthMonitor& rig_health,
+                            const std::map<std::string, std::size_t>& frames_in_state, nlohmann::json& summary) {
+  const nir::RigHealthSnapshot health = rig_health.Snapshot();
+  nlohmann::json j = nir::RigHealthToJson(health);
+  j["frames_in_state"] = frames_in_state;
+  summary["rig_health"] = j;
+  std::string counts;
+  for (const auto& [state, count] : frames_in_state) counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", state, count);
+  return fmt::format("; {} (frames: {})", health.StatusText(), counts);
+}
+
 int RunTrack(const TrackArguments& args) {
   const nir::SequenceReader reader(args.input);
   const nir::StereoRig rig = nir::ResolveSequenceRig(args.rig, reader);
@@ -142,16 +155,7 @@ int RunTrack(const TrackArguments& args) {
                                          {"stereo_frame", total_ms / n}}}};
   if (!args.out.empty()) summary["out"] = args.out;
   for (std::size_t t = 0; t < tools.size(); ++t) summary["visible_frames"][tools[t].name] = visible[t];
-  std::string rig_line;
-  if (rig_health) {
-    const nir::RigHealthSnapshot health = rig_health->Snapshot();
-    nlohmann::json j = nir::RigHealthToJson(health);
-    j["frames_in_state"] = frames_in_state;
-    summary["rig_health"] = j;
-    std::string counts;
-    for (const auto& [state, count] : frames_in_state) counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", state, count);
-    rig_line = fmt::format("; {} (frames: {})", health.StatusText(), counts);
-  }
+  const std::string rig_line = rig_health ? ReportRigHealth(*rig_health, frames_in_state, summary) : "";
   // The JSON Lines own standard output when there is no --out: the summary then goes to stderr.
   std::ostream& report = args.out.empty() ? std::cerr : std::cout;
   if (args.json) {
