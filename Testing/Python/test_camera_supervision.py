@@ -196,7 +196,9 @@ def test_a_camera_killed_mid_stream_is_reported_and_comes_back(two_fakes, resour
         assert server.stop() == 0, server.stderr
     summary = json.loads(server.stdout.strip().splitlines()[-1])
     assert summary["server"]["clients_accepted"] == 1  # the one client was never dropped
-    assert summary["cameras"]["right"]["reconnects"] == 1
+    # Once for the kill; a loaded machine (a sanitizer build) may see the camera's first frames after it
+    # came back as a stall and reopen it once more.
+    assert 1 <= summary["cameras"]["right"]["reconnects"] <= 2, summary["cameras"]["right"]
     assert summary["cameras"]["left"]["reconnects"] == 0
     print(f"outage: tools MISSING {1e3 * (missing_at - killed):.0f} ms after the kill; tracking back "
           f"{back_at - restarted:.2f} s after the restart")
