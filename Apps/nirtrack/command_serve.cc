@@ -272,10 +272,11 @@ int RunServe(ServeArguments& args) {
     rig_health = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools);
     processor->SetRigHealthMonitor(rig_health);
   }
-  nir::OpenIGTLinkServer server(setup.tools, reference, ServerOptionsFrom(config));
-  AddAcceptRigCommand(server, rig_health);
+  // Before the server: its client threads may call ApplyRigRefinement until the server is gone.
   nirtrack::ServeRefinement refinement(rig_health ? config.refine : "off", config.rig, setup.rig, setup.tools, processor,
                              rig_health);
+  nir::OpenIGTLinkServer server(setup.tools, reference, ServerOptionsFrom(config));
+  AddAcceptRigCommand(server, rig_health);
   server.AddCommand("ApplyRigRefinement", [&refinement](const nir::PlusCommand&) { return refinement.ApplyCommand(); });
   const std::unique_ptr<nir::LiveRecorder> recorder = MakeServeRecorder(config, setup, server);
 
