@@ -131,7 +131,8 @@ std::tuple<double, double, nlohmann::json> TimeStereoFrame(const std::string& de
   options.full_search_every = full_search_every;
   nir::FrameProcessor processor(rig, tools, options);
   std::vector<double> total, detect, recognize, pose;
-  int visible = 0;
+  int visible = 0, windowed = 0;
+  double detected_fraction = 0.0;
   for (int r = 0; r < repeats; ++r) {
     for (const auto& frame : frames) {
       const nir::ProcessedFrame processed = processor.Process(frame);
@@ -140,10 +141,14 @@ std::tuple<double, double, nlohmann::json> TimeStereoFrame(const std::string& de
       recognize.push_back(processed.timings.recognize_ms);
       pose.push_back(processed.timings.pose_ms);
       for (const auto& t : processed.tracked.tools) visible += t.visible;
+      windowed += !processed.whole_image_detected;
+      detected_fraction += processed.detected_fraction;
     }
   }
   nlohmann::json breakdown = {{"detect_both_views", Median(detect)}, {"recognize", Median(recognize)},
-                              {"pose", Median(pose)}};
+                              {"pose", Median(pose)},
+                              {"windowed_frames_pct", 100.0 * windowed / std::max<std::size_t>(total.size(), 1)},
+                              {"detected_pixels_pct", 100.0 * detected_fraction / std::max<std::size_t>(total.size(), 1)}};
   return std::make_tuple(Median(total), static_cast<double>(visible) / total.size(), breakdown);
 }
 
@@ -372,6 +377,12 @@ void PrintModes(const nlohmann::json& out, const BenchArguments& args, bool mark
       }
     row(cells);
   }
+  for (const auto& size : sizes)
+    std::cout << fmt::format("\nTracking mode at {}: {:.1f} % of the frames detected only in windows around the tracked tools; "
+                             "{:.1f} % of the pixels detected per frame on average (full search: 100 %).",
+                             size["image"].get<std::string>(), size["tracking"]["windowed_frames_pct"].get<double>(),
+                             size["tracking"]["detected_pixels_pct"].get<double>());
+  std::cout << "\n";
   if (sizes.size() == 2) {
     const double ratio = sizes[1]["tracking"]["stereo_frame"].get<double>() / sizes[0]["tracking"]["stereo_frame"].get<double>();
     const double pixels = sizes[1]["pixel_pass"].get<double>() / sizes[0]["pixel_pass"].get<double>();

@@ -334,6 +334,9 @@ NIR_REGISTER_COMMAND(serve, [](CLI::App& app) -> std::function<int()> {
                              "Tracking mode: a full search at least every N frames (default 20; 1: every frame)")
                   ->check(CLI::Range(1, 100000)),
        &nir::ServeConfig::full_search_every);
+  Bind(*args, app.add_flag("--whole-image", c.whole_image,
+                           "Tracking mode: detect the whole image every frame, not only around the tracked tools"),
+       &nir::ServeConfig::whole_image);
   Bind(*args, app.add_option("--pose-method", c.pose_method, "rigid or paper")->check(CLI::IsMember({"rigid", "paper"})),
        &nir::ServeConfig::pose_method);
   Bind(*args, app.add_option("--max-tip-error", c.max_tip_error,

@@ -57,6 +57,7 @@ struct Collected {
 // Offers every frame's stray markers until a stopping rule holds.
 Collected CollectViews(nir::RunSetup& run, nir::ToolLearner& learner, const LearnArguments& args) {
   nir::FrameProcessor processor(run.rig, run.tools, run.processor);
+  processor.SetWholeImageDetection(true);  // the new tool's markers lie outside tracking mode's windows
   const std::vector<Eigen::Vector3d> cameras = {Eigen::Vector3d::Zero(), run.rig.left_from_right().translation()};
   std::optional<double> first_time;
   Collected c;

@@ -32,6 +32,7 @@ struct TrackArguments {
   std::string detector = "default";
   std::string recognizer = "default";
   int full_search_every = 20;
+  bool whole_image = false;
   std::string pose_method = "rigid";
   double max_tip_error = 0.5;
   double marker_allowance = 0.05;
@@ -60,6 +61,7 @@ int RunTrack(const TrackArguments& args) {
   nir::FrameProcessorOptions options = nir::MakeProcessorOptions(
       args.detector, args.recognizer, args.pose_method, args.max_tip_error, args.marker_allowance, args.reference);
   options.full_search_every = args.full_search_every;
+  options.windowed_detection = !args.whole_image;
   nir::FrameProcessor processor(rig, tools, options);
   std::shared_ptr<nir::RigHealthMonitor> rig_health;
   if (args.rig_check != "off") {
@@ -189,6 +191,8 @@ NIR_REGISTER_COMMAND(track, [](CLI::App& app) -> std::function<int()> {
                  "Tracking mode (default recognizer): a full search at least every N frames (1: every frame)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
+  app.add_flag("--whole-image", args->whole_image,
+               "Tracking mode: detect the whole image every frame, not only around the tracked tools");
   app.add_option("--pose-method", args->pose_method,
                  "rigid (least-squares fit of all markers) or paper (eq. 18-21)")
       ->check(CLI::IsMember({"rigid", "paper"}));

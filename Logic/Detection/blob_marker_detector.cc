@@ -242,17 +242,52 @@ std::vector<MarkerObservation> SplitMergedBlob(const cv::Mat& image, const std::
   return markers;
 }
 
+// The stretches of one scanned row to search, [begin, end) in x, left to right.
+struct RowSpans {
+  int y = 0;
+  std::vector<std::pair<int, int>> spans;
+};
+
+// Every step-th row from step / 2, whole (windows == nullptr) or only where the windows cover it
+// (overlapping windows merged, so no pixel is scanned twice).
+std::vector<RowSpans> ScannedRows(int w, int h, int step, const std::vector<cv::Rect>* windows) {
+  std::vector<RowSpans> rows;
+  std::vector<cv::Rect> clipped;
+  if (windows)
+    for (const cv::Rect& window : *windows) {
+      const cv::Rect r = window & cv::Rect(0, 0, w, h);
+      if (r.area() > 0) clipped.push_back(r);
+    }
+  for (int y = step / 2; y < h; y += step) {
+    RowSpans row{y, {}};
+    if (!windows) {
+      row.spans.emplace_back(0, w);
+    } else {
+      for (const cv::Rect& r : clipped)
+        if (y >= r.y && y < r.y + r.height) row.spans.emplace_back(r.x, r.x + r.width);
+      std::sort(row.spans.begin(), row.spans.end());
+      std::vector<std::pair<int, int>> merged;
+      for (const auto& span : row.spans)
+        if (!merged.empty() && span.first <= merged.back().second) merged.back().second = std::max(merged.back().second, span.second);
+        else merged.push_back(span);
+      row.spans = std::move(merged);
+    }
+    if (!row.spans.empty()) rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
 // Full scale: 255 for 8 bits; for 16-bit containers the smallest 2^b - 1 above the brightest scanned
 // pixel, so 10- and 12-bit sensors get their own contrast floor and saturation level.
 template <typename T>
-double FullScale(const cv::Mat& image, int step) {
-  const int w = image.cols, h = image.rows;
+double FullScale(const cv::Mat& image, const std::vector<RowSpans>& rows) {
   double full_scale = MaxGreyLevel(image);
   if (image.depth() == CV_16U) {
     T brightest = 0;
-    for (int y = step / 2; y < h; y += step) {
-      const T* row = image.ptr<T>(y);
-      for (int x = 0; x < w; ++x) brightest = std::max(brightest, row[x]);
+    for (const RowSpans& scanned : rows) {
+      const T* row = image.ptr<T>(scanned.y);
+      for (const auto& [begin, end] : scanned.spans)
+        for (int x = begin; x < end; ++x) brightest = std::max(brightest, row[x]);
     }
     double bits_full = 255.0;
     while (bits_full < brightest && bits_full < 65535.0) bits_full = 2.0 * bits_full + 1.0;
@@ -718,15 +753,17 @@ void AnalyseRegion(const cv::Mat& image, const CameraModel& camera, const BlobDe
   result->markers.push_back(marker);
 }
 
-// Seeding and region growing over the whole image; each region is then analysed alone (AnalyseRegion).
+// Seeding and region growing over the scanned rows (the whole image, or the windows' stretches of it);
+// each region is then analysed alone (AnalyseRegion).
 template <typename T>
-ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
-                           const BlobDetectorOptions& options) {
+ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, const BlobDetectorOptions& options,
+                           const std::vector<cv::Rect>* windows = nullptr) {
   ViewDetections result;
   const int w = image.cols, h = image.rows;
   const int step = std::max(1, options.seed_row_step);
+  const std::vector<RowSpans> rows = ScannedRows(w, h, step, windows);
   FrameLevels levels;
-  levels.full_scale = FullScale<T>(image, step);
+  levels.full_scale = FullScale<T>(image, rows);
   // Background samples on scanned rows (every 4th of them): the scan then finds those rows cached.
   levels.background = EstimateBackground(image, step / 2, 4 * step);
   const double contrast = std::max(options.threshold_sigmas * levels.background.noise,
@@ -750,34 +787,40 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera,
   region.reserve(1024);
   levels.noise = std::max(levels.background.noise, 0.5);  // quantisation floor for noiseless images
 
-  for (int y = step / 2; y < h; y += step) {
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const int y = rows[r].y;
     const T* row = image.ptr<T>(y);
     // Scanned rows are `step` rows apart, too far for the hardware prefetcher to follow: a fresh
     // camera frame would be read at memory latency at the start of every row. Ask for the row
-    // kPrefetchRows scans ahead now.
-    constexpr int kPrefetchRows = 3;
-    if (y + kPrefetchRows * step < h) {
-      const char* ahead = reinterpret_cast<const char*>(image.ptr<T>(y + kPrefetchRows * step));
-      for (std::size_t offset = 0; offset < w * sizeof(T); offset += 64) __builtin_prefetch(ahead + offset);
+    // kPrefetchRows scans ahead now (its stretches only).
+    constexpr std::size_t kPrefetchRows = 3;
+    if (r + kPrefetchRows < rows.size()) {
+      const RowSpans& next = rows[r + kPrefetchRows];
+      const char* ahead = reinterpret_cast<const char*>(image.ptr<T>(next.y));
+      for (const auto& [begin, end] : next.spans)
+        for (std::size_t offset = begin * sizeof(T); offset < end * sizeof(T); offset += 64)
+          __builtin_prefetch(ahead + offset);
     }
-    if (!options.run_length_regions) {
-      for (int x = NextAbove<T>(row, 0, w, scan_threshold); x >= 0;
-           x = NextAbove<T>(row, x + 1, w, scan_threshold)) {
-        if (visited[y * w + x]) continue;
-        const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
-        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+    for (const auto& [begin, end] : rows[r].spans) {
+      if (!options.run_length_regions) {
+        for (int x = NextAbove<T>(row, begin, end, scan_threshold); x >= 0;
+             x = NextAbove<T>(row, x + 1, end, scan_threshold)) {
+          if (visited[y * w + x]) continue;
+          const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
+          AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+        }
+        continue;
       }
-      continue;
-    }
-    for (int x = FirstAboveThreshold<T>(row, 0, w, scan_threshold); x >= 0;
-         x = FirstAboveThreshold<T>(row, x + 1, w, scan_threshold)) {
-      if (!visited[y * w + x]) {
-        const bool complete =
-            GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
-        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+      for (int x = FirstAboveThreshold<T>(row, begin, end, scan_threshold); x >= 0;
+           x = FirstAboveThreshold<T>(row, x + 1, end, scan_threshold)) {
+        if (!visited[y * w + x]) {
+          const bool complete =
+              GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
+          AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
+        }
+        // The rest of this run belongs to the same region: visited now.
+        while (x + 1 < end && row[x + 1] > scan_threshold) ++x;
       }
-      // The rest of this run belongs to the same region: visited now.
-      while (x + 1 < w && row[x + 1] > scan_threshold) ++x;
     }
   }
   for (int index : marked) visited[index] = 0;
@@ -838,6 +881,13 @@ ViewDetections BlobMarkerDetector::Detect(const cv::Mat& image, const CameraMode
   CheckDetectorInput(image, camera);
   if (image.depth() == CV_16U) return DetectTyped<std::uint16_t>(image, camera, options_);
   return DetectTyped<std::uint8_t>(image, camera, options_);
+}
+
+ViewDetections BlobMarkerDetector::DetectInWindows(const cv::Mat& image, const CameraModel& camera,
+                                                   const std::vector<cv::Rect>& windows) const {
+  CheckDetectorInput(image, camera);
+  if (image.depth() == CV_16U) return DetectTyped<std::uint16_t>(image, camera, options_, &windows);
+  return DetectTyped<std::uint8_t>(image, camera, options_, &windows);
 }
 
 }  // namespace nir

@@ -285,6 +285,73 @@ TEST_F(BlobDetectorTest, RunLengthRegionsMatchThePixelByPixelReference) {
   EXPECT_GT(markers, 300);
 }
 
+// Detection in windows against the whole image's: every marker whose blob lies inside a window is
+// reported exactly as Detect reports it (centre, sigma, area), nothing is reported that Detect does
+// not report, and markers far from every window are not reported. Windows around every other
+// marker of clutter (glints, merged pairs) and grid views, 8- and 16-bit; no window gives nothing and
+// the whole image gives Detect's list in Detect's order.
+TEST_F(BlobDetectorTest, WindowsReportTheirMarkersExactlyAsTheWholeImage) {
+  const CameraModel& camera = rig_.left;
+  SphereRenderer renderer(camera, SensorParameters{});
+  int inside = 0, outside = 0;
+  auto check = [&](const cv::Mat& image, const std::string& what) {
+    const ViewDetections whole = detector_.Detect(image, camera);
+    std::vector<cv::Rect> windows;
+    std::vector<const MarkerObservation*> chosen;
+    for (std::size_t i = 0; i < whole.markers.size(); i += 2) {
+      const MarkerObservation& m = whole.markers[i];
+      const int half = static_cast<int>(std::ceil(std::sqrt(m.area_px))) + 4;  // beyond the blob's edge
+      windows.emplace_back(static_cast<int>(m.pixel.x()) - half, static_cast<int>(m.pixel.y()) - half, 2 * half + 1,
+                           2 * half + 1);
+      chosen.push_back(&m);
+    }
+    const ViewDetections windowed = detector_.DetectInWindows(image, camera, windows);
+    auto same = [](const MarkerObservation& a, const MarkerObservation& b) {
+      return (a.pixel - b.pixel).norm() < 1e-9 && std::abs(a.sigma_px - b.sigma_px) < 1e-12 && a.area_px == b.area_px &&
+             a.saturated == b.saturated;
+    };
+    for (const MarkerObservation* m : chosen) {
+      bool found = false;
+      for (const auto& w : windowed.markers) found = found || same(w, *m);
+      EXPECT_TRUE(found) << what << ": the marker at " << m->pixel.transpose() << " of its own window";
+      inside += found;
+    }
+    for (const auto& w : windowed.markers) {
+      bool in_whole = false;
+      for (const auto& m : whole.markers) in_whole = in_whole || same(w, m);
+      EXPECT_TRUE(in_whole) << what << ": " << w.pixel.transpose() << " is not one of Detect's markers";
+    }
+    for (const auto& m : whole.markers) {
+      double gap = 1e9;  // from the marker's centre to the nearest window's edge
+      for (const cv::Rect& r : windows) {
+        const double dx = std::max({r.x - m.pixel.x(), 0.0, m.pixel.x() - (r.x + r.width)});
+        const double dy = std::max({r.y - m.pixel.y(), 0.0, m.pixel.y() - (r.y + r.height)});
+        gap = std::min(gap, std::hypot(dx, dy));
+      }
+      if (gap < std::sqrt(m.area_px) + 2.0) continue;  // its blob may reach a window
+      bool reported = false;
+      for (const auto& w : windowed.markers) reported = reported || same(w, m);
+      EXPECT_FALSE(reported) << what << ": " << m.pixel.transpose() << " lies outside every window";
+      ++outside;
+    }
+    EXPECT_TRUE(detector_.DetectInWindows(image, camera, {}).markers.empty()) << what;
+    ExpectSameDetections(detector_.DetectInWindows(image, camera, {cv::Rect(-5, -5, 4000, 4000)}), whole,
+                         what + ": the whole image as one window");
+  };
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const cv::Mat image = testing::ClutteredView(renderer, seed, 2).image;
+    check(image, "clutter " + std::to_string(seed));
+    cv::Mat image16;
+    image.convertTo(image16, CV_16U, 257.0);
+    check(image16, "clutter " + std::to_string(seed) + " 16-bit");
+  }
+  for (double depth : {1200.0, 2000.0})
+    check(testing::RenderSpheres(renderer, testing::SphereGrid(camera, depth, 3, 7, 6), {}, 5).image,
+          "grid at " + std::to_string(depth));
+  EXPECT_GT(inside, 60);
+  EXPECT_GT(outside, 60);
+}
+
 TEST_F(BlobDetectorTest, FlagsSaturatedMarkersAndStillCentresThem) {
   const CameraModel& camera = rig_.left;
   SensorParameters sensor;

@@ -176,5 +176,19 @@ GuidedRecognition DefaultRecognizer::RecognizeGuided(const ViewDetections& left,
 }
 
 const std::vector<ToolDefinition>& DefaultRecognizer::tools() const { return impl_->tools; }
+double DefaultRecognizer::evidence_margin_mm() const { return 2.0 * impl_->options.max_marker_tolerance_mm; }
+
+std::vector<Eigen::Vector3d> DefaultRecognizer::EvidencePoints(int tool) {
+  if (!impl_->look_alikes_built) impl_->BuildLookAlikes();
+  std::vector<Eigen::Vector3d> points = impl_->tools.at(tool).markers;
+  const double tol = impl_->options.max_marker_tolerance_mm;
+  for (const LookAlike& look_alike : impl_->look_alikes[tool])
+    for (const Eigen::Vector3d& marker : impl_->tools[look_alike.other].markers) {
+      const Eigen::Vector3d at = look_alike.tool_from_other * marker;
+      if (std::none_of(points.begin(), points.end(), [&](const Eigen::Vector3d& p) { return (p - at).norm() <= tol; }))
+        points.push_back(at);
+    }
+  return points;
+}
 
 }  // namespace nir

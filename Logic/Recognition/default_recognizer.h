@@ -50,6 +50,12 @@ class DefaultRecognizer : public Recognizer {
   GuidedRecognition RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
                                     const std::vector<PredictedTool>& predicted);
   const std::vector<ToolDefinition>& tools() const;
+  // Where the detections that decide a tracked tool's verification lie, in the tool's frame: its own
+  // markers and the markers of each look-alike placed on it (RecognizeGuided weighs detections near
+  // these only, besides those nothing explains). A look-alike's refitted pose moves its markers by
+  // at most evidence_margin_mm() from these points.
+  std::vector<Eigen::Vector3d> EvidencePoints(int tool);
+  double evidence_margin_mm() const;
 
  private:
   struct Impl;

@@ -18,6 +18,7 @@ TrackingRecognizer::TrackingRecognizer(const StereoRig& rig, const std::vector<T
                                 std::to_string(options_.full_search_every) + ")");
   if (!(options_.window_mm > 0.0) || !(options_.base_window_mm > 0.0))
     throw std::invalid_argument("tracking-mode windows must be positive");
+  for (std::size_t t = 0; t < tools.size(); ++t) evidence_points_.push_back(recognizer_.EvidencePoints(static_cast<int>(t)));
 }
 
 void TrackingRecognizer::Reset() {
@@ -79,28 +80,41 @@ void TrackingRecognizer::Update(const FrameMatches& matches, const std::vector<E
   tracks_ = std::move(next);
 }
 
-FrameMatches TrackingRecognizer::Recognize(const ViewDetections& left, const ViewDetections& right) {
+std::vector<PredictedTool> TrackingRecognizer::PlannedPredictions() const {
+  if (frames_since_full_ + 1 >= options_.full_search_every) return {};
+  return Predictions();
+}
+
+std::optional<FrameMatches> TrackingRecognizer::TryTracked(const ViewDetections& left, const ViewDetections& right) {
   ++counts_.frames;
   last_inconsistency_.clear();
-  const std::vector<PredictedTool> predicted = Predictions();
-  if (!predicted.empty() && frames_since_full_ + 1 < options_.full_search_every) {
-    GuidedRecognition guided = recognizer_.RecognizeGuided(left, right, predicted);
-    if (guided.consistent) {
-      ++frames_since_full_;
-      last_full_ = false;
-      Update(guided.matches, &guided.tracker_from_tool);
-      return std::move(guided.matches);
-    }
+  const std::vector<PredictedTool> predicted = PlannedPredictions();
+  if (predicted.empty()) return std::nullopt;
+  GuidedRecognition guided = recognizer_.RecognizeGuided(left, right, predicted);
+  if (!guided.consistent) {
     ++counts_.inconsistencies;
     last_inconsistency_ = guided.inconsistency;
     ++counts_.reasons[last_inconsistency_.substr(0, last_inconsistency_.find(':'))];
+    return std::nullopt;
   }
+  ++frames_since_full_;
+  last_full_ = false;
+  Update(guided.matches, &guided.tracker_from_tool);
+  return std::move(guided.matches);
+}
+
+FrameMatches TrackingRecognizer::SearchFully(const ViewDetections& left, const ViewDetections& right) {
   ++counts_.full_searches;
   frames_since_full_ = 0;
   last_full_ = true;
   FrameMatches matches = recognizer_.Recognize(left, right);
   Update(matches, nullptr);
   return matches;
+}
+
+FrameMatches TrackingRecognizer::Recognize(const ViewDetections& left, const ViewDetections& right) {
+  if (std::optional<FrameMatches> tracked = TryTracked(left, right)) return std::move(*tracked);
+  return SearchFully(left, right);
 }
 
 }  // namespace nir

@@ -11,6 +11,7 @@
 
 #include <Eigen/Geometry>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,8 +45,26 @@ class TrackingRecognizer : public Recognizer {
   TrackingRecognizer(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
                      TrackingModeOptions options = {}, DefaultRecognizerOptions recognizer_options = {});
   // Keeps the tracked tools between calls: frames must come in order, from one thread at a time.
+  // TryTracked, then SearchFully when it declines.
   FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) override;
   std::string name() const override { return "tracking"; }
+
+  // The two halves of Recognize, for a caller that detects only around the predictions
+  // (Tracking/detection_windows.h) and must detect the whole image before a full search.
+  // The predictions the next frame is verified against; empty when it is searched fully (the period
+  // is due, or nothing is tracked).
+  std::vector<PredictedTool> PlannedPredictions() const;
+  // Counts the frame and verifies the predictions: the matches when consistent; nullopt when the
+  // frame must be searched fully (the period is due, nothing is tracked, or an inconsistency, whose
+  // reason is kept). Then call SearchFully for the same frame, on detections of the whole image.
+  std::optional<FrameMatches> TryTracked(const ViewDetections& left, const ViewDetections& right);
+  // The full search of this frame (after TryTracked declined it).
+  FrameMatches SearchFully(const ViewDetections& left, const ViewDetections& right);
+  // Per tool, where the detections deciding its verification lie, tool frame
+  // (DefaultRecognizer::EvidencePoints), and how far a look-alike's refit may move them.
+  const std::vector<std::vector<Eigen::Vector3d>>& evidence_points() const { return evidence_points_; }
+  double evidence_margin_mm() const { return recognizer_.evidence_margin_mm(); }
+  const std::vector<ToolDefinition>& tools() const { return recognizer_.tools(); }
 
   // Forgets every tracked tool: the next frame is searched fully.
   void Reset();
@@ -72,6 +91,7 @@ class TrackingRecognizer : public Recognizer {
   bool last_full_ = true;
   std::string last_inconsistency_;
   TrackingModeCounts counts_;
+  std::vector<std::vector<Eigen::Vector3d>> evidence_points_;
 };
 
 }  // namespace nir

@@ -92,6 +92,7 @@ RunRequest RunRequestFromServeConfig(const ServeConfig& config) {
   request.processor = MakeProcessorOptions(config.detector, config.recognizer, config.pose_method,
                                            config.max_tip_error, config.marker_allowance, config.reference);
   request.processor.full_search_every = config.full_search_every;
+  request.processor.windowed_detection = !config.whole_image;
   return request;
 }
 

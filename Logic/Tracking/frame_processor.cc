@@ -2,12 +2,14 @@
 // pose. Timed with std::chrono::steady_clock.
 #include "Tracking/frame_processor.h"
 
+#include <atomic>
 #include <chrono>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
 
 #include "Recognition/tracking_mode.h"
+#include "Tracking/detection_windows.h"
 
 namespace nir {
 namespace {
@@ -34,6 +36,8 @@ struct FrameProcessor::Impl {
   FrameProcessorOptions options;
   std::unique_ptr<MarkerDetector> detector;
   std::unique_ptr<Recognizer> recognizer;
+  TrackingRecognizer* tracking = nullptr;  // recognizer, when it is tracking mode's
+  std::atomic<bool> whole_image{false};    // SetWholeImageDetection
   std::shared_ptr<RigHealthMonitor> rig_health;
   std::function<void(const ProcessedFrame&)> observer;
   std::mutex pending_mutex;
@@ -48,8 +52,23 @@ struct FrameProcessor::Impl {
       next.swap(pending_rig);
     }
     if (!next) return;
-    recognizer = MakeFrameRecognizer(*next, tools, options);
+    SetRecognizer(MakeFrameRecognizer(*next, tools, options));
     rig = std::move(*next);
+  }
+
+  void SetRecognizer(std::unique_ptr<Recognizer> made) {
+    recognizer = std::move(made);
+    tracking = dynamic_cast<TrackingRecognizer*>(recognizer.get());
+  }
+
+  // Tracking mode's windows for this frame, when it will verify predictions and windows are wanted.
+  std::optional<DetectionWindows> Windows() const {
+    if (!tracking || !options.windowed_detection || whole_image.load(std::memory_order_relaxed)) return std::nullopt;
+    const std::vector<PredictedTool> predicted = tracking->PlannedPredictions();
+    if (predicted.empty()) return std::nullopt;
+    DetectionWindowOptions window_options;
+    window_options.evidence_margin_mm = tracking->evidence_margin_mm();
+    return PredictedDetectionWindows(rig, tracking->evidence_points(), predicted, window_options);
   }
 };
 
@@ -69,7 +88,7 @@ FrameProcessor::FrameProcessor(StereoRig rig, std::vector<ToolDefinition> tools,
   }
   impl_->detector = MakeMarkerDetector(options.detector);
   if (options.full_search_every < 1) throw std::invalid_argument("FrameProcessor: full_search_every must be at least 1");
-  impl_->recognizer = MakeFrameRecognizer(rig, tools, options);
+  impl_->SetRecognizer(MakeFrameRecognizer(rig, tools, options));
   impl_->cameras = rig;
   impl_->rig = std::move(rig);
   impl_->tools = std::move(tools);
@@ -83,16 +102,46 @@ FrameProcessor& FrameProcessor::operator=(FrameProcessor&&) noexcept = default;
 ProcessedFrame FrameProcessor::Process(const StereoFrame& frame) {
   impl_->ApplyPendingRig();
   const auto start = std::chrono::steady_clock::now();
-  ViewDetections left = impl_->detector->Detect(frame.left, impl_->rig.left);
-  const double detect_left_ms = MillisecondsSince(start);
-  const auto right_start = std::chrono::steady_clock::now();
-  ViewDetections right = impl_->detector->Detect(frame.right, impl_->rig.right);
-  const double detect_right_ms = MillisecondsSince(right_start);
-  ProcessedFrame result = ProcessDetections(left, right, frame.name, frame.timestamp());
+  StageTimings timings;
+  const auto detect = [&](ViewDetections* left, ViewDetections* right, const DetectionWindows* windows) {
+    const auto left_start = std::chrono::steady_clock::now();
+    *left = windows ? impl_->detector->DetectInWindows(frame.left, impl_->rig.left, windows->left)
+                    : impl_->detector->Detect(frame.left, impl_->rig.left);
+    timings.detect_left_ms += MillisecondsSince(left_start);
+    const auto right_start = std::chrono::steady_clock::now();
+    *right = windows ? impl_->detector->DetectInWindows(frame.right, impl_->rig.right, windows->right)
+                     : impl_->detector->Detect(frame.right, impl_->rig.right);
+    timings.detect_right_ms += MillisecondsSince(right_start);
+  };
+  ViewDetections left, right;
+  ProcessedFrame result;
+  if (const std::optional<DetectionWindows> windows = impl_->Windows()) {
+    detect(&left, &right, &*windows);
+    const auto recognize_start = std::chrono::steady_clock::now();
+    std::optional<FrameMatches> tracked = impl_->tracking->TryTracked(left, right);
+    if (!tracked) {
+      // An inconsistency: the full search needs the whole image.
+      timings.recognize_ms += MillisecondsSince(recognize_start);
+      detect(&left, &right, nullptr);
+      const auto search_start = std::chrono::steady_clock::now();
+      tracked = impl_->tracking->SearchFully(left, right);
+      timings.recognize_ms += MillisecondsSince(search_start);
+    } else {
+      timings.recognize_ms += MillisecondsSince(recognize_start);
+      result.whole_image_detected = false;
+      result.detected_fraction = windows->area_fraction;
+    }
+    result.matches = std::move(*tracked);
+  } else {
+    detect(&left, &right, nullptr);
+    const auto recognize_start = std::chrono::steady_clock::now();
+    result.matches = impl_->recognizer->Recognize(left, right);
+    timings.recognize_ms = MillisecondsSince(recognize_start);
+  }
   result.left = std::move(left);
   result.right = std::move(right);
-  result.timings.detect_left_ms = detect_left_ms;
-  result.timings.detect_right_ms = detect_right_ms;
+  result.timings = timings;
+  FinishFrame(frame.name, frame.timestamp(), &result);
   result.timings.total_ms = MillisecondsSince(start);
   return result;
 }
@@ -105,17 +154,22 @@ ProcessedFrame FrameProcessor::ProcessDetections(const ViewDetections& left,
   const auto start = std::chrono::steady_clock::now();
   result.matches = impl_->recognizer->Recognize(left, right);
   result.timings.recognize_ms = MillisecondsSince(start);
-  const auto pose_start = std::chrono::steady_clock::now();
-  result.tracked =
-      BuildTrackedFrame(impl_->tools, result.matches, impl_->options.pose, frame_name, timestamp);
-  if (impl_->rig_health) impl_->rig_health->Update(result.matches, left, right, &result.tracked);
-  result.timings.pose_ms = MillisecondsSince(pose_start);
-  result.timings.total_ms = MillisecondsSince(start);
   result.left = left;
   result.right = right;
-  if (impl_->observer) impl_->observer(result);
+  FinishFrame(frame_name, timestamp, &result);
+  result.timings.total_ms = MillisecondsSince(start);
   return result;
 }
+
+void FrameProcessor::FinishFrame(const std::string& frame_name, double timestamp, ProcessedFrame* result) {
+  const auto pose_start = std::chrono::steady_clock::now();
+  result->tracked = BuildTrackedFrame(impl_->tools, result->matches, impl_->options.pose, frame_name, timestamp);
+  if (impl_->rig_health) impl_->rig_health->Update(result->matches, result->left, result->right, &result->tracked);
+  result->timings.pose_ms = MillisecondsSince(pose_start);
+  if (impl_->observer) impl_->observer(*result);
+}
+
+void FrameProcessor::SetWholeImageDetection(bool whole) { impl_->whole_image.store(whole); }
 
 void FrameProcessor::SetRigHealthMonitor(std::shared_ptr<RigHealthMonitor> monitor) {
   impl_->rig_health = std::move(monitor);

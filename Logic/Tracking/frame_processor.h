@@ -27,6 +27,10 @@ struct FrameProcessorOptions {
   // With the default recognizer, > 1 runs it in tracking mode (Recognition/tracking_mode.h) with a
   // full search at least every this many frames; 1: a full search every frame.
   int full_search_every = 1;
+  // In tracking mode, the frames it verifies are detected only around the tracked tools' predicted
+  // markers (Tracking/detection_windows.h); every full search detects the whole image. false: the
+  // whole image every frame.
+  bool windowed_detection = true;
   PoseOptions pose;                     // pose method, gates, reference tool
 };
 
@@ -44,6 +48,10 @@ struct ProcessedFrame {
   ViewDetections left, right;   // what the detector reported
   FrameMatches matches;         // what the recognizer reported
   StageTimings timings;
+  // False when only tracking mode's windows were detected (left and right then hold no marker outside
+  // them: what nothing tracked explains was not looked for in this frame).
+  bool whole_image_detected = true;
+  double detected_fraction = 1.0;  // of both images' pixels, the windows' share when not whole
 };
 
 class FrameProcessor {
@@ -70,6 +78,9 @@ class FrameProcessor {
   // A new rig (a refinement applied) for the frames from the next call on. Any thread; the cameras'
   // intrinsics and sizes must stay (std::invalid_argument otherwise).
   void SetRig(StereoRig rig);
+  // true: every frame from the next on is detected whole (e.g. while markers no tool explains are
+  // being collected); false (the default): as the options say. Any thread.
+  void SetWholeImageDetection(bool whole);
   // Called with every processed frame, after the rig check, on the processing thread (set before
   // processing starts).
   void SetProcessedFrameObserver(std::function<void(const ProcessedFrame&)> observer);
@@ -80,6 +91,9 @@ class FrameProcessor {
   const FrameProcessorOptions& options() const;
 
  private:
+  // Pose, rig check and observer, once the matches and detections are in result.
+  void FinishFrame(const std::string& frame_name, double timestamp, ProcessedFrame* result);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

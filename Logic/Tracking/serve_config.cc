@@ -33,7 +33,7 @@ std::string ServeConfig::source_name() const {
 ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& source) {
   if (!j.is_object()) throw ServeConfigError((source.empty() ? "" : source + ": ") + "a serve config is a JSON object");
   static const std::set<std::string> known = {
-      "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer", "full_search_every",
+      "simulate", "input", "cameras", "scene", "rig", "tools", "reference", "detector", "recognizer", "full_search_every", "whole_image",
       "pose_method", "max_tip_error", "marker_allowance", "host", "port", "rate", "loop", "preload", "exit_at_end", "max_frames", "wait_clients",
       "metrics_interval", "client_queue", "keepalive", "stale_after", "send_invalid", "max_clients", "recordings", "seed", "json",
       "pixel_format", "exposure", "gain", "trigger", "trigger_source", "give_up_after", "rig_check", "refine"};
@@ -58,6 +58,7 @@ ServeConfig ServeConfigFromJson(const nlohmann::json& j, const std::string& sour
   Read(j, "detector", c.detector, source);
   Read(j, "recognizer", c.recognizer, source);
   Read(j, "full_search_every", c.full_search_every, source);
+  Read(j, "whole_image", c.whole_image, source);
   Read(j, "pose_method", c.pose_method, source);
   Read(j, "max_tip_error", c.max_tip_error, source);
   Read(j, "marker_allowance", c.marker_allowance, source);
@@ -106,7 +107,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
 nlohmann::json ServeConfigToJson(const ServeConfig& c) {
   return {{"simulate", c.simulate}, {"input", c.input}, {"cameras", c.cameras}, {"scene", c.scene}, {"rig", c.rig},
           {"tools", c.tools}, {"reference", c.reference}, {"detector", c.detector},
-          {"recognizer", c.recognizer}, {"full_search_every", c.full_search_every}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error},
+          {"recognizer", c.recognizer}, {"full_search_every", c.full_search_every}, {"whole_image", c.whole_image}, {"pose_method", c.pose_method}, {"max_tip_error", c.max_tip_error},
           {"marker_allowance", c.marker_allowance}, {"host", c.host},
           {"port", c.port}, {"rate", c.rate}, {"loop", c.loop}, {"preload", c.preload}, {"exit_at_end", c.exit_at_end},
           {"max_frames", c.max_frames}, {"wait_clients", c.wait_clients},

@@ -31,6 +31,7 @@ struct ServeConfig {
   std::string detector = "default";
   std::string recognizer = "default";
   int full_search_every = 20;        // tracking mode: a full search at least every N frames (1: every frame)
+  bool whole_image = false;          // tracking mode: detect the whole image every frame, not its windows
   std::string pose_method = "rigid";
   double max_tip_error = 0.5;        // mm, predicted tip RMS error beyond which a tool is not visible (0: off)
   double marker_allowance = 0.05;    // mm, per-marker error the covariances leave out (PoseOptions::marker_model_sigma_mm)

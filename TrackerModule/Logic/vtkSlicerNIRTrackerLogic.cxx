@@ -127,6 +127,9 @@ struct vtkSlicerNIRTrackerLogic::Internal
   std::shared_ptr<nir::RigHealthMonitor> RigHealth;
   // The "New tool" step: fed the unexplained markers of every frame by the pipeline thread.
   std::shared_ptr<nir::ToolLearningSession> Learning;
+  // While a tool is learned, every frame is detected whole: tracking mode's windows hold only the
+  // tracked tools, not the new one.
+  std::shared_ptr<nir::FrameProcessor> Processor;
 };
 
 //----------------------------------------------------------------------------
@@ -186,6 +189,7 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     d.CaptureHealth = setup.capture_health;
     d.RigHealth = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools);
     processor->SetRigHealthMonitor(d.RigHealth);
+    d.Processor = processor;
 
     d.Tools = setup.tools;
     d.ReferenceTool = settings.ReferenceTool;
@@ -317,6 +321,7 @@ bool vtkSlicerNIRTrackerLogic::StartLearningTool(std::string& error)
     error = "start tracking first: a new tool is learned from the markers the tracked tools do not explain";
     return false;
   }
+  d.Processor->SetWholeImageDetection(true);
   d.Learning->Start();
   return true;
 }
@@ -327,6 +332,10 @@ void vtkSlicerNIRTrackerLogic::CancelLearningTool()
   if (this->Internals->Learning)
   {
     this->Internals->Learning->Cancel();
+  }
+  if (this->Internals->Processor)
+  {
+    this->Internals->Processor->SetWholeImageDetection(false);
   }
 }
 
@@ -370,6 +379,10 @@ bool vtkSlicerNIRTrackerLogic::SaveLearnedTool(const std::string& path, std::str
   try
   {
     const nir::LearnedTool learned = d.Learning->Finish(name);
+    if (d.Processor)
+    {
+      d.Processor->SetWholeImageDetection(false);
+    }
     nir::WriteLearnedToolFile(learned.tool, path);
     const nir::LearnedToolCheck check = nir::CheckLearnedTool(learned.tool, d.Tools);
     double worst = 0.0;
