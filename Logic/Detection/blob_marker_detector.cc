@@ -242,52 +242,48 @@ std::vector<MarkerObservation> SplitMergedBlob(const cv::Mat& image, const std::
   return markers;
 }
 
-// The stretches of one scanned row to search, [begin, end) in x, left to right.
-struct RowSpans {
-  int y = 0;
-  std::vector<std::pair<int, int>> spans;
+// A stretch of one scanned row to search: [begin, end) in x.
+struct ScanSpan {
+  int y = 0, begin = 0, end = 0;
 };
 
 // Every step-th row from step / 2, whole (windows == nullptr) or only where the windows cover it
-// (overlapping windows merged, so no pixel is scanned twice).
-std::vector<RowSpans> ScannedRows(int w, int h, int step, const std::vector<cv::Rect>* windows) {
-  std::vector<RowSpans> rows;
-  std::vector<cv::Rect> clipped;
-  if (windows)
-    for (const cv::Rect& window : *windows) {
-      const cv::Rect r = window & cv::Rect(0, 0, w, h);
-      if (r.area() > 0) clipped.push_back(r);
-    }
-  for (int y = step / 2; y < h; y += step) {
-    RowSpans row{y, {}};
-    if (!windows) {
-      row.spans.emplace_back(0, w);
-    } else {
-      for (const cv::Rect& r : clipped)
-        if (y >= r.y && y < r.y + r.height) row.spans.emplace_back(r.x, r.x + r.width);
-      std::sort(row.spans.begin(), row.spans.end());
-      std::vector<std::pair<int, int>> merged;
-      for (const auto& span : row.spans)
-        if (!merged.empty() && span.first <= merged.back().second) merged.back().second = std::max(merged.back().second, span.second);
-        else merged.push_back(span);
-      row.spans = std::move(merged);
-    }
-    if (!row.spans.empty()) rows.push_back(std::move(row));
+// (overlapping windows merged, so no pixel is scanned twice); rows top to bottom, left to right.
+std::vector<ScanSpan> ScannedSpans(int w, int h, int step, const std::vector<cv::Rect>* windows) {
+  std::vector<ScanSpan> spans;
+  if (!windows) {
+    for (int y = step / 2; y < h; y += step) spans.push_back({y, 0, w});
+    return spans;
   }
-  return rows;
+  std::vector<cv::Rect> clipped;
+  for (const cv::Rect& window : *windows) {
+    const cv::Rect r = window & cv::Rect(0, 0, w, h);
+    if (r.area() > 0) clipped.push_back(r);
+  }
+  std::vector<std::pair<int, int>> row;
+  for (int y = step / 2; y < h; y += step) {
+    row.clear();
+    for (const cv::Rect& r : clipped)
+      if (y >= r.y && y < r.y + r.height) row.emplace_back(r.x, r.x + r.width);
+    std::sort(row.begin(), row.end());
+    const std::size_t first = spans.size();
+    for (const auto& [begin, end] : row)
+      if (spans.size() > first && begin <= spans.back().end) spans.back().end = std::max(spans.back().end, end);
+      else spans.push_back({y, begin, end});
+  }
+  return spans;
 }
 
 // Full scale: 255 for 8 bits; for 16-bit containers the smallest 2^b - 1 above the brightest scanned
 // pixel, so 10- and 12-bit sensors get their own contrast floor and saturation level.
 template <typename T>
-double FullScale(const cv::Mat& image, const std::vector<RowSpans>& rows) {
+double FullScale(const cv::Mat& image, const std::vector<ScanSpan>& spans) {
   double full_scale = MaxGreyLevel(image);
   if (image.depth() == CV_16U) {
     T brightest = 0;
-    for (const RowSpans& scanned : rows) {
-      const T* row = image.ptr<T>(scanned.y);
-      for (const auto& [begin, end] : scanned.spans)
-        for (int x = begin; x < end; ++x) brightest = std::max(brightest, row[x]);
+    for (const ScanSpan& span : spans) {
+      const T* row = image.ptr<T>(span.y);
+      for (int x = span.begin; x < span.end; ++x) brightest = std::max(brightest, row[x]);
     }
     double bits_full = 255.0;
     while (bits_full < brightest && bits_full < 65535.0) bits_full = 2.0 * bits_full + 1.0;
@@ -761,9 +757,9 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
   ViewDetections result;
   const int w = image.cols, h = image.rows;
   const int step = std::max(1, options.seed_row_step);
-  const std::vector<RowSpans> rows = ScannedRows(w, h, step, windows);
+  const std::vector<ScanSpan> spans = ScannedSpans(w, h, step, windows);
   FrameLevels levels;
-  levels.full_scale = FullScale<T>(image, rows);
+  levels.full_scale = FullScale<T>(image, spans);
   // Background samples on scanned rows (every 4th of them): the scan then finds those rows cached.
   levels.background = EstimateBackground(image, step / 2, 4 * step);
   const double contrast = std::max(options.threshold_sigmas * levels.background.noise,
@@ -787,40 +783,35 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
   region.reserve(1024);
   levels.noise = std::max(levels.background.noise, 0.5);  // quantisation floor for noiseless images
 
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    const int y = rows[r].y;
+  for (std::size_t s = 0; s < spans.size(); ++s) {
+    const auto [y, begin, end] = spans[s];
     const T* row = image.ptr<T>(y);
     // Scanned rows are `step` rows apart, too far for the hardware prefetcher to follow: a fresh
-    // camera frame would be read at memory latency at the start of every row. Ask for the row
-    // kPrefetchRows scans ahead now (its stretches only).
-    constexpr std::size_t kPrefetchRows = 3;
-    if (r + kPrefetchRows < rows.size()) {
-      const RowSpans& next = rows[r + kPrefetchRows];
+    // camera frame would be read at memory latency at the start of every row. Ask for the stretch
+    // kPrefetchSpans ahead now (kPrefetchSpans rows ahead in a whole image).
+    constexpr std::size_t kPrefetchSpans = 3;
+    if (s + kPrefetchSpans < spans.size()) {
+      const ScanSpan& next = spans[s + kPrefetchSpans];
       const char* ahead = reinterpret_cast<const char*>(image.ptr<T>(next.y));
-      for (const auto& [begin, end] : next.spans)
-        for (std::size_t offset = begin * sizeof(T); offset < end * sizeof(T); offset += 64)
-          __builtin_prefetch(ahead + offset);
+      for (std::size_t offset = next.begin * sizeof(T); offset < next.end * sizeof(T); offset += 64)
+        __builtin_prefetch(ahead + offset);
     }
-    for (const auto& [begin, end] : rows[r].spans) {
-      if (!options.run_length_regions) {
-        for (int x = NextAbove<T>(row, begin, end, scan_threshold); x >= 0;
-             x = NextAbove<T>(row, x + 1, end, scan_threshold)) {
-          if (visited[y * w + x]) continue;
-          const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
-          AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
-        }
-        continue;
+    if (!options.run_length_regions) {
+      for (int x = NextAbove<T>(row, begin, end, scan_threshold); x >= 0; x = NextAbove<T>(row, x + 1, end, scan_threshold)) {
+        if (visited[y * w + x]) continue;
+        const bool complete = GrowRegion<T>(image, x, y, scan_threshold, max_pixels, visited, marked, stack, region);
+        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
       }
-      for (int x = FirstAboveThreshold<T>(row, begin, end, scan_threshold); x >= 0;
-           x = FirstAboveThreshold<T>(row, x + 1, end, scan_threshold)) {
-        if (!visited[y * w + x]) {
-          const bool complete =
-              GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
-          AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
-        }
-        // The rest of this run belongs to the same region: visited now.
-        while (x + 1 < end && row[x + 1] > scan_threshold) ++x;
+      continue;
+    }
+    for (int x = FirstAboveThreshold<T>(row, begin, end, scan_threshold); x >= 0;
+         x = FirstAboveThreshold<T>(row, x + 1, end, scan_threshold)) {
+      if (!visited[y * w + x]) {
+        const bool complete = GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
+        AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
       }
+      // The rest of this run belongs to the same region: visited now.
+      while (x + 1 < end && row[x + 1] > scan_threshold) ++x;
     }
   }
   for (int index : marked) visited[index] = 0;

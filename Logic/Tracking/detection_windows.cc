@@ -29,7 +29,7 @@ bool BallBox(const Eigen::Vector3d& c, double radius, double min_depth, Eigen::V
 // border (sampled: the margin holds the border's bulge between samples).
 std::optional<cv::Rect> PixelBox(const CameraModel& camera, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
                                  double margin_px) {
-  constexpr int kSamples = 8;  // per edge
+  constexpr int kSamples = 2;  // per edge: corners and midpoints
   double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   for (int edge = 0; edge < 4; ++edge)
     for (int k = 0; k <= kSamples; ++k) {
