@@ -10,6 +10,9 @@
 # build's nirtrack. The unit and Python tests then run once, in the sanitizer build, which checks
 # everything this build would and more; this build keeps what needs optimised code: nirtrack for the
 # soak, the module's logic, and the three tests that time or calibrate (bench, calibration, charuco).
+# On a machine that builds the Slicer kit for the first time (about 45 minutes of both cores, once per
+# machine) the hardening stage would take the run past 90 minutes: it is left to the next run, and
+# this build runs every test instead (NIR_HARDENING_ON_FRESH_MACHINE=1 runs it anyway).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 suite_start=$(date +%s)
@@ -32,6 +35,13 @@ trap 'kill "$slicer_kits" 2>/dev/null || true' EXIT
 # cannot share a compiler run are listed in the top-level CMakeLists.txt.
 step "optimised build"
 cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=16
+# A cached kit is found in seconds; one still building after a minute is being built from its sources.
+for _ in $(seq 60); do kill -0 "$slicer_kits" 2>/dev/null || break; sleep 1; done
+if [ "$hardening" = 1 ] && kill -0 "$slicer_kits" 2>/dev/null && [ "${NIR_HARDENING_ON_FRESH_MACHINE:-0}" != 1 ]; then
+  echo "test: this machine is building the Slicer kit for the first time (about 45 min of both cores, then cached);"
+  echo "test: the hardening stage is left to the next run, and the optimised build runs every test now"
+  hardening=0
+fi
 if [ "$hardening" = 1 ]; then
   cmake --build "$build" -j "$(nproc)" --target nirtrack
   (cd "$build" && ctest --output-on-failure -j "$(nproc)" --timeout 600 -R "$optimised_only")

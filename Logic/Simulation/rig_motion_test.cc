@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "Simulation/scene.h"
 #include "Simulation/stereo_simulator.h"
+#include "Testing/blob_centroid.h"
 
 namespace nir {
 namespace {
@@ -64,21 +64,6 @@ TEST(RigMotion, BumpsApplyFromTheirTimeAndDriftApproachesItsOffset) {
   EXPECT_TRUE(scene.rig.right_from_left.isApprox(calibrated, 0.0));
 }
 
-// Intensity centroid above the local background in a window around `pixel`.
-Eigen::Vector2d BumpedBlobCentroid(const cv::Mat& image, const Eigen::Vector2d& pixel, int half) {
-  const cv::Rect window = cv::Rect(static_cast<int>(pixel.x()) - half, static_cast<int>(pixel.y()) - half,
-                                   2 * half + 1, 2 * half + 1) &
-                          cv::Rect(0, 0, image.cols, image.rows);
-  cv::Mat patch;
-  image(window).convertTo(patch, CV_64F);
-  double low = 0;
-  cv::minMaxLoc(patch, &low);
-  patch -= low + 2.0;
-  cv::max(patch, 0.0, patch);
-  const cv::Moments m = cv::moments(patch, false);
-  return {window.x + m.m10 / m.m00, window.y + m.m01 / m.m00};
-}
-
 TEST(RigMotion, TheRendererUsesTheMovedRightCamera) {
   // A still tool near the right camera's optical axis; at frame 1 the right camera turns 0.1 deg
   // about its vertical (y) axis. Turned by +w about y, a camera sees a point on its axis at
@@ -96,11 +81,11 @@ TEST(RigMotion, TheRendererUsesTheMovedRightCamera) {
     const Eigen::Vector2d truth_shift = *after.right[s].centre_px - *before.right[s].centre_px;
     EXPECT_NEAR(truth_shift.x(), expected_du, 0.1 * std::abs(expected_du)) << s;
     EXPECT_NEAR(truth_shift.y(), 0.0, 0.1 * std::abs(expected_du)) << s;
-    const Eigen::Vector2d image_shift = BumpedBlobCentroid(after.frame.right, *after.right[s].centre_px, 14) -
-                                        BumpedBlobCentroid(before.frame.right, *before.right[s].centre_px, 14);
+    const Eigen::Vector2d image_shift = testing::WindowCentroid(after.frame.right, *after.right[s].centre_px, 14, 2.0) -
+                                        testing::WindowCentroid(before.frame.right, *before.right[s].centre_px, 14, 2.0);
     EXPECT_LT((image_shift - truth_shift).norm() - 0.0, 0.6) << s;  // centroids follow the projections
-    const Eigen::Vector2d measured = BumpedBlobCentroid(after.frame.right, *before.right[s].centre_px, 14) -
-                                     BumpedBlobCentroid(before.frame.right, *before.right[s].centre_px, 14);
+    const Eigen::Vector2d measured = testing::WindowCentroid(after.frame.right, *before.right[s].centre_px, 14, 2.0) -
+                                     testing::WindowCentroid(before.frame.right, *before.right[s].centre_px, 14, 2.0);
     EXPECT_NEAR(measured.x(), expected_du, 0.15 * std::abs(expected_du)) << s;
     EXPECT_EQ(*after.left[s].centre_px, *before.left[s].centre_px);
     ++checked;

@@ -2,29 +2,14 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
 
 #include "Simulation/simulated_source.h"
+#include "Testing/blob_centroid.h"
 
 namespace nir {
 namespace {
 
 using nlohmann::json;
-
-// Intensity centroid above the local background in a window around `pixel`.
-Eigen::Vector2d BlobCentroid(const cv::Mat& image, const Eigen::Vector2d& pixel, int half) {
-  const cv::Rect window = cv::Rect(static_cast<int>(pixel.x()) - half, static_cast<int>(pixel.y()) - half,
-                                   2 * half + 1, 2 * half + 1) &
-                          cv::Rect(0, 0, image.cols, image.rows);
-  cv::Mat patch;
-  image(window).convertTo(patch, CV_64F);
-  double low = 0;
-  cv::minMaxLoc(patch, &low);
-  patch -= low + 6.0;  // background and its noise
-  cv::max(patch, 0.0, patch);
-  const cv::Moments m = cv::moments(patch, false);
-  return {window.x + m.m10 / m.m00, window.y + m.m01 / m.m00};
-}
 
 TEST(StereoSimulator, TruthMatchesRigToolsAndImages) {
   StereoSimulator simulator(DefaultScene());
@@ -51,8 +36,8 @@ TEST(StereoSimulator, TruthMatchesRigToolsAndImages) {
         const auto left_px = scene.rig.left.Project(marker);
         const auto right_px = scene.rig.right.Project(scene.rig.right_from_left * marker);
         ASSERT_TRUE(left_px && right_px);
-        EXPECT_LT((BlobCentroid(frame.frame.left, *left_px, 7) - *left_px).norm(), 0.3);
-        EXPECT_LT((BlobCentroid(frame.frame.right, *right_px, 7) - *right_px).norm(), 0.3);
+        EXPECT_LT((testing::WindowCentroid(frame.frame.left, *left_px, 7, 6.0) - *left_px).norm(), 0.3);
+        EXPECT_LT((testing::WindowCentroid(frame.frame.right, *right_px, 7, 6.0) - *right_px).norm(), 0.3);
         ++checked;
       }
     }
