@@ -64,7 +64,6 @@ class TrackingRecognizer : public Recognizer {
   // (DefaultRecognizer::EvidencePoints), and how far a look-alike's refit may move them.
   const std::vector<std::vector<Eigen::Vector3d>>& evidence_points() const { return evidence_points_; }
   double evidence_margin_mm() const { return recognizer_.evidence_margin_mm(); }
-  const std::vector<ToolDefinition>& tools() const { return recognizer_.tools(); }
 
   // Forgets every tracked tool: the next frame is searched fully.
   void Reset();

@@ -51,7 +51,7 @@ struct ProcessedFrame {
   // False when only tracking mode's windows were detected (left and right then hold no marker outside
   // them: what nothing tracked explains was not looked for in this frame).
   bool whole_image_detected = true;
-  double detected_fraction = 1.0;  // of both images' pixels, the windows' share when not whole
+  double detected_fraction = 1.0;  // of both images' pixels, the windows' area when not whole (overlaps counted twice)
 };
 
 class FrameProcessor {
