@@ -88,7 +88,54 @@ double CentreSigma(const MarkerObservation& observation, double fallback) {
   return observation.sigma_px > 0.0 && std::isfinite(observation.sigma_px) ? observation.sigma_px : fallback;
 }
 
+// The signed epipolar offsets (px, right view) of every left-right detection pair within band_px, and
+// the pairs' mean centre noise (px, both centres) in *pair_sigma_px.
+std::vector<double> PairOffsets(const StereoRig& rig, const ViewDetections& left, const ViewDetections& right,
+                                double band_px, double default_sigma_px, double* pair_sigma_px) {
+  std::vector<double> offsets;
+  const Eigen::Matrix3d essential = rig.essential();
+  const double focal_right = rig.right.focal_px();
+  double sigma_sum = 0.0;
+  for (const MarkerObservation& l : left.markers) {
+    const double sigma_l = CentreSigma(l, default_sigma_px);
+    for (const MarkerObservation& r : right.markers) {
+      const double offset = EpipolarDistance(essential, l.normalized, r.normalized) * focal_right;
+      if (!(std::abs(offset) <= band_px)) continue;
+      const double sigma_r = CentreSigma(r, default_sigma_px);
+      offsets.push_back(offset);
+      sigma_sum += std::sqrt(sigma_l * sigma_l + sigma_r * sigma_r);
+    }
+  }
+  *pair_sigma_px = offsets.empty() ? 0.0 : sigma_sum / offsets.size();
+  return offsets;
+}
+
 }  // namespace
+
+EpipolarOffsetTest TestEpipolarOffsets(std::vector<double> offsets, int frames, double pair_sigma_px,
+                                       double calibration_px, int min_pairs_per_frame) {
+  EpipolarOffsetTest test;
+  if (offsets.empty() || frames <= 0) return test;
+  const double spread = std::sqrt(pair_sigma_px * pair_sigma_px + calibration_px * calibration_px);
+  const double reach = 3.0 * std::max(spread, 1e-3);
+  std::sort(offsets.begin(), offsets.end());
+  // The densest interval of width 2 reach (two pointers over the sorted offsets).
+  std::size_t best_begin = 0, best_end = 0;
+  for (std::size_t begin = 0, end = 0; begin < offsets.size(); ++begin) {
+    while (end < offsets.size() && offsets[end] <= offsets[begin] + 2.0 * reach) ++end;
+    if (end - begin > best_end - best_begin) best_begin = begin, best_end = end;
+  }
+  double sum = 0.0;
+  for (std::size_t i = best_begin; i < best_end; ++i) sum += offsets[i];
+  test.pairs = static_cast<int>(best_end - best_begin);
+  test.offset_px = sum / test.pairs;
+  test.on_line = static_cast<int>(std::count_if(offsets.begin(), offsets.end(), [&](double o) { return std::abs(o) <= reach; }));
+  test.sigma = std::abs(test.offset_px) /
+               std::sqrt(pair_sigma_px * pair_sigma_px / test.pairs + calibration_px * calibration_px + 1e-12);
+  test.gathered_off_line = std::abs(test.offset_px) > reach && test.pairs >= min_pairs_per_frame * frames &&
+                           4 * test.on_line < test.pairs;
+  return test;
+}
 
 const char* ToString(RigHealthState state) {
   switch (state) {
@@ -204,6 +251,9 @@ std::string RigHealthSnapshot::StatusText() const {
                         "{:.3f} px RMS) over {} frames",
                         statistic_sigma, scale_error_ppm, scale_allowance_ppm, fit_sigma, epipolar_sigma,
                         epipolar_rms_px, window_frames);
+  if (offset_sigma > 0.0)
+    text += fmt::format("; frames without tools: marker pairs {:+.2f} px off their epipolar lines ({:.1f} sigma)",
+                        epipolar_offset_px, offset_sigma);
   if (!reason.empty()) text += "; " + reason;
   return text;
 }
@@ -213,6 +263,7 @@ nlohmann::json RigHealthToJson(const RigHealthSnapshot& s) {
           {"scale_sigma", s.scale_sigma},        {"fit_sigma", s.fit_sigma},
           {"epipolar_sigma", s.epipolar_sigma},  {"scale_error_ppm", s.scale_error_ppm},
           {"scale_allowance_ppm", s.scale_allowance_ppm}, {"epipolar_rms_px", s.epipolar_rms_px},
+          {"epipolar_offset_px", s.epipolar_offset_px}, {"offset_sigma", s.offset_sigma},
           {"window_frames", s.window_frames},    {"accepted", s.accepted},
           {"frames", s.frames},                  {"reason", s.reason}};
 }
@@ -241,12 +292,38 @@ void RigHealthMonitor::Evaluate() {
   snapshot_.epipolar_rms_px = d.epipolar_rms_px;
   const bool full = static_cast<int>(window_.size()) >= options_.window_frames;
   const bool beyond_bumped = d.combined > options_.bumped_sigma && window_.size() >= 3;
+  // The offset test, over a full window of frames without tool evidence: a bump's offset stays, while
+  // a tool moving across the rows between two exposures that are not simultaneous shifts its pairs by
+  // an offset that changes with its speed.
+  EpipolarOffsetTest offsets;
+  if (static_cast<int>(offsets_.size()) >= options_.window_frames) {
+    std::vector<double> all;
+    for (const auto& frame : offsets_) all.insert(all.end(), frame.begin(), frame.end());
+    const double calibration_px = rig_.rms_reprojection_px ? *rig_.rms_reprojection_px : std::sqrt(0.5) * pair_sigma_px_;
+    offsets = TestEpipolarOffsets(std::move(all), static_cast<int>(offsets_.size()), pair_sigma_px_, calibration_px,
+                                  options_.min_offset_pairs_per_frame);
+  }
+  snapshot_.epipolar_offset_px = offsets.gathered_off_line ? offsets.offset_px : 0.0;
+  snapshot_.offset_sigma = offsets.gathered_off_line ? offsets.sigma : 0.0;
+  snapshot_.statistic_sigma = std::max(snapshot_.statistic_sigma, snapshot_.offset_sigma);
+  // Beyond the recognizer's pairing tolerance no marker can be paired with this rig file: no tool can
+  // be found, whatever the deviate says.
+  const bool off_line = offsets.gathered_off_line && (offsets.sigma > options_.bumped_sigma ||
+                                                      std::abs(offsets.offset_px) > rig_.epipolar_tolerance_px());
   if (snapshot_.state == RigHealthState::kBumped && !snapshot_.accepted) return;  // latched
   if (beyond_bumped && !snapshot_.accepted) {
     SetState(RigHealthState::kBumped,
              fmt::format("the tools disagree with the rig file ({:.1f} sigma, tools {:+.0f} ppm in scale); "
                          "refine the rig or accept it",
                          d.combined, d.scale_error * 1e6));
+    return;
+  }
+  if (off_line && !snapshot_.accepted) {
+    SetState(RigHealthState::kBumped,
+             fmt::format("the two views no longer agree with the rig file: {} marker pairs in {} frames lie {:+.2f} px "
+                         "off their epipolar lines ({:.1f} sigma), so no tool can be found; recalibrate the rig "
+                         "(or refine it offline from a recording)",
+                         offsets.pairs, offsets_.size(), offsets.offset_px, offsets.sigma));
     return;
   }
   if (snapshot_.state == RigHealthState::kUnchecked && !full) {
@@ -271,6 +348,14 @@ void RigHealthMonitor::Update(const FrameMatches& matches, const ViewDetections&
     window_.push_back(evidence);
     while (static_cast<int>(window_.size()) > options_.window_frames) window_.pop_front();
     frame_sigma_ = CombineRigHealth(rig_, {evidence}).combined;
+  } else if (!left.markers.empty() && !right.markers.empty()) {
+    double pair_sigma_px = 0.0;
+    std::vector<double> offsets = PairOffsets(rig_, left, right, options_.offset_band_px, options_.default_sigma_px, &pair_sigma_px);
+    if (!offsets.empty()) {
+      offsets_.push_back(std::move(offsets));
+      pair_sigma_px_ = pair_sigma_px;
+      while (static_cast<int>(offsets_.size()) > options_.window_frames) offsets_.pop_front();
+    }
   }
   Evaluate();
   tracked->rig_health = ToString(snapshot_.state);
@@ -293,6 +378,7 @@ void RigHealthMonitor::Update(const FrameMatches& matches, const ViewDetections&
 void RigHealthMonitor::Recheck(const std::string& why) {
   std::lock_guard<std::mutex> lock(mutex_);
   window_.clear();
+  offsets_.clear();
   snapshot_.accepted = false;
   snapshot_.window_frames = 0;
   SetState(RigHealthState::kUnchecked, why);
@@ -322,6 +408,7 @@ void RigHealthMonitor::SetRig(StereoRig rig) {
   std::lock_guard<std::mutex> lock(mutex_);
   rig_ = std::move(rig);
   window_.clear();
+  offsets_.clear();
   snapshot_.accepted = false;
   snapshot_.window_frames = 0;
   SetState(RigHealthState::kUnchecked, "a new rig file: checking it against the tools in view");

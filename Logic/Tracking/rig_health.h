@@ -22,6 +22,15 @@
 // tools fail those gates, and the few that pass are the least distorted.
 // A single frame beyond the degraded threshold on its own also makes that frame's tools not valid, so
 // that no pose of a bumped rig is valid while the window fills.
+// A fourth test needs no tool: a turn about the baseline (the cameras' horizontal axis) moves every
+// marker of the right view off its epipolar line, so that no stereo pair is formed, no tool is found
+// and the three tests above get nothing. In frames without tool evidence the signed epipolar offsets
+// of all detection pairs within a band are kept over a window; when, over a full window, they gather
+// at one offset away from zero, several markers per frame, with almost none left on the line, that
+// offset against its noise and the calibration's allowance is the statistic (BUMPED beyond the bumped
+// threshold).
+// A rig bumped so, or one whose file no longer matches the cameras about that axis, is so found
+// BUMPED instead of waiting UNCHECKED or OK with every tool lost.
 #pragma once
 
 #include <cstdint>
@@ -56,7 +65,26 @@ struct RigHealthOptions {
   double default_sigma_px = 0.1;   // centre uncertainty of a detection that reports none
   // false: only report the health (tracked frames keep their tools; offline analysis).
   bool enforce = true;
+  // Frames without tool evidence: detection pairs within this band (px, right view) of each other's
+  // epipolar line are kept for the offset test; the recognizer's own pairing tolerance is far smaller.
+  double offset_band_px = 40.0;
+  int min_offset_pairs_per_frame = 3;  // markers that must share the offset in each frame, on average
 };
+
+// The offset test over the signed epipolar offsets (px) of the detection pairs of `frames` frames
+// without tool evidence: where most pairs gather (the densest interval of +-3 pair sigmas), how many
+// pairs are there and how many within the same reach of zero, and that offset as a normal deviate
+// against its noise (pair_sigma_px / sqrt(pairs)) and the calibration's allowance (calibration_px).
+struct EpipolarOffsetTest {
+  double offset_px = 0.0;
+  int pairs = 0;
+  int on_line = 0;
+  double sigma = 0.0;
+  // Several markers per frame at one offset away from zero, almost none left on the line.
+  bool gathered_off_line = false;
+};
+EpipolarOffsetTest TestEpipolarOffsets(std::vector<double> offsets_px, int frames, double pair_sigma_px,
+                                       double calibration_px, int min_pairs_per_frame);
 
 // One frame's evidence, summed over its tracked tools.
 struct RigHealthEvidence {
@@ -91,6 +119,8 @@ struct RigHealthSnapshot {
   double scale_error_ppm = 0.0;    // the window's scale bias, parts per million
   double scale_allowance_ppm = 0.0;// what the calibration leaves unexplained (1 sigma)
   double epipolar_rms_px = 0.0;
+  double epipolar_offset_px = 0.0; // frames without tools: where their detection pairs gather (offset test)
+  double offset_sigma = 0.0;       // that offset as a normal deviate (0 unless the pairs gathered off the line)
   int window_frames = 0;           // frames with evidence in the window
   bool accepted = false;           // the user accepted the rig after it was found BUMPED
   std::uint64_t frames = 0;        // frames seen
@@ -131,6 +161,8 @@ class RigHealthMonitor {
   std::vector<ToolDefinition> tools_;
   RigHealthOptions options_;
   std::deque<RigHealthEvidence> window_;
+  std::deque<std::vector<double>> offsets_;  // per frame without tool evidence: its pairs' signed offsets, px
+  double pair_sigma_px_ = 0.0;               // the latest such frame's mean pair noise
   RigHealthSnapshot snapshot_;
   double frame_sigma_ = 0.0;       // the latest frame's own statistic
 };

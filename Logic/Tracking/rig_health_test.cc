@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -103,10 +104,101 @@ TEST(RigHealth, ARigBumpedBeforeTheStartIsNeverOkAndNoToolIsValid) {
     const HealthRun run = RunHealth(PaperRig(), c.move, 0, 120, PaperTools(), 3);
     for (RigHealthState s : run.states) EXPECT_NE(s, RigHealthState::kOk) << c.what;
     EXPECT_EQ(run.valid, 0) << c.what;
-    // About the horizontal axis every marker leaves its epipolar line: nothing is recognized, so
-    // nothing is checked (and nothing valid); the others are found BUMPED.
-    if (k < 3) EXPECT_EQ(run.states.back(), RigHealthState::kBumped) << c.what;
+    // About the horizontal axis every marker leaves its epipolar line and nothing is recognized: the
+    // offset test finds it from the detections alone.
+    EXPECT_EQ(run.states.back(), RigHealthState::kBumped) << c.what;
   }
+}
+
+// A turn about the baseline while tracking: every marker leaves its epipolar line, so no tool is found
+// and the tool tests get nothing. The detections' offsets find it, at the offset the turn predicts: a
+// turn t about the right camera's x axis shifts its image rows by about f t.
+TEST(RigHealth, ATurnAboutTheBaselineIsFoundFromTheDetectionsAlone) {
+  for (const double degrees : {0.1, 0.5}) {
+    for (const std::vector<ToolDefinition>& tools : {std::vector<ToolDefinition>{PaperTool('A')}, PaperTools()}) {
+      RightCameraMove pitch;
+      pitch.rotation_deg = {degrees, 0, 0};
+      const HealthRun run = RunHealth(PaperRig(), pitch, 100, 160, tools, 9);
+      const std::string what = std::to_string(degrees) + " deg, " + std::to_string(tools.size()) + " tools";
+      EXPECT_EQ(run.states[99], RigHealthState::kOk) << what;
+      int first_bumped = -1;
+      for (int i = 100; i < 160 && first_bumped < 0; ++i)
+        if (run.states[i] == RigHealthState::kBumped) first_bumped = i;
+      ASSERT_GE(first_bumped, 100) << what;
+      EXPECT_LE(first_bumped, 100 + 30) << what;  // 0.5 s at 60 Hz
+      for (int i = first_bumped; i < 160; ++i) EXPECT_EQ(run.states[i], RigHealthState::kBumped) << what << " " << i;
+      EXPECT_EQ(run.valid_tip_over_1mm, 0) << what;
+    }
+  }
+  // The offset itself, on a monitor fed directly: rows shifted by f t.
+  const StereoRig file_rig = PaperRig();
+  const std::vector<ToolDefinition> tools = PaperTools();
+  RigMotion motion;
+  motion.bumps.push_back({0.0, {}});
+  motion.bumps[0].move.rotation_deg = {0.2, 0, 0};
+  StereoRig true_rig = file_rig;
+  true_rig.right_from_left = MovedRightFromLeft(motion, file_rig.right_from_left, 1.0);
+  FrameProcessor processor(file_rig, tools);
+  auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);
+  processor.SetRigHealthMonitor(monitor);
+  std::mt19937 rng(4);
+  for (int i = 0; i < 25; ++i) {  // a full window of frames without tools
+    SyntheticScene scene;
+    for (const ToolDefinition& tool : tools) scene.tracker_from_tool.push_back(RandomFacingPose(true_rig, tool, 1200, 1800, 35, rng));
+    const SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, tools, scene, {}, rng);
+    processor.ProcessDetections(synthetic.left, synthetic.right);
+  }
+  const RigHealthSnapshot health = monitor->Snapshot();
+  EXPECT_EQ(health.state, RigHealthState::kBumped);
+  const double expected_px = file_rig.right.focal_px() * 0.2 * M_PI / 180.0;
+  EXPECT_NEAR(std::abs(health.epipolar_offset_px), expected_px, 0.15 * expected_px) << health.StatusText();
+  EXPECT_NE(health.reason.find("epipolar lines"), std::string::npos) << health.reason;
+}
+
+// Frames with loose spheres and glints only (no tool): the true pairs stay on their lines, so the
+// offset test never fires, however the glints fall.
+TEST(RigHealth, DetectionsWithoutToolsRaiseNoOffsetAlarm) {
+  const StereoRig rig = PaperRig();
+  const std::vector<ToolDefinition> tools = PaperTools();
+  RigHealthMonitor monitor(rig, tools);
+  std::mt19937 rng(17);
+  SyntheticOptions options;
+  options.glints_per_view = 4;
+  std::uniform_real_distribution<double> lateral(-250.0, 250.0), depth(1200.0, 1800.0);
+  int seen_in_both = 0;
+  for (int i = 0; i < 3000; ++i) {
+    SyntheticScene scene;
+    scene.tracker_from_tool.assign(tools.size(), std::nullopt);
+    const int loose = 1 + i % 3;  // 1 to 3 loose spheres, placed anew every 300 frames
+    std::mt19937 placement(static_cast<std::uint32_t>(i / 300));
+    for (int k = 0; k < loose; ++k) scene.loose_spheres.push_back({lateral(placement), lateral(placement), depth(placement)});
+    const SyntheticFrame synthetic = MakeSyntheticFrame(rig, tools, scene, options, rng);
+    TrackedFrame tracked;
+    tracked.tools.resize(tools.size());
+    monitor.Update({}, synthetic.left, synthetic.right, &tracked);
+    ASSERT_NE(monitor.Snapshot().state, RigHealthState::kBumped) << i << ": " << monitor.Snapshot().StatusText();
+    seen_in_both += !synthetic.left.markers.empty() && !synthetic.right.markers.empty();
+  }
+  EXPECT_GT(seen_in_both, 2900);  // the test had detections to pair
+}
+
+// The offset test by hand: 3 frames of 5 pairs at +2 px (pair noise 0.1 px, calibration 0.05 px) give
+// offset 2, deviate 2 / sqrt(0.01 / 15 + 0.0025) = 35.5; the same with the true pairs still on the line,
+// or with fewer pairs per frame than asked, is not gathered off the line.
+TEST(RigHealth, OffsetTestByHand) {
+  std::vector<double> off(15, 2.0);
+  off[0] = 1.95, off[1] = 2.05;
+  off.push_back(-17.0);  // a stray pair
+  const EpipolarOffsetTest test = TestEpipolarOffsets(off, 3, 0.1, 0.05, 3);
+  EXPECT_TRUE(test.gathered_off_line);
+  EXPECT_EQ(test.pairs, 15);
+  EXPECT_EQ(test.on_line, 0);
+  EXPECT_NEAR(test.offset_px, 2.0, 1e-12);
+  EXPECT_NEAR(test.sigma, 2.0 / std::sqrt(0.01 / 15 + 0.0025), 1e-6);
+  std::vector<double> with_line = off;
+  for (int k = 0; k < 4; ++k) with_line.push_back(0.01 * k);
+  EXPECT_FALSE(TestEpipolarOffsets(with_line, 3, 0.1, 0.05, 3).gathered_off_line);
+  EXPECT_FALSE(TestEpipolarOffsets(off, 6, 0.1, 0.05, 3).gathered_off_line);  // 15 pairs in 6 frames
 }
 
 // Bumped while tracking: BUMPED within a few frames, latched, and no tool valid from then on; no
