@@ -260,11 +260,26 @@ std::vector<ScanSpan> ScannedSpans(int w, int h, int step, const std::vector<cv:
     const cv::Rect r = window & cv::Rect(0, 0, w, h);
     if (r.area() > 0) clipped.push_back(r);
   }
+  // A sweep down the rows: windows enter in order of their top row and leave below their bottom one,
+  // so a row looks only at the few windows crossing it, and rows between windows are skipped.
+  std::sort(clipped.begin(), clipped.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.y < b.y; });
+  std::vector<cv::Rect> active;
   std::vector<std::pair<int, int>> row;
-  for (int y = step / 2; y < h; y += step) {
+  std::size_t next = 0;
+  const int first_row = step / 2;
+  for (int y = first_row; y < h; y += step) {
+    while (next < clipped.size() && clipped[next].y <= y) active.push_back(clipped[next++]);
+    active.erase(std::remove_if(active.begin(), active.end(), [y](const cv::Rect& r) { return y >= r.y + r.height; }),
+                 active.end());
+    if (active.empty()) {
+      if (next == clipped.size()) break;
+      // The scanned row before the next window's first one (the loop steps onto it).
+      const int k = (clipped[next].y - first_row + step - 1) / step;
+      y = std::max(y, first_row + (k - 1) * step);
+      continue;
+    }
     row.clear();
-    for (const cv::Rect& r : clipped)
-      if (y >= r.y && y < r.y + r.height) row.emplace_back(r.x, r.x + r.width);
+    for (const cv::Rect& r : active) row.emplace_back(r.x, r.x + r.width);
     std::sort(row.begin(), row.end());
     const std::size_t first = spans.size();
     for (const auto& [begin, end] : row)
@@ -272,6 +287,17 @@ std::vector<ScanSpan> ScannedSpans(int w, int h, int step, const std::vector<cv:
       else spans.push_back({y, begin, end});
   }
   return spans;
+}
+
+// Rows of the background sample: scanned rows (a multiple of `step` apart, so a whole image's scan
+// finds them cached) spaced for about kBackgroundSamples samples of every 8th pixel, whatever the
+// image's size. Far more than a median and a MAD need, and a fixed cost per frame: a window-only
+// frame of a 5-megapixel view pays no more for its levels than a 1-megapixel one.
+int BackgroundRowStep(int w, int h, int step) {
+  constexpr int kBackgroundSamples = 4096;
+  const int per_row = std::max(1, (w + 3) / 8);
+  const int rows = std::max(1, (kBackgroundSamples + per_row - 1) / per_row);
+  return std::max(step, h / rows / step * step);
 }
 
 // Full scale: 255 for 8 bits; for 16-bit containers the smallest 2^b - 1 above the brightest scanned
@@ -749,6 +775,21 @@ void AnalyseRegion(const cv::Mat& image, const CameraModel& camera, const BlobDe
   result->markers.push_back(marker);
 }
 
+// A region is seeded on the first scanned row that crosses it, at most `step` rows below its top; its
+// analysis then reads the rows below, which a fresh camera frame holds in memory, not in cache. Asking
+// for the whole box a marker can cover at once lets those reads overlap instead of waiting one by one.
+template <typename T>
+void PrefetchMarkerBox(const cv::Mat& image, int x, int y, int step, int reach) {
+  const int x0 = std::max(0, x - reach), x1 = std::min(image.cols - 1, x + 2 * reach);
+  const int y0 = std::max(0, y - step - reach / 4), y1 = std::min(image.rows - 1, y + reach);
+  for (int row = y0; row <= y1; ++row) {
+    const char* begin = reinterpret_cast<const char*>(image.ptr<T>(row) + x0);
+    const char* end = reinterpret_cast<const char*>(image.ptr<T>(row) + x1);
+    for (const char* line = begin; line <= end; line += 64) __builtin_prefetch(line);
+    __builtin_prefetch(end);
+  }
+}
+
 // Seeding and region growing over the scanned rows (the whole image, or the windows' stretches of it);
 // each region is then analysed alone (AnalyseRegion).
 template <typename T>
@@ -760,8 +801,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
   const std::vector<ScanSpan> spans = ScannedSpans(w, h, step, windows);
   FrameLevels levels;
   levels.full_scale = FullScale<T>(image, spans);
-  // Background samples on scanned rows (every 4th of them): the scan then finds those rows cached.
-  levels.background = EstimateBackground(image, step / 2, 4 * step);
+  levels.background = EstimateBackground(image, step / 2, BackgroundRowStep(w, h, step));
   const double contrast = std::max(options.threshold_sigmas * levels.background.noise,
                                    options.min_contrast_fraction * levels.full_scale);
   levels.threshold = levels.background.level + contrast;
@@ -774,6 +814,8 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
   const std::size_t max_pixels =
       static_cast<std::size_t>(4.0 * M_PI / 4.0 * std::pow(levels.size.max_diameter_px + 4.0, 2));
 
+  // How far a marker seeded here can reach, with the ring and centroid margins around it.
+  const int reach = static_cast<int>(std::ceil(levels.size.max_diameter_px + options.window_margin_px)) + 3;
   std::vector<std::uint8_t>& visited = VisitedBuffer(static_cast<std::size_t>(w) * h);
   std::vector<int> marked, stack;
   std::vector<PixelRun> runs;
@@ -807,6 +849,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
     for (int x = FirstAboveThreshold<T>(row, begin, end, scan_threshold); x >= 0;
          x = FirstAboveThreshold<T>(row, x + 1, end, scan_threshold)) {
       if (!visited[y * w + x]) {
+        PrefetchMarkerBox<T>(image, x, y, step, reach);
         const bool complete = GrowRegionByRuns<T>(image, x, y, scan_threshold, max_pixels, visited, runs, region);
         AnalyseRegion<T>(image, camera, options, levels, region, complete, &result);
       }
@@ -823,7 +866,8 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
 
 BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row, int row_step) {
   // Median and median absolute deviation from a histogram of every 8th pixel of every row_step-th
-  // row (10 000 samples for 1280 x 1024 and the default 16). 16-bit levels are binned by 16 (1/16 of
+  // row (10 000 samples for 1280 x 1024 and the default 16; the detector spaces its rows for about
+  // 4 000). 16-bit levels are binned by 16 (1/16 of
   // an 8-bit level).
   const bool sixteen = image.depth() == CV_16U;
   const int shift = sixteen ? 4 : 0;
@@ -832,7 +876,14 @@ BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row, int r
   // histogram would make each increment wait for the previous one's store.
   std::vector<int> partial(4 * bins, 0);
   int count = 0;
-  for (int y = std::max(first_row, 0); y < image.rows; y += std::max(row_step, 1)) {
+  const int rows_apart = std::max(row_step, 1);
+  for (int y = std::max(first_row, 0); y < image.rows; y += rows_apart) {
+    // Sampled rows are far apart: a fresh camera frame is read at memory latency unless the next row is
+    // asked for while this one is binned.
+    if (y + rows_apart < image.rows) {
+      const char* next = reinterpret_cast<const char*>(image.ptr(y + rows_apart));
+      for (std::size_t offset = 0; offset < image.cols * image.elemSize(); offset += 64) __builtin_prefetch(next + offset);
+    }
     int lane = 0;
     const std::uint8_t* row8 = image.ptr<std::uint8_t>(y);
     const std::uint16_t* row16 = image.ptr<std::uint16_t>(y);

@@ -62,7 +62,7 @@ class BlobMarkerDetector : public MarkerDetector {
   explicit BlobMarkerDetector(BlobDetectorOptions options = {});
   ViewDetections Detect(const cv::Mat& image, const CameraModel& camera) const override;
   // Only the scanned rows' stretches inside the windows are searched; the background is still sampled
-  // over the whole image (1/128 of its pixels), so the levels are Detect's (for 16-bit images the
+  // over the whole image (about 4 000 pixels), so the levels are Detect's (for 16-bit images the
   // full scale comes from the windows' brightest pixel).
   ViewDetections DetectInWindows(const cv::Mat& image, const CameraModel& camera,
                                  const std::vector<cv::Rect>& windows) const override;

@@ -29,23 +29,18 @@ bool BallBox(const Eigen::Vector3d& c, double radius, double min_depth, Eigen::V
 // border (sampled: the margin holds the border's bulge between samples).
 std::optional<cv::Rect> PixelBox(const CameraModel& camera, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
                                  double margin_px) {
-  constexpr int kSamples = 2;  // per edge: corners and midpoints
+  // Corners and edge midpoints, each once.
+  constexpr double kBorder[8][2] = {{0, 0}, {0.5, 0}, {1, 0}, {1, 0.5}, {1, 1}, {0.5, 1}, {0, 1}, {0, 0.5}};
   double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-  for (int edge = 0; edge < 4; ++edge)
-    for (int k = 0; k <= kSamples; ++k) {
-      const double t = static_cast<double>(k) / kSamples;
-      Eigen::Vector2d n;
-      if (edge == 0) n = {lo.x() + t * (hi.x() - lo.x()), lo.y()};
-      else if (edge == 1) n = {lo.x() + t * (hi.x() - lo.x()), hi.y()};
-      else if (edge == 2) n = {lo.x(), lo.y() + t * (hi.y() - lo.y())};
-      else n = {hi.x(), lo.y() + t * (hi.y() - lo.y())};
-      // Beyond the lens's fold radius nothing is detected (kNotInLensDomain): the border there is the
-      // fold circle's.
-      if (!camera.InLensDomain(n)) n *= 0.999 * camera.fold_radius() / n.norm();
-      if (!camera.InLensDomain(n)) return std::nullopt;
-      const Eigen::Vector2d p = camera.NormalizedToPixel(n);
-      x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
-    }
+  for (const auto& [u, v] : kBorder) {
+    Eigen::Vector2d n(lo.x() + u * (hi.x() - lo.x()), lo.y() + v * (hi.y() - lo.y()));
+    // Beyond the lens's fold radius nothing is detected (kNotInLensDomain): the border there is the
+    // fold circle's.
+    if (!camera.InLensDomain(n)) n *= 0.999 * camera.fold_radius() / n.norm();
+    if (!camera.InLensDomain(n)) return std::nullopt;
+    const Eigen::Vector2d p = camera.NormalizedToPixel(n);
+    x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
+  }
   const int left = static_cast<int>(std::floor(x0 - margin_px)), top = static_cast<int>(std::floor(y0 - margin_px));
   const int right = static_cast<int>(std::ceil(x1 + margin_px)), bottom = static_cast<int>(std::ceil(y1 + margin_px));
   return cv::Rect(left, top, right - left + 1, bottom - top + 1) & cv::Rect(0, 0, camera.width(), camera.height());
