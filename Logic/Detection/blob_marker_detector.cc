@@ -383,9 +383,11 @@ bool HalfMaximumMoments(const std::vector<RegionPixel>& region, double half, con
   double sn = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;  // scalars: no memory chain
   const double x_ref = reference.x(), y_ref = reference.y();  // keeps the sums small
   for (const RegionPixel& p : region) {
-    if (p.value < half) continue;
-    const double dx = p.x - x_ref, dy = p.y - y_ref;
-    sn += 1.0;
+    // Without a branch: whether a pixel of a blob's rim is above half maximum is a coin toss to the
+    // branch predictor. Adding zeros leaves the sums exactly as skipping would.
+    const double in = p.value < half ? 0.0 : 1.0;
+    const double dx = in * (p.x - x_ref), dy = in * (p.y - y_ref);
+    sn += in;
     sx += dx;
     sy += dy;
     sxx += dx * dx;
