@@ -31,11 +31,9 @@ struct Wired {
 TEST(LiveRigRefinement, ABumpedRigIsRefinedWhileTrackingAndThenCheckedOk) {
   const StereoRig file_rig = PaperRig();
   const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('C')};
-  RigMotion yaw;
-  yaw.bumps.push_back({0.0, {}});
-  yaw.bumps[0].move.rotation_deg = {0, 0.05, 0};
-  StereoRig true_rig = file_rig;
-  true_rig.right_from_left = MovedRightFromLeft(yaw, file_rig.right_from_left, 1.0);
+  RightCameraMove yaw;
+  yaw.rotation_deg = {0, 0.05, 0};
+  const StereoRig true_rig = MovedRig(file_rig, yaw);
 
   FrameProcessor processor(file_rig, tools);
   auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);

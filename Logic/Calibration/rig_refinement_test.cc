@@ -28,13 +28,7 @@ struct RefinementCase {
   std::vector<RefinementFrame> window;
 };
 
-StereoRig MovedRig(const RightCameraMove& move) {
-  StereoRig rig = PaperRig();
-  RigMotion motion;
-  motion.bumps.push_back({0.0, move});
-  rig.right_from_left = MovedRightFromLeft(motion, rig.right_from_left, 1.0);
-  return rig;
-}
+StereoRig MovedRig(const RightCameraMove& move) { return nir::MovedRig(PaperRig(), move); }
 
 // `frames` frames of the tools at random poses (or all near `fixed_position` when given), seen
 // through `true_rig`, recognized with the paper's rig file.

@@ -75,6 +75,12 @@ Eigen::Isometry3d OldRightFromNewRight(const RightCameraMove& move) {
   return old_from_new;
 }
 
+StereoRig MovedRig(const StereoRig& rig, const RightCameraMove& move) {
+  StereoRig moved = rig;
+  moved.right_from_left = OldRightFromNewRight(move).inverse() * rig.right_from_left;
+  return moved;
+}
+
 Eigen::Isometry3d MovedRightFromLeft(const RigMotion& motion, const Eigen::Isometry3d& right_from_left,
                                      double time_s) {
   // Drift first (slow, about the calibrated pose), then every bump that has happened, in order.

@@ -10,6 +10,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "Geometry/stereo_rig.h"
+
 namespace nir {
 
 // A move of the right camera, in its own frame (x across the image, y down, z along the optical axis):
@@ -40,6 +42,8 @@ struct RigMotion {
 
 // The move as old_right_from_new_right: p_old = R p_new + t.
 Eigen::Isometry3d OldRightFromNewRight(const RightCameraMove& move);
+// `rig` with its right camera moved once by `move` (a bump that has happened).
+StereoRig MovedRig(const StereoRig& rig, const RightCameraMove& move);
 // The right camera's pose at time_s: new_right_from_left of the moved camera, given the rig's.
 Eigen::Isometry3d MovedRightFromLeft(const RigMotion& motion, const Eigen::Isometry3d& right_from_left,
                                      double time_s);

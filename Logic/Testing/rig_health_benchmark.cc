@@ -29,10 +29,8 @@ void RunOneBump(BumpTrial& trial, int frames_after, std::uint32_t seed) {
   FrameProcessor processor(file_rig, tools);
   auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);
   processor.SetRigHealthMonitor(monitor);
-  RigMotion motion;
-  motion.bumps.push_back({0.0, trial.move});
   StereoRig true_rig = file_rig;
-  const Eigen::Isometry3d moved = MovedRightFromLeft(motion, file_rig.right_from_left, 1.0);
+  const Eigen::Isometry3d moved = MovedRig(file_rig, trial.move).right_from_left;
   std::mt19937 rng(seed);
   SyntheticOptions options;
   trial.bump_frame = 120;  // 2 s at 60 Hz: checked and OK before the bump

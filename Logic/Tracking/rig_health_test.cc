@@ -133,11 +133,9 @@ TEST(RigHealth, ATurnAboutTheBaselineIsFoundFromTheDetectionsAlone) {
   // The offset itself, on a monitor fed directly: rows shifted by f t.
   const StereoRig file_rig = PaperRig();
   const std::vector<ToolDefinition> tools = PaperTools();
-  RigMotion motion;
-  motion.bumps.push_back({0.0, {}});
-  motion.bumps[0].move.rotation_deg = {0.2, 0, 0};
-  StereoRig true_rig = file_rig;
-  true_rig.right_from_left = MovedRightFromLeft(motion, file_rig.right_from_left, 1.0);
+  RightCameraMove pitch;
+  pitch.rotation_deg = {0.2, 0, 0};
+  const StereoRig true_rig = MovedRig(file_rig, pitch);
   FrameProcessor processor(file_rig, tools);
   auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);
   processor.SetRigHealthMonitor(monitor);
