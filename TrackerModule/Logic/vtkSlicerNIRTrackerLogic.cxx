@@ -30,6 +30,7 @@
 #include "Tracking/metrics.h"
 #include "Tracking/pipeline.h"
 #include "Tracking/rig_health.h"
+#include "Tracking/rig_refinement_control.h"
 #include "Tracking/tool_status.h"
 
 #include <nlohmann/json.hpp>
@@ -60,6 +61,18 @@ void SetTransformStatus(vtkMRMLNode* node, const char* status)
   node->SetAttribute(vtkSlicerNIRTrackerLogic::TransformStatusAttributeName(), status);
   node->SetAttribute(vtkSlicerNIRTrackerLogic::IGTLTransformStatusAttributeName(), status);
   node->SetAttribute(vtkSlicerNIRTrackerLogic::TransformValidAttributeName(), valid ? "1" : "0");
+}
+
+/// Where an applied refinement went, as a full path: without a rig file it is the current folder,
+/// which the user did not choose.
+std::string AppliedRefinementText(const std::string& path, const std::string& summary, bool fromRigFile)
+{
+  std::error_code ec;
+  const std::filesystem::path full = std::filesystem::absolute(path, ec);
+  return "refined rig applied and written to " + (ec ? path : full.string()) +
+         (fromRigFile ? " (the old rig file is kept)"
+                      : " (the current folder: the rig came with the source, not from a rig file)") +
+         "; " + summary + "; checking it against the tools";
 }
 
 bool IsRigid(const std::array<double, 16>& m)
@@ -130,6 +143,10 @@ struct vtkSlicerNIRTrackerLogic::Internal
   // While a tool is learned, every frame is detected whole: tracking mode's windows hold only the
   // tracked tools, not the new one.
   std::shared_ptr<nir::FrameProcessor> Processor;
+  // Refines a bumped rig from the tracked tools (the Refine setting); polled by UpdateTransformNodes.
+  std::unique_ptr<nir::RigRefinementControl> Refinement;
+  std::string RefinementStatus;  // the latest news, one line
+  std::string RigFile;           // the rig file tracking was started with; empty: the source's own rig
 };
 
 //----------------------------------------------------------------------------
@@ -165,6 +182,9 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
 {
   this->StopTracking();
   Internal& d = *this->Internals;
+  d.Refinement.reset();  // the last run's proposal is for its rig
+  d.RefinementStatus.clear();
+  d.RigFile = settings.RigFile;
   try
   {
     // The same run setup as `nirtrack serve` (Logic/Session/run_setup.h): one set of defaults and
@@ -183,6 +203,7 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     request.capture = settings.Capture;
     request.processor.pose.reference_tool =
       settings.ReferenceTool.empty() ? std::optional<std::string>() : std::optional<std::string>(settings.ReferenceTool);
+    const nir::RigRefinementMode refine = nir::ParseRigRefinementMode(settings.Refine);  // before any camera opens
     nir::RunSetup setup = nir::OpenRun(request);
     const std::vector<std::string> names = setup.tool_names();
     auto processor = setup.MakeProcessor();
@@ -190,6 +211,10 @@ bool vtkSlicerNIRTrackerLogic::StartTracking(const TrackerSettings& settings, st
     d.RigHealth = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools);
     processor->SetRigHealthMonitor(d.RigHealth);
     d.Processor = processor;
+    // Observes the processor's frames: made before the pipeline starts. A rig from a file is refined
+    // into a new file beside it; a scene's or sequence's own rig as serve does (the current folder).
+    d.Refinement = std::make_unique<nir::RigRefinementControl>(refine, settings.RigFile, setup.rig, setup.tools,
+                                                               processor, d.RigHealth);
 
     d.Tools = setup.tools;
     d.ReferenceTool = settings.ReferenceTool;
@@ -310,6 +335,54 @@ bool vtkSlicerNIRTrackerLogic::AcceptRig(std::string* why)
     *why = *refused;
   }
   return !refused;
+}
+
+//----------------------------------------------------------------------------
+std::string vtkSlicerNIRTrackerLogic::GetRigRefinementProposal() const
+{
+  const Internal& d = *this->Internals;
+  return d.Refinement ? d.Refinement->Proposal() : std::string();
+}
+
+//----------------------------------------------------------------------------
+std::string vtkSlicerNIRTrackerLogic::GetRigRefinementStatus() const
+{
+  return this->Internals->RefinementStatus;
+}
+
+//----------------------------------------------------------------------------
+bool vtkSlicerNIRTrackerLogic::ApplyRigRefinement(std::string* message)
+{
+  Internal& d = *this->Internals;
+  std::string text;
+  bool applied = false;
+  if (!d.Refinement || !this->IsTracking())
+  {
+    text = "not tracking";
+  }
+  else if (!d.Refinement->enabled())
+  {
+    text = "rig refinement is off (the Refine setting)";
+  }
+  else
+  {
+    const nir::RigRefinementApplied result = d.Refinement->Apply();
+    applied = result.applied;
+    if (!applied)
+    {
+      text = result.error;
+    }
+    else
+    {
+      text = AppliedRefinementText(result.path, result.summary, !d.RigFile.empty());
+      d.RefinementStatus = text;
+    }
+  }
+  if (message)
+  {
+    *message = text;
+  }
+  return applied;
 }
 
 //----------------------------------------------------------------------------
@@ -471,6 +544,28 @@ int vtkSlicerNIRTrackerLogic::UpdateTransformNodes()
   {
     d.Poses->SetError(failure);
   }
+  if (d.Refinement)
+  {
+    const nir::RigRefinementEvent event = d.Refinement->Poll();
+    using Kind = nir::RigRefinementEvent::Kind;
+    switch (event.kind)
+    {
+      case Kind::kProposed:
+        d.RefinementStatus = "refinement proposed: " + event.summary;
+        break;
+      case Kind::kApplied:
+        d.RefinementStatus = AppliedRefinementText(event.path, event.summary, !d.RigFile.empty());
+        break;
+      case Kind::kApplyFailed:
+        d.RefinementStatus = "the refined rig could not be applied: " + event.reason;
+        break;
+      case Kind::kRefused:
+        d.RefinementStatus = "not proposed yet: " + event.reason;
+        break;
+      case Kind::kNone:
+        break;
+    }
+  }
   return this->ApplySnapshot(d.Poses->Latest());
 }
 
@@ -560,6 +655,16 @@ int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
     if (d.RigHealth)
     {
       node->SetAttribute(RigHealthAttributeName(), nir::ToString(d.RigHealth->Snapshot().state));
+    }
+    // Absent until there is something to say: a saved scene writes no empty value.
+    const nir::RigRefinementState refinement = d.Refinement ? d.Refinement->state() : nir::RigRefinementState::kNone;
+    if (refinement != nir::RigRefinementState::kNone)
+    {
+      node->SetAttribute(RigRefinementAttributeName(), nir::ToString(refinement));
+    }
+    else if (node->GetAttribute(RigRefinementAttributeName()))
+    {
+      node->RemoveAttribute(RigRefinementAttributeName());
     }
     if (tool.valid)
     {

@@ -68,6 +68,9 @@ public:
   /// The rig's calibration health on every tool node: UNCHECKED, OK, DEGRADED or BUMPED
   /// (Logic/Tracking/rig_health.h; docs/calibration.md).
   static const char* RigHealthAttributeName() { return "NIRTracker.RigHealth"; }
+  /// The refinement of a bumped rig on every tool node: PROPOSED (waiting for ApplyRigRefinement) or
+  /// APPLIED (a refined rig is in use); absent before either (and with Refine "off").
+  static const char* RigRefinementAttributeName() { return "NIRTracker.RigRefinement"; }
   /// Name of the OpenIGTLinkIF server connector node the module creates (AddOpenIGTLinkServer).
   static const char* ServerConnectorName() { return "NIRTrackerServer"; }
 
@@ -87,6 +90,10 @@ public:
     /// this port (AddOpenIGTLinkServer); the module itself links no OpenIGTLink library.
     int OpenIGTLinkPort = -1;
     nir::CaptureOptions Capture;         ///< cameras: pixel format, exposure, gain, rate, trigger, give-up (docs/hardware.md)
+    /// A rig the check finds bumped is refined from the tracked tools (Logic/Tracking/
+    /// rig_refinement_control.h, as `nirtrack serve --refine`): "ask" proposes (ApplyRigRefinement
+    /// applies), "auto" applies at once, "off" never refines. Anything else: a start error.
+    std::string Refine = "ask";
   };
 
   /// Starts the pipeline (stopping a running one), creates a <Tool>ToTracker node (status MISSING)
@@ -111,6 +118,17 @@ public:
   /// own pose checks pass). False, with the reason in `why`, when there is nothing to accept (the rig
   /// still being checked, OK or DEGRADED, already accepted, or not tracking).
   bool AcceptRig(std::string* why = nullptr);
+  /// The pending refinement's expected effect (nir::RigRefinementResult::Summary); empty when none.
+  std::string GetRigRefinementProposal() const;
+  /// The refinement's latest news, one line: applied (where written), or why nothing is proposed yet;
+  /// empty before any. Main thread.
+  std::string GetRigRefinementStatus() const;
+  /// Applies the pending refinement: the new rig is written to a new file beside the rig file tracking
+  /// was started with (the old one is kept); a rig with no file of its own (a simulated scene's, a
+  /// sequence's rig.yml) to rig-refined-<UTC time>.yml in the current folder, as `nirtrack serve`
+  /// does. The rig check starts again (UNCHECKED). \a message says where it was written, or why
+  /// nothing was applied (false). Main thread.
+  bool ApplyRigRefinement(std::string* message = nullptr);
 
   /// "New tool": while tracking, the markers no tracked tool explains are collected, frame by frame,
   /// while the user shows the new tool to the cameras, moving and turning it
@@ -146,8 +164,9 @@ public:
   /// Filled by the pipeline thread; read by widgets on the main thread. Never null.
   nir::LatestPoseBuffer* GetPoseBuffer();
 
-  /// Main thread (module timer): writes the newest pose of every tool into its transform node
-  /// (created on first use) with the attributes above. Returns the number of valid tools.
+  /// Main thread (module timer): takes the rig refinement's news ("auto" applies a refinement here),
+  /// then writes the newest pose of every tool into its transform node (created on first use) with
+  /// the attributes above. Returns the number of valid tools.
   int UpdateTransformNodes();
   /// The same from a given snapshot (what UpdateTransformNodes reads from the buffer).
   int ApplySnapshot(const nir::PoseSnapshot& snapshot);

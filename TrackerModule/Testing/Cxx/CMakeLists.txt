@@ -8,6 +8,7 @@ set(KIT_TEST_SRCS
   vtkSlicer${MODULE_NAME}TipTest.cxx
   vtkSlicer${MODULE_NAME}SceneSaveTest.cxx
   vtkSlicer${MODULE_NAME}LearnToolTest.cxx
+  vtkSlicer${MODULE_NAME}RigRefinementTest.cxx
   )
 set(KIT_TEST_LIBRARIES vtkSlicer${MODULE_NAME}ModuleLogic)
 
@@ -58,6 +59,8 @@ simple_test(vtkSlicer${MODULE_NAME}NodeEventsTest)
 simple_test(vtkSlicer${MODULE_NAME}TipTest)
 simple_test(vtkSlicer${MODULE_NAME}SceneSaveTest)
 simple_test(vtkSlicer${MODULE_NAME}LearnToolTest)
+simple_test(vtkSlicer${MODULE_NAME}RigRefinementTest)
+set_tests_properties(vtkSlicer${MODULE_NAME}RigRefinementTest PROPERTIES TIMEOUT 300)
 if(SlicerIGT_FOUND)
   simple_test(vtkSlicer${MODULE_NAME}PivotCalibrationTest)
   simple_test(vtkSlicer${MODULE_NAME}WatchdogTest)
