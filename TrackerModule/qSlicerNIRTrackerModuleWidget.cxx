@@ -80,6 +80,8 @@ void qSlicerNIRTrackerModuleWidgetPrivate::loadSettings()
   this->ReferenceLineEdit->setText(settings.value("ReferenceTool").toString());
   this->OpenIGTLinkCheckBox->setChecked(settings.value("OpenIGTLinkServer", false).toBool());
   this->OpenIGTLinkPortSpinBox->setValue(settings.value("OpenIGTLinkPort", 18944).toInt());
+  const int refine = this->RefineComboBox->findText(settings.value("Refine", "ask").toString());
+  this->RefineComboBox->setCurrentIndex(refine >= 0 ? refine : 0);
   settings.endGroup();
 }
 
@@ -97,6 +99,7 @@ void qSlicerNIRTrackerModuleWidgetPrivate::saveSettings() const
   settings.setValue("ReferenceTool", this->ReferenceLineEdit->text());
   settings.setValue("OpenIGTLinkServer", this->OpenIGTLinkCheckBox->isChecked());
   settings.setValue("OpenIGTLinkPort", this->OpenIGTLinkPortSpinBox->value());
+  settings.setValue("Refine", this->RefineComboBox->currentText());
   settings.endGroup();
 }
 
@@ -126,6 +129,7 @@ void qSlicerNIRTrackerModuleWidget::setup()
   connect(d->StopButton, SIGNAL(clicked()), this, SLOT(stopTracking()));
   connect(d->SaveTipButton, SIGNAL(clicked()), this, SLOT(saveTipToToolFile()));
   connect(d->AcceptRigButton, SIGNAL(clicked()), this, SLOT(acceptRig()));
+  connect(d->ApplyRigRefinementButton, SIGNAL(clicked()), this, SLOT(applyRigRefinement()));
   connect(d->LearnToolButton, SIGNAL(clicked()), this, SLOT(startLearningTool()));
   connect(d->CancelLearnToolButton, SIGNAL(clicked()), this, SLOT(cancelLearningTool()));
   connect(d->SaveLearnedToolButton, SIGNAL(clicked()), this, SLOT(saveLearnedTool()));
@@ -213,6 +217,7 @@ void qSlicerNIRTrackerModuleWidget::startTracking()
   }
   settings.ReferenceTool = d->ReferenceLineEdit->text().trimmed().toStdString();
   settings.OpenIGTLinkPort = d->OpenIGTLinkCheckBox->isChecked() ? d->OpenIGTLinkPortSpinBox->value() : -1;
+  settings.Refine = d->RefineComboBox->currentText().toStdString();
 
   std::string error;
   if (!logic->StartTracking(settings, error))
@@ -311,6 +316,23 @@ void qSlicerNIRTrackerModuleWidget::acceptRig()
     return;
   }
   this->updateGUIFromLogic();
+}
+
+//-----------------------------------------------------------------------------
+void qSlicerNIRTrackerModuleWidget::applyRigRefinement()
+{
+  Q_D(qSlicerNIRTrackerModuleWidget);
+  std::string message;
+  if (!d->logic())
+  {
+    return;
+  }
+  const bool applied = d->logic()->ApplyRigRefinement(&message);
+  this->updateGUIFromLogic();
+  if (!applied)
+  {
+    d->RigRefinementLabel->setText(tr("Not applied: %1").arg(QString::fromStdString(message)));
+  }
 }
 
 //-----------------------------------------------------------------------------
@@ -435,6 +457,11 @@ void qSlicerNIRTrackerModuleWidget::updateGUIFromLogic()
   // tool back.
   d->RigHealthLabel->setText(QString::fromStdString(logic->GetRigHealth()));
   d->AcceptRigButton->setEnabled(tracking && logic->IsRigBumped());
+  // A pending refinement says what it is expected to do; otherwise the refinement's latest news.
+  const std::string proposal = tracking ? logic->GetRigRefinementProposal() : std::string();
+  d->RigRefinementLabel->setText(proposal.empty() ? QString::fromStdString(logic->GetRigRefinementStatus())
+                                                  : tr("Refinement proposed: %1").arg(QString::fromStdString(proposal)));
+  d->ApplyRigRefinementButton->setEnabled(!proposal.empty());
   this->updateNewToolStep();
 
   const std::vector<vtkSlicerNIRTrackerLogic::ToolStatus> rows = logic->GetToolStatus();

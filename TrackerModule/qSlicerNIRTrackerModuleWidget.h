@@ -44,6 +44,8 @@ public slots:
   void saveTipToToolFile();
   /// The rig found BUMPED is used as it is (vtkSlicerNIRTrackerLogic::AcceptRig).
   void acceptRig();
+  /// The proposed refinement of a bumped rig is applied (vtkSlicerNIRTrackerLogic::ApplyRigRefinement).
+  void applyRigRefinement();
   /// "New tool": start collecting, cancel, learn and save (vtkSlicerNIRTrackerLogic::SaveLearnedTool).
   void startLearningTool();
   void cancelLearningTool();

@@ -185,6 +185,13 @@ bool qSlicerNIRTrackerAppTestModulePrivate::startSimulator()
     return this->fail("the source list has no simulator");
   }
   source->setCurrentIndex(simulator);
+  // The refinement of a bumped rig, as `nirtrack serve --refine`: ask (the default), auto, off.
+  QComboBox* refine = this->Widget->findChild<QComboBox*>("RefineComboBox");
+  if (!refine || refine->findText("ask") < 0 || refine->findText("auto") < 0 || refine->findText("off") < 0)
+  {
+    return this->fail("the widget has no RefineComboBox with ask, auto and off");
+  }
+  refine->setCurrentIndex(refine->findText("ask"));
   start->click();
   if (!this->Logic->IsTracking())
   {
@@ -262,6 +269,18 @@ bool qSlicerNIRTrackerAppTestModulePrivate::waitForTool()
   if (acceptRig->isEnabled())
   {
     return this->fail("Accept rig is offered for a rig that is not BUMPED: '" + rigLine.toStdString() + "'");
+  }
+  // Nothing to refine in a rig checked OK: no proposal, nothing to apply (the refinement itself is
+  // vtkSlicerNIRTrackerRigRefinementTest's).
+  QLabel* refinement = this->Widget->findChild<QLabel*>("RigRefinementLabel");
+  QPushButton* applyRefinement = this->Widget->findChild<QPushButton*>("ApplyRigRefinementButton");
+  if (!refinement || !applyRefinement)
+  {
+    return this->fail("the widget has no RigRefinementLabel or ApplyRigRefinementButton");
+  }
+  if (applyRefinement->isEnabled() || !this->Logic->GetRigRefinementProposal().empty())
+  {
+    return this->fail("Apply refined rig is offered for a rig that is not BUMPED: '" + refinement->text().toStdString() + "'");
   }
   const double t[3] = { this->LastMatrix->GetElement(0, 3), this->LastMatrix->GetElement(1, 3),
                         this->LastMatrix->GetElement(2, 3) };
