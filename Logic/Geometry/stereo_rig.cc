@@ -248,6 +248,9 @@ void CheckRigFileText(const std::string& path) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::size_t first = line.find_first_not_of(' ');
     if (first == std::string::npos || line[first] == '#') continue;
+    // A document end marker, even before the first key ("...-" there made OpenCV 4.6 loop).
+    if (line.rfind("...", 0) == 0)
+      throw RigFileError(path, "", "line " + std::to_string(number) + ": a rig file holds one YAML document, with no '...' end");
     if (!in_document) {
       if (line[0] == '%') continue;  // directives
       if (line.rfind("---", 0) == 0) {  // the document start, alone on its line (a second loop otherwise)
@@ -265,7 +268,7 @@ void CheckRigFileText(const std::string& path) {
         throw RigFileError(path, "", "line " + std::to_string(number) +
                                          ": the first key must start at the left margin");
       in_document = true;
-    } else if (line.rfind("---", 0) == 0 || line.rfind("...", 0) == 0) {
+    } else if (line.rfind("---", 0) == 0) {
       throw RigFileError(path, "", "line " + std::to_string(number) + ": a rig file holds one YAML document");
     }
   }

@@ -166,6 +166,10 @@ TEST(StereoRig, AFileOpenCvsParserLoopsOnIsRefusedAtOnce) {
   ExpectRefusedWith(std::string(NIR_RESOURCES_DIR) +
                         "/../Testing/Fuzz/regressions/fuzz_rig_yaml/opencv_yaml_parser_loop_nul_in_comment.yml",
                     "line 2: control character 0x00");
+  // Also found by fuzz_rig_yaml: a document end marker ("...-") before the first key made OpenCV loop.
+  ExpectRefusedWith(std::string(NIR_RESOURCES_DIR) +
+                        "/../Testing/Fuzz/regressions/fuzz_rig_yaml/opencv_yaml_parser_loop_end_marker_before_first_key.yml",
+                    "line 5: a rig file holds one YAML document, with no '...' end");
   const std::string json_rig = TempPath("control_character_rig.json");
   SaveRig(PaperRig(), json_rig);
   std::string json_text = ReadText(json_rig);
