@@ -869,8 +869,7 @@ ViewDetections DetectTyped(const cv::Mat& image, const CameraModel& camera, cons
 BackgroundEstimate EstimateBackground(const cv::Mat& image, int first_row, int row_step) {
   // Median and median absolute deviation from a histogram of every 8th pixel of every row_step-th
   // row (10 000 samples for 1280 x 1024 and the default 16; the detector spaces its rows for about
-  // 4 000). 16-bit levels are binned by 16 (1/16 of
-  // an 8-bit level).
+  // 4 000). 16-bit levels are binned by 16 (1/16 of an 8-bit level).
   const bool sixteen = image.depth() == CV_16U;
   const int shift = sixteen ? 4 : 0;
   const int bins = sixteen ? 4096 : 256;
