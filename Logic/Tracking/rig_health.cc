@@ -280,6 +280,19 @@ void RigHealthMonitor::SetState(RigHealthState state, const std::string& reason)
   snapshot_.reason = reason;
 }
 
+void RigHealthMonitor::UpdateOffsetTest() {
+  // Over a full window of frames without tool evidence: a bump's offset stays, while a tool moving
+  // across the rows between two exposures that are not simultaneous shifts its pairs by an offset that
+  // changes with its speed.
+  offset_test_ = {};
+  if (static_cast<int>(offsets_.size()) < options_.window_frames) return;
+  std::vector<double> all;
+  for (const auto& frame : offsets_) all.insert(all.end(), frame.begin(), frame.end());
+  const double calibration_px = rig_.rms_reprojection_px ? *rig_.rms_reprojection_px : std::sqrt(0.5) * pair_sigma_px_;
+  offset_test_ = TestEpipolarOffsets(std::move(all), static_cast<int>(offsets_.size()), pair_sigma_px_, calibration_px,
+                                     options_.min_offset_pairs_per_frame);
+}
+
 void RigHealthMonitor::Evaluate() {
   const RigHealthDeviates d = CombineRigHealth(rig_, {window_.begin(), window_.end()});
   snapshot_.window_frames = static_cast<int>(window_.size());
@@ -292,17 +305,7 @@ void RigHealthMonitor::Evaluate() {
   snapshot_.epipolar_rms_px = d.epipolar_rms_px;
   const bool full = static_cast<int>(window_.size()) >= options_.window_frames;
   const bool beyond_bumped = d.combined > options_.bumped_sigma && window_.size() >= 3;
-  // The offset test, over a full window of frames without tool evidence: a bump's offset stays, while
-  // a tool moving across the rows between two exposures that are not simultaneous shifts its pairs by
-  // an offset that changes with its speed.
-  EpipolarOffsetTest offsets;
-  if (static_cast<int>(offsets_.size()) >= options_.window_frames) {
-    std::vector<double> all;
-    for (const auto& frame : offsets_) all.insert(all.end(), frame.begin(), frame.end());
-    const double calibration_px = rig_.rms_reprojection_px ? *rig_.rms_reprojection_px : std::sqrt(0.5) * pair_sigma_px_;
-    offsets = TestEpipolarOffsets(std::move(all), static_cast<int>(offsets_.size()), pair_sigma_px_, calibration_px,
-                                  options_.min_offset_pairs_per_frame);
-  }
+  const EpipolarOffsetTest& offsets = offset_test_;
   snapshot_.epipolar_offset_px = offsets.gathered_off_line ? offsets.offset_px : 0.0;
   snapshot_.offset_sigma = offsets.gathered_off_line ? offsets.sigma : 0.0;
   snapshot_.statistic_sigma = std::max(snapshot_.statistic_sigma, snapshot_.offset_sigma);
@@ -355,6 +358,7 @@ void RigHealthMonitor::Update(const FrameMatches& matches, const ViewDetections&
       offsets_.push_back(std::move(offsets));
       pair_sigma_px_ = pair_sigma_px;
       while (static_cast<int>(offsets_.size()) > options_.window_frames) offsets_.pop_front();
+      UpdateOffsetTest();
     }
   }
   Evaluate();
@@ -379,6 +383,7 @@ void RigHealthMonitor::Recheck(const std::string& why) {
   std::lock_guard<std::mutex> lock(mutex_);
   window_.clear();
   offsets_.clear();
+  offset_test_ = {};
   snapshot_.accepted = false;
   snapshot_.window_frames = 0;
   SetState(RigHealthState::kUnchecked, why);
@@ -409,6 +414,7 @@ void RigHealthMonitor::SetRig(StereoRig rig) {
   rig_ = std::move(rig);
   window_.clear();
   offsets_.clear();
+  offset_test_ = {};
   snapshot_.accepted = false;
   snapshot_.window_frames = 0;
   SetState(RigHealthState::kUnchecked, "a new rig file: checking it against the tools in view");

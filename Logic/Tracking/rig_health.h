@@ -154,6 +154,7 @@ class RigHealthMonitor {
 
  private:
   void Evaluate();
+  void UpdateOffsetTest();  // when offsets_ changes: Evaluate runs every frame, the offsets change rarely
   void SetState(RigHealthState state, const std::string& reason);
 
   mutable std::mutex mutex_;
@@ -163,6 +164,7 @@ class RigHealthMonitor {
   std::deque<RigHealthEvidence> window_;
   std::deque<std::vector<double>> offsets_;  // per frame without tool evidence: its pairs' signed offsets, px
   double pair_sigma_px_ = 0.0;               // the latest such frame's mean pair noise
+  EpipolarOffsetTest offset_test_;           // of offsets_ as they are
   RigHealthSnapshot snapshot_;
   double frame_sigma_ = 0.0;       // the latest frame's own statistic
 };

@@ -626,6 +626,9 @@ int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
   }
   Internal& d = *this->Internals;
   const std::vector<ToolStatus> rows = this->GetToolStatus(snapshot);
+  // The same on every node, read once.
+  const char* rigHealth = d.RigHealth ? nir::ToString(d.RigHealth->Snapshot().state) : nullptr;
+  const nir::RigRefinementState refinement = d.Refinement ? d.Refinement->state() : nir::RigRefinementState::kNone;
   int valid = 0;
   for (std::size_t i = 0; i < snapshot.tools.size(); ++i)
   {
@@ -652,12 +655,11 @@ int vtkSlicerNIRTrackerLogic::ApplySnapshot(const nir::PoseSnapshot& snapshot)
     {
       node->RemoveAttribute("OpenIGTLink.DegreesOfFreedom");
     }
-    if (d.RigHealth)
+    if (rigHealth)
     {
-      node->SetAttribute(RigHealthAttributeName(), nir::ToString(d.RigHealth->Snapshot().state));
+      node->SetAttribute(RigHealthAttributeName(), rigHealth);
     }
     // Absent until there is something to say: a saved scene writes no empty value.
-    const nir::RigRefinementState refinement = d.Refinement ? d.Refinement->state() : nir::RigRefinementState::kNone;
     if (refinement != nir::RigRefinementState::kNone)
     {
       node->SetAttribute(RigRefinementAttributeName(), nir::ToString(refinement));
