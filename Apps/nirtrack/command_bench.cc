@@ -277,6 +277,7 @@ nlohmann::json ModeComparisonToJson(const nir::ModeComparison& c) {
           {"frames", c.frames},            {"full_searches", c.full_searches},
           {"inconsistencies", c.inconsistencies}, {"inconsistency_reasons", c.reasons},
           {"frames_differing", c.frames_differing},
+          {"frames_with_more_markers", c.frames_with_more_markers},
           {"tip_rms_between_mm", c.tip_rms_between_mm}};
 }
 
@@ -393,7 +394,8 @@ void PrintModes(const nlohmann::json& out, const BenchArguments& args, bool mark
   const double pass = sizes[0]["pixel_pass"].get<double>();
   std::cout << fmt::format("\nRecognition, full search against tracking mode, on synthetic centres of moving tools (1 m/s, 180 deg/s, "
                            "210 Hz, {} loose spheres, 0.02 px; {} frames, new placements every 100); ms, and pixel passes of one {} view; "
-                           "wrong = reported more than 2 mm off (tip, else farthest marker) or not there:\n\n",
+                           "poses as the tracker reports them; wrong = more than 2 mm off (tip, else farthest marker) or not there; "
+                           "frames differing: of which only by markers tracking mode matched in both views and the full search did not:\n\n",
                            args.strays, args.mode_frames, sizes[0]["image"].get<std::string>());
   header({"tools", "full ms", "tracking ms", "tracking px passes", "found % full / tracking", "wrong full / tracking",
           "tip RMS mm full / tracking", "tip RMS between mm", "full searches", "frames differing"});
@@ -405,7 +407,7 @@ void PrintModes(const nlohmann::json& out, const BenchArguments& args, bool mark
          fmt::format("{:.3f} / {:.3f}", c["full"]["tip_rms_mm"].get<double>(), c["tracking"]["tip_rms_mm"].get<double>()),
          fmt::format("{:.4f}", c["tip_rms_between_mm"].get<double>()),
          fmt::format("{} of {}", c["full_searches"].get<int>(), c["frames"].get<int>()),
-         fmt::format("{}", c["frames_differing"].get<int>())});
+         fmt::format("{} (of which more markers {})", c["frames_differing"].get<int>(), c["frames_with_more_markers"].get<int>())});
   };
   for (int count : kModeToolCounts) comparison_row(std::to_string(count), modes["by_tool_count"][std::to_string(count)]);
   comparison_row("protocol: 2 of A, B, C, +4 spheres +3 glints, 10 frames per placement", modes["protocol_moving"]);

@@ -18,6 +18,7 @@ namespace {
 using testing::CheckAgainstTruth;
 using testing::FacingPose;
 using testing::FindMatch;
+using testing::MergeWithAGlint;
 using testing::TurnedOver;
 
 class DefaultRecognizerTest : public ::testing::Test {
@@ -45,25 +46,6 @@ class DefaultRecognizerTest : public ::testing::Test {
       if (match.markers[m].point)
         worst = std::max(worst, (*match.markers[m].point - truth * tools_[tool].markers[m]).norm());
     return worst;
-  }
-
-  // Takes `marker` of `tool` out of one view (0 left, 1 right) and leaves a rejected region where it
-  // was, as the detector reports a sphere merged with a glint there.
-  static void MergedWithAGlintIn(int view, int tool, int marker, SyntheticFrame* frame) {
-    ViewDetections& detections = view == 0 ? frame->left : frame->right;
-    std::vector<DetectionOwner>& owners = view == 0 ? frame->left_owner : frame->right_owner;
-    for (std::size_t d = 0; d < owners.size(); ++d)
-      if (owners[d].tool == tool && owners[d].marker == marker) {
-        RejectedRegion region;
-        region.pixel = detections.markers[d].pixel;
-        region.bounding_box = cv::Rect(static_cast<int>(region.pixel.x()) - 10, static_cast<int>(region.pixel.y()) - 4, 20, 8);
-        region.reason = RejectReason::kNotRound;
-        detections.rejected.push_back(region);
-        detections.markers.erase(detections.markers.begin() + d);
-        owners.erase(owners.begin() + d);
-        return;
-      }
-    FAIL() << "marker " << marker << " of tool " << tool << " not detected in view " << view;
   }
 
   // A point given relative to the middle of the baseline, where both cameras see most.
@@ -185,7 +167,7 @@ TEST_F(DefaultRecognizerTest, MarkerSeenByOneCameraSettlesALookAlike) {
   EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
 
   frame = Frame(Scene({std::nullopt, pose}), 0.02);
-  MergedWithAGlintIn(1, 1, 2, &frame);
+  MergeWithAGlint(1, 1, 2, &frame);
   const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
   ASSERT_EQ(matches.tools.size(), 1u);
   EXPECT_EQ(matches.tools[0].tool, 1);
@@ -242,9 +224,9 @@ TEST_F(DefaultRecognizerTest, ThreeMarkersInBothViewsAndThreeInOne) {
   const Eigen::Isometry3d pose = FacingPose(Centre(30, -20, 1500), -15.0, 20.0, -40.0);
   DefaultRecognizer recognizer(rig_, tools_);
   SyntheticFrame frame = Frame(Scene({std::nullopt, pose}), 0.02);
-  MergedWithAGlintIn(1, 1, 0, &frame);
-  MergedWithAGlintIn(0, 1, 2, &frame);
-  MergedWithAGlintIn(1, 1, 5, &frame);
+  MergeWithAGlint(1, 1, 0, &frame);
+  MergeWithAGlint(0, 1, 2, &frame);
+  MergeWithAGlint(1, 1, 5, &frame);
   const FrameMatches matches = recognizer.Recognize(frame.left, frame.right);
   ASSERT_EQ(matches.tools.size(), 1u);
   EXPECT_EQ(matches.tools[0].tool, 1);
@@ -253,7 +235,7 @@ TEST_F(DefaultRecognizerTest, ThreeMarkersInBothViewsAndThreeInOne) {
   for (const auto& m : matches.tools[0].markers) rays += m.ray.has_value();
   EXPECT_EQ(rays, 3);
 
-  for (int marker : {0, 2, 5}) MergedWithAGlintIn(marker == 2 ? 1 : 0, 1, marker, &frame);
+  for (int marker : {0, 2, 5}) MergeWithAGlint(marker == 2 ? 1 : 0, 1, marker, &frame);
   EXPECT_TRUE(recognizer.Recognize(frame.left, frame.right).tools.empty());
 }
 

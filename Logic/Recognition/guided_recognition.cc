@@ -7,6 +7,7 @@
 // tracked tool explains. Anything but the tracked tools being certain is an inconsistency, and the
 // caller searches the frame fully.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <tuple>
@@ -47,6 +48,38 @@ double GuidedTolerance(const DefaultRecognizerOptions& options, double sigma_mm)
 
 int GuidedCountAssigned(const std::vector<int>& assignment) {
   return static_cast<int>(std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
+}
+
+// As the full search's second pass keeps a hypothesis with fewer than the tool's minimum of markers in
+// both views (tool_hypotheses.cc, Verify and CompleteWithMonocular): markers seen by one camera make
+// up the minimum and none is refuted. `h` has its refuted and monocular markers counted.
+bool CompleteEnough(const ToolModel& model, const Hypothesis& h) {
+  return h.count >= model.min_visible || (h.refuted == 0 && h.count + RayCount(h.monocular) >= model.min_visible);
+}
+
+// True when a hypothesis of `model` started at `pose` cannot pass FacesCameras however its fit moves
+// it: its facing misses a camera (at `cameras`) by more than the facing limit, the widest angle its
+// markers (moved by up to `tolerance_mm`) subtend from that camera, and 10 degrees for the turn of the
+// refit. Saves fitting a look-alike turned away (the paper's B on A: A turned over).
+bool CannotFaceCameras(const ToolModel& model, const Eigen::Isometry3d& pose, const std::array<Eigen::Vector3d, 2>& cameras,
+                       double min_facing_cos, double tolerance_mm) {
+  if (!model.definition->facing) return false;
+  const Eigen::Vector3d facing = (pose.linear() * *model.definition->facing).normalized();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& marker : model.definition->markers) centre += pose * marker;
+  centre /= static_cast<double>(model.marker_count);
+  double reach = 0.0;
+  for (const Eigen::Vector3d& marker : model.definition->markers) reach = std::max(reach, (pose * marker - centre).norm());
+  reach += tolerance_mm;
+  const double limit = std::acos(std::clamp(min_facing_cos, -1.0, 1.0)) + 10.0 * M_PI / 180.0;
+  for (const Eigen::Vector3d& camera : cameras) {
+    const Eigen::Vector3d to_camera = camera - centre;
+    const double distance = to_camera.norm();
+    if (!(distance > reach)) return false;  // too near to bound
+    const double angle = std::acos(std::clamp(facing.dot(to_camera) / distance, -1.0, 1.0));
+    if (angle > limit + std::asin(reach / distance)) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -143,43 +176,76 @@ bool DefaultRecognizer::Impl::VerifyPrediction(const PredictedTool& predicted, G
     assignment[m] = c;
     taken.push_back(c);
   }
-  if (GuidedCountAssigned(assignment) < std::max(model.min_visible, predicted.min_markers)) return false;
+  // A tool the full search completes with markers seen by one camera (its second pass, SeedPass) is
+  // verified as that pass accepts it: three markers in both views here, the rest in RecognizeGuided.
+  const int min_matched = model.all_triples.empty() ? model.min_visible : 3;
+  if (GuidedCountAssigned(assignment) < std::max(min_matched, predicted.min_markers)) return false;
   Eigen::Isometry3d tracker_from_tool;
   RigidFitResult fit;
   if (!Fit(model, assignment, &tracker_from_tool, &fit)) return false;
-  if (!FitAndGate(model, pool, model.min_visible, &tracker_from_tool, &assignment, &fit)) return false;
+  if (!FitAndGate(model, pool, min_matched, &tracker_from_tool, &assignment, &fit)) return false;
+  if (GuidedCountAssigned(assignment) < model.min_visible) {
+    // The nearest candidates may have held a wrong one (a stray's pairing) that the gate dropped: from
+    // the pose of the markers kept, the marker may find its own, as a seed of those markers would.
+    Eigen::Isometry3d again = tracker_from_tool;
+    std::vector<int> reassigned;
+    RigidFitResult refit;
+    if (FitAndGate(model, pool, model.min_visible, &again, &reassigned, &refit)) {
+      tracker_from_tool = again;
+      assignment = std::move(reassigned);
+      fit = std::move(refit);
+    }
+  }
   const int count = GuidedCountAssigned(assignment);
   if (count < predicted.min_markers || fit.rms_mm > options.max_rms_mm) return false;
+  // Below the minimum, the markers in both views must hold a triple the second pass seeds from: three
+  // nearly in a line leave the turn about that line to the prediction.
+  if (count < model.min_visible &&
+      std::none_of(model.all_triples.begin(), model.all_triples.end(), [&](const std::array<int, 3>& triple) {
+        return assignment[triple[0]] >= 0 && assignment[triple[1]] >= 0 && assignment[triple[2]] >= 0;
+      }))
+    return false;
   return Accept(model, std::move(assignment), tracker_from_tool, fit.rms_mm, count, out);
 }
 
 void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const std::vector<int>& pool,
                                                      std::vector<Hypothesis>* hypotheses) const {
   const double tol = options.max_marker_tolerance_mm;
+  // h completed with markers seen by one camera: so may its look-alikes be, as in the full search's
+  // second pass, which weighs them against h.
+  const bool completed = h.count < models[h.tool].min_visible;
   for (const LookAlike& look_alike : look_alikes[h.tool]) {
     const ToolModel& other = models[look_alike.other];
-    Eigen::Isometry3d pose = h.tracker_from_tool * look_alike.tool_from_other;
-    // The most markers it could match: those at h's matched markers and those with a candidate near.
-    int possible = 0;
+    const int min_matched = completed && !other.all_triples.empty() ? 3 : other.min_visible;
+    // Weaker by more than a marker, it cannot tie with h in any interpretation of these two.
+    const int needed = std::max(min_matched, h.count - 1);
+    // The most markers it could match: those at h's matched markers and those with a candidate near
+    // (counted until the outcome is known).
+    int possible = 0, open = 0;
     for (int k = 0; k < other.marker_count; ++k) {
       const int at = look_alike.tool_marker[k];
-      if (at >= 0 && h.assignment[at] >= 0) {
-        ++possible;
-        continue;
-      }
-      const Eigen::Vector3d point = pose * other.definition->markers[k];
-      possible += std::any_of(pool.begin(), pool.end(), [&](int c) { return (candidates[c].point - point).norm() <= tol; });
+      (at >= 0 && h.assignment[at] >= 0 ? possible : open) += 1;
     }
-    // Weaker by more than a marker, it cannot tie with h in any interpretation of these two.
-    if (possible < other.min_visible || possible < h.count - 1) continue;
+    Eigen::Isometry3d pose = h.tracker_from_tool * look_alike.tool_from_other;
+    if (CannotFaceCameras(other, pose, {Eigen::Vector3d::Zero(), right_centre}, min_facing_cos, tol)) continue;
+    const double tol_sq = tol * tol;
+    for (int k = 0; k < other.marker_count && possible < needed && possible + open >= needed; ++k) {
+      const int at = look_alike.tool_marker[k];
+      if (at >= 0 && h.assignment[at] >= 0) continue;
+      --open;
+      const Eigen::Vector3d point = pose * other.definition->markers[k];
+      possible += std::any_of(pool.begin(), pool.end(), [&](int c) { return (candidates[c].point - point).squaredNorm() <= tol_sq; });
+    }
+    if (possible < needed) continue;
     std::vector<int> assignment;
     RigidFitResult fit;
-    if (!FitAndGate(other, pool, other.min_visible, &pose, &assignment, &fit) || fit.rms_mm > options.max_rms_mm) continue;
+    if (!FitAndGate(other, pool, min_matched, &pose, &assignment, &fit) || fit.rms_mm > options.max_rms_mm) continue;
     Hypothesis hypothesis;
     const int count = GuidedCountAssigned(assignment);
     if (!Accept(other, std::move(assignment), pose, fit.rms_mm, count, &hypothesis)) continue;
     hypothesis.refuted = RefutedMarkers(other, hypothesis);
     hypothesis.monocular = MonocularMarkers(other, hypothesis);
+    if (!CompleteEnough(other, hypothesis)) continue;
     hypotheses->push_back(std::move(hypothesis));
   }
 }
@@ -244,14 +310,23 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
   for (const ToolModel& model : models)
     if (!tracked[model.index]) Hypothesize(model, {&model.base_triples, false, &allowed}, &untracked);
   if (!untracked.empty()) return inconsistent("a tool among the unexplained detections: " + tools[untracked.front().tool].name);
+  // Also as the full search's second pass would find one there: three markers in both views, made up
+  // with markers seen by one camera (CompleteWithMonocular), against the tracked tools' claims.
+  ClaimDetections(hypotheses);
+  for (const ToolModel& model : models)
+    if (!tracked[model.index] && !model.all_triples.empty())
+      Hypothesize(model, {&model.all_triples, true, &allowed}, &untracked);
+  for (const Hypothesis& h : untracked)
+    if (RefutedMarkers(models[h.tool], h) == 0)
+      return inconsistent("a tool among the unexplained detections: " + tools[h.tool].name);
 
   // 3. Negative evidence and markers seen by one camera, as in the full search; a tracked tool must
   // not be contradicted.
-  ClaimDetections(hypotheses);
   for (Hypothesis& h : hypotheses) {
     h.refuted = RefutedMarkers(models[h.tool], h);
     if (h.refuted > 0) return inconsistent("a marker missing in plain sight: " + tools[h.tool].name);
     h.monocular = MonocularMarkers(models[h.tool], h);
+    if (!CompleteEnough(models[h.tool], h)) return inconsistent("too few markers: " + tools[h.tool].name);
   }
 
   // 4. The tracked tools must be certain against their look-alikes, and not share detections. A

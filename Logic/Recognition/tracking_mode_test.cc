@@ -16,6 +16,7 @@ namespace {
 
 using testing::FacingPose;
 using testing::FindMatch;
+using testing::MergeWithAGlint;
 using testing::TurnedOver;
 
 // Same tools, each marker from the same detections with the same point, and as many strays.
@@ -197,6 +198,79 @@ TEST_F(TrackingModeTest, AToolEnteringIsFoundWithinThePeriod) {
   ASSERT_GE(first_tracking, 0);
   EXPECT_LT(first_tracking - first_full, options.full_search_every);
   EXPECT_EQ(extra, 0);
+}
+
+// B seen with three markers in both views and its other three each in one view only (merged with
+// glints in the other), moving at 0.5 m/s: the full search finds it in its second pass (three in both
+// views, made up with the one-view markers), and tracking mode verifies it as that pass accepts it,
+// frame after frame, without falling back to a full search. The same frames without the one-view
+// detections are below B's minimum of four: neither mode reports it.
+TEST_F(TrackingModeTest, AToolCompletedByMarkersSeenInOneViewIsTrackedAsTheFullSearchFindsIt) {
+  TrackingModeOptions options;
+  options.full_search_every = 1000;
+  for (const bool one_view_detections : {true, false}) {
+    TrackingRecognizer tracking(rig_, tools_, options);
+    DefaultRecognizer full(rig_, tools_);
+    std::mt19937 rng(5);
+    int reported = 0;
+    for (int f = 0; f < 60; ++f) {
+      SyntheticScene scene;
+      Eigen::Isometry3d pose = FacingPose(Eigen::Vector3d(60.0, -20.0, 1500.0), -15.0, 20.0, -40.0);
+      pose.pretranslate(Eigen::Vector3d(500.0, 0.0, 0.0) * (f / 210.0));
+      scene.tracker_from_tool = {std::nullopt, pose, std::nullopt};
+      SyntheticOptions synthetic;
+      synthetic.noise_px = 0.02;
+      SyntheticFrame frame = MakeSyntheticFrame(rig_, tools_, scene, synthetic, rng);
+      MergeWithAGlint(1, 1, 0, &frame);
+      MergeWithAGlint(0, 1, 2, &frame);
+      MergeWithAGlint(1, 1, 5, &frame);
+      if (!one_view_detections)
+        for (int marker : {0, 2, 5}) MergeWithAGlint(marker == 2 ? 1 : 0, 1, marker, &frame);
+      const FrameMatches expected = full.Recognize(frame.left, frame.right);
+      const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+      EXPECT_TRUE(SameMatches(expected, got)) << "frame " << f;
+      if (const ToolMatch* b = FindMatch(got, 1)) {
+        ++reported;
+        EXPECT_TRUE(OwnedByTruth(*b, frame)) << "frame " << f;
+      }
+    }
+    if (one_view_detections) {
+      EXPECT_EQ(reported, 60);
+      EXPECT_EQ(tracking.counts().full_searches, 1) << "only the first frame is searched fully";
+      EXPECT_EQ(tracking.counts().inconsistencies, 0);
+    } else {
+      EXPECT_EQ(reported, 0);
+    }
+  }
+}
+
+// A five-marker tool tracked at rest, then seen with only three markers in both views that lie within
+// 1 mm of a line, its other two each in one view: the full search seeds from no such triple (the turn
+// about the line is all but free), so tracking mode may not verify the tool from them either, however
+// well the prediction fits.
+TEST_F(TrackingModeTest, ThreeMarkersNearlyInALineDoNotCarryATrackedTool) {
+  ToolDefinition tool;
+  tool.name = "NearlyInALine";
+  tool.markers = {{0, 0, 0}, {50, 0, 0}, {100, 2, 0}, {30, 60, 0}, {85, 70, 0}};
+  tool.facing = Eigen::Vector3d::UnitZ();
+  tool.min_visible_markers = 4;
+  const std::vector<ToolDefinition> tools = {tool};
+  TrackingRecognizer tracking(rig_, tools);
+  DefaultRecognizer full(rig_, tools);
+  std::mt19937 rng(9);
+  SyntheticScene scene;
+  scene.tracker_from_tool = {FacingPose(Eigen::Vector3d(60.0, 10.0, 1450.0), 10.0, -15.0, 20.0)};
+  SyntheticOptions synthetic;
+  synthetic.noise_px = 0.02;
+  for (int f = 0; f < 5; ++f) {
+    const SyntheticFrame frame = MakeSyntheticFrame(rig_, tools, scene, synthetic, rng);
+    ASSERT_NE(FindMatch(tracking.Recognize(frame.left, frame.right), 0), nullptr) << "frame " << f;
+  }
+  SyntheticFrame frame = MakeSyntheticFrame(rig_, tools, scene, synthetic, rng);
+  MergeWithAGlint(1, 0, 3, &frame);
+  MergeWithAGlint(0, 0, 4, &frame);
+  EXPECT_EQ(FindMatch(full.Recognize(frame.left, frame.right), 0), nullptr);
+  EXPECT_EQ(FindMatch(tracking.Recognize(frame.left, frame.right), 0), nullptr);
 }
 
 // A prediction the frame does not bear out is dropped, not reported: the tool tracked at rest, then

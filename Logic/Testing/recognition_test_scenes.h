@@ -62,4 +62,23 @@ inline int CheckAgainstTruth(const ToolMatch& match, const SyntheticFrame& frame
   return count;
 }
 
+// Takes `marker` of `tool` out of one view (0 left, 1 right) and leaves a rejected region where it
+// was, as the detector reports a sphere merged with a glint there.
+inline void MergeWithAGlint(int view, int tool, int marker, SyntheticFrame* frame) {
+  ViewDetections& detections = view == 0 ? frame->left : frame->right;
+  std::vector<DetectionOwner>& owners = view == 0 ? frame->left_owner : frame->right_owner;
+  for (std::size_t d = 0; d < owners.size(); ++d)
+    if (owners[d].tool == tool && owners[d].marker == marker) {
+      RejectedRegion region;
+      region.pixel = detections.markers[d].pixel;
+      region.bounding_box = cv::Rect(static_cast<int>(region.pixel.x()) - 10, static_cast<int>(region.pixel.y()) - 4, 20, 8);
+      region.reason = RejectReason::kNotRound;
+      detections.rejected.push_back(region);
+      detections.markers.erase(detections.markers.begin() + d);
+      owners.erase(owners.begin() + d);
+      return;
+    }
+  FAIL() << "marker " << marker << " of tool " << tool << " not detected in view " << view;
+}
+
 }  // namespace nir::testing

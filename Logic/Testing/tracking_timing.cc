@@ -1,5 +1,5 @@
-// Full search against tracking mode on the same frames (tracking_timing.h); poses by the least-squares
-// fit of the reported markers (Arun et al. 1987, Geometry/rigid_fit.h) against the synthetic truth.
+// Full search against tracking mode on the same frames (tracking_timing.h); poses as the tracker
+// reports them (Reconstruction/tool_pose_estimation.h) against the synthetic truth.
 #include "Testing/tracking_timing.h"
 
 #include <algorithm>
@@ -7,21 +7,17 @@
 #include <cmath>
 #include <optional>
 
-#include "Geometry/rigid_fit.h"
+#include "Reconstruction/tool_pose_estimation.h"
 
 namespace nir {
 namespace {
 
+// The pose the tracker reports for a match (Reconstruction/tool_pose_estimation.h: the markers seen by
+// both cameras and, for a tool completed with markers seen by one, their rays); empty when not visible.
 std::optional<Eigen::Isometry3d> TimingMatchPose(const ToolDefinition& tool, const ToolMatch& match) {
-  std::vector<Eigen::Vector3d> source, target;
-  for (std::size_t m = 0; m < match.markers.size(); ++m)
-    if (match.markers[m].point) {
-      source.push_back(tool.markers[m]);
-      target.push_back(*match.markers[m].point);
-    }
-  const auto fit = TryFitRigid(source, target);
-  if (!fit) return std::nullopt;
-  return fit->target_from_source;
+  const ToolPose pose = EstimateToolPose(tool, match);
+  if (!pose.visible) return std::nullopt;
+  return pose.tracker_from_tool;
 }
 
 // The point whose error decides a wrong pose: the tip, or the marker farthest from the centroid.
@@ -75,16 +71,25 @@ std::vector<std::optional<Eigen::Vector3d>> TimingScore(const std::vector<ToolDe
   return points;
 }
 
-bool TimingSameMatches(const FrameMatches& a, const FrameMatches& b) {
-  if (a.tools.size() != b.tools.size()) return false;
-  for (std::size_t t = 0; t < a.tools.size(); ++t) {
-    if (a.tools[t].tool != b.tools[t].tool) return false;
-    for (std::size_t m = 0; m < a.tools[t].markers.size(); ++m)
-      if (a.tools[t].markers[m].left != b.tools[t].markers[m].left ||
-          a.tools[t].markers[m].right != b.tools[t].markers[m].right)
-        return false;
+enum class TimingDifference { kSame, kMoreMarkers, kOther };
+
+// How `tracking`'s matches differ from the full search's `full`: kMoreMarkers when they report the
+// same tools and differ only where tracking mode matched in both views a marker the full search left
+// unmatched or to one view, every marker the full search matched in both views being matched alike.
+TimingDifference TimingCompareMatches(const FrameMatches& full, const FrameMatches& tracking) {
+  if (full.tools.size() != tracking.tools.size()) return TimingDifference::kOther;
+  bool more = false;
+  for (std::size_t t = 0; t < full.tools.size(); ++t) {
+    if (full.tools[t].tool != tracking.tools[t].tool) return TimingDifference::kOther;
+    for (std::size_t m = 0; m < full.tools[t].markers.size(); ++m) {
+      const MarkerMatch& a = full.tools[t].markers[m];
+      const MarkerMatch& b = tracking.tools[t].markers[m];
+      if (a.left == b.left && a.right == b.right) continue;
+      if (a.point || !b.point) return TimingDifference::kOther;
+      more = true;
+    }
   }
-  return true;
+  return more ? TimingDifference::kMoreMarkers : TimingDifference::kSame;
 }
 
 double TimingElapsedMs(std::chrono::steady_clock::time_point start) {
@@ -115,7 +120,9 @@ ModeComparison CompareRecognitionModes(const StereoRig& rig, const std::vector<T
       if (!score) continue;
       const auto full_points = TimingScore(tools, frame, expected, wrong_pose_mm, &full);
       const auto tracking_points = TimingScore(tools, frame, got, wrong_pose_mm, &tracking);
-      out.frames_differing += !TimingSameMatches(expected, got);
+      const TimingDifference difference = TimingCompareMatches(expected, got);
+      out.frames_differing += difference != TimingDifference::kSame;
+      out.frames_with_more_markers += difference == TimingDifference::kMoreMarkers;
       for (std::size_t t = 0; t < tools.size(); ++t)
         if (tools[t].tip && full_points[t] && tracking_points[t]) {
           between_sq += (*full_points[t] - *tracking_points[t]).squaredNorm();

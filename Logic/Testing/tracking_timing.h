@@ -18,7 +18,7 @@ namespace nir {
 struct ModeFigures {
   TimingSummary recognize;    // ms per frame
   int tool_frames_visible = 0;  // >= the tool's minimum of markers detected in both views
-  int found = 0;                // of those, reported within wrong_pose_mm
+  int found = 0;                // of those, reported (as the tracker poses it) within wrong_pose_mm
   int wrong = 0;                // reported where the truth has no such tool, or beyond wrong_pose_mm
   double tip_rms_mm = 0.0;      // tools with a tip
   double rate() const { return tool_frames_visible ? double(found) / tool_frames_visible : 0.0; }
@@ -31,6 +31,9 @@ struct ModeComparison {
   int inconsistencies = 0;
   std::map<std::string, int> reasons;  // of the inconsistencies (TrackingModeCounts::reasons)
   int frames_differing = 0;       // tracking mode's tools or detections differ from the full search's
+  // Of those, frames where the only difference is markers tracking mode matched in both views and the
+  // full search did not (TimingCompareMatches in tracking_timing.cc).
+  int frames_with_more_markers = 0;
   double tip_rms_between_mm = 0.0;  // tracking's tips against the full search's, frames both report
 };
 

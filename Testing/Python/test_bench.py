@@ -58,9 +58,11 @@ def test_bench_sets_both_recognition_modes_side_by_side(nirtrack):
     assert set(synthetic["by_tool_count"]) == {"3", "10", "25"}
     for name, c in list(synthetic["by_tool_count"].items()) + [("protocol", synthetic["protocol_moving"])]:
         # Tracking mode adds no wrong pose to the full search's; it differs from it in rare frames (by a
-        # marker the full search leaves to neither tool as contested: docs/recognition.md).
+        # marker the full search leaves to neither tool as contested: docs/recognition.md), besides
+        # frames where it matched in both views a marker the full search did not.
         assert c["tracking"]["wrong"] <= c["full"]["wrong"], name
-        assert c["frames_differing"] <= max(1, c["frames"] // 20), name
+        assert 0 <= c["frames_with_more_markers"] <= c["frames_differing"], name
+        assert c["frames_differing"] - c["frames_with_more_markers"] <= max(1, c["frames"] // 20), name
         assert abs(c["tracking"]["found_pct"] - c["full"]["found_pct"]) <= 1.0, name
         assert c["full_searches"] < c["frames"], name
     crossing = synthetic["crossing"]
