@@ -87,6 +87,11 @@ struct LookAlike {
   int other = -1;
   Eigen::Isometry3d tool_from_other = Eigen::Isometry3d::Identity();
   std::vector<int> tool_marker;  // per marker of `other`, the tool's marker at its place, or -1
+  // In the tool's frame: other's facing (zero when it has none), the centre of its markers and the
+  // farthest of them from that centre, mm (for the facing bound, guided_recognition.cc).
+  Eigen::Vector3d facing = Eigen::Vector3d::Zero();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double reach_mm = 0.0;
 };
 
 inline bool SharesDetection(const StereoCandidate& a, const StereoCandidate& b) {

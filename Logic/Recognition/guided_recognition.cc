@@ -57,27 +57,26 @@ bool CompleteEnough(const ToolModel& model, const Hypothesis& h) {
   return h.count >= model.min_visible || (h.refuted == 0 && h.count + RayCount(h.monocular) >= model.min_visible);
 }
 
-// True when a hypothesis of `model` started at `pose` cannot pass FacesCameras however its fit moves
-// it: its facing misses a camera (at `cameras`) by more than the facing limit, the widest angle its
-// markers (moved by up to `tolerance_mm`) subtend from that camera, and 10 degrees for the turn of the
-// refit. Saves fitting a look-alike turned away (the paper's B on A: A turned over).
-bool CannotFaceCameras(const ToolModel& model, const Eigen::Isometry3d& pose, const std::array<Eigen::Vector3d, 2>& cameras,
-                       double min_facing_cos, double tolerance_mm) {
-  if (!model.definition->facing) return false;
-  const Eigen::Vector3d facing = (pose.linear() * *model.definition->facing).normalized();
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& marker : model.definition->markers) centre += pose * marker;
-  centre /= static_cast<double>(model.marker_count);
-  double reach = 0.0;
-  for (const Eigen::Vector3d& marker : model.definition->markers) reach = std::max(reach, (pose * marker - centre).norm());
-  reach += tolerance_mm;
-  const double limit = std::acos(std::clamp(min_facing_cos, -1.0, 1.0)) + 10.0 * M_PI / 180.0;
+// True when the look-alike, placed by the tool's pose tracker_from_tool, cannot pass FacesCameras
+// however its fit moves it: its facing misses a camera (at `cameras`) by more than the facing limit
+// (whose cosine and sine are given) plus 10 degrees for the turn of the refit plus the widest angle its
+// markers, moved by up to tolerance_mm, subtend from that camera. Saves fitting a look-alike turned
+// away (the paper's B on A: A turned over). Angles compared by their cosines (all within [0, pi]).
+bool CannotFaceCameras(const LookAlike& look_alike, const Eigen::Isometry3d& tracker_from_tool,
+                       const std::array<Eigen::Vector3d, 2>& cameras, double limit_cos, double limit_sin,
+                       double tolerance_mm) {
+  if (look_alike.facing.isZero()) return false;
+  const Eigen::Vector3d facing = tracker_from_tool.linear() * look_alike.facing;
+  const Eigen::Vector3d centre = tracker_from_tool * look_alike.centre;
+  const double reach = look_alike.reach_mm + tolerance_mm;
   for (const Eigen::Vector3d& camera : cameras) {
     const Eigen::Vector3d to_camera = camera - centre;
     const double distance = to_camera.norm();
     if (!(distance > reach)) return false;  // too near to bound
-    const double angle = std::acos(std::clamp(facing.dot(to_camera) / distance, -1.0, 1.0));
-    if (angle > limit + std::asin(reach / distance)) return true;
+    // cos(limit + asin(q)), q = reach / distance; the sum beyond pi bounds nothing.
+    const double q = reach / distance, root = std::sqrt(1.0 - q * q);
+    if (limit_sin * root + limit_cos * q < 0.0) return false;  // sin(limit + asin q) < 0: beyond pi
+    if (facing.dot(to_camera) / distance < limit_cos * root - limit_sin * q) return true;
   }
   return false;
 }
@@ -114,6 +113,11 @@ void DefaultRecognizer::Impl::BuildLookAlikes() {
                 identity = identity && look_alike.tool_marker[k] == k;
               }
               if (shared < 3 || identity) continue;
+              if (other.definition->facing) look_alike.facing = look_alike.tool_from_other.linear() * other.definition->facing->normalized();
+              for (const Eigen::Vector3d& marker : y) look_alike.centre += look_alike.tool_from_other * marker;
+              look_alike.centre /= static_cast<double>(y.size());
+              for (const Eigen::Vector3d& marker : y)
+                look_alike.reach_mm = std::max(look_alike.reach_mm, (look_alike.tool_from_other * marker - look_alike.centre).norm());
               const bool known = std::any_of(found.begin(), found.end(), [&](const LookAlike& f) {
                 if (f.other != other.index) return false;
                 for (const Eigen::Vector3d& marker : y)
@@ -214,6 +218,9 @@ void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const 
   // h completed with markers seen by one camera: so may its look-alikes be, as in the full search's
   // second pass, which weighs them against h.
   const bool completed = h.count < models[h.tool].min_visible;
+  // The facing limit widened by 10 degrees for a refit's turn (CannotFaceCameras).
+  const double limit = std::acos(std::clamp(min_facing_cos, -1.0, 1.0)) + 10.0 * M_PI / 180.0;
+  const double limit_cos = std::cos(limit), limit_sin = std::sin(limit);
   for (const LookAlike& look_alike : look_alikes[h.tool]) {
     const ToolModel& other = models[look_alike.other];
     const int min_matched = completed && !other.all_triples.empty() ? 3 : other.min_visible;
@@ -227,7 +234,8 @@ void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const 
       (at >= 0 && h.assignment[at] >= 0 ? possible : open) += 1;
     }
     Eigen::Isometry3d pose = h.tracker_from_tool * look_alike.tool_from_other;
-    if (CannotFaceCameras(other, pose, {Eigen::Vector3d::Zero(), right_centre}, min_facing_cos, tol)) continue;
+    if (CannotFaceCameras(look_alike, h.tracker_from_tool, {Eigen::Vector3d::Zero(), right_centre}, limit_cos, limit_sin, tol))
+      continue;
     const double tol_sq = tol * tol;
     for (int k = 0; k < other.marker_count && possible < needed && possible + open >= needed; ++k) {
       const int at = look_alike.tool_marker[k];
