@@ -276,6 +276,7 @@ nlohmann::json ModeComparisonToJson(const nir::ModeComparison& c) {
   return {{"full", figures(c.full)},       {"tracking", figures(c.tracking)},
           {"frames", c.frames},            {"full_searches", c.full_searches},
           {"inconsistencies", c.inconsistencies}, {"inconsistency_reasons", c.reasons},
+          {"tools_lost", c.tools_lost},
           {"frames_differing", c.frames_differing},
           {"frames_with_more_markers", c.frames_with_more_markers},
           {"tip_rms_between_mm", c.tip_rms_between_mm}};
@@ -415,6 +416,10 @@ void PrintModes(const nlohmann::json& out, const BenchArguments& args, bool mark
   for (int count : kModeToolCounts)
     std::cout << fmt::format(" {} tools: {};", count, modes["by_tool_count"][std::to_string(count)]["inconsistency_reasons"].dump());
   std::cout << fmt::format(" protocol: {}.\n", modes["protocol_moving"]["inconsistency_reasons"].dump());
+  std::cout << "Tools lost on guided frames (not borne out, searched for among the unexplained detections):";
+  for (int count : kModeToolCounts)
+    std::cout << fmt::format(" {} tools: {};", count, modes["by_tool_count"][std::to_string(count)]["tools_lost"].get<int>());
+  std::cout << fmt::format(" protocol: {}.\n", modes["protocol_moving"]["tools_lost"].get<int>());
   const auto& c = modes["crossing"];
   std::cout << fmt::format("\nToolC crossing the view at 1 m/s past A and B ({} frames at 210 Hz): in view (its minimum in both views) "
                            "frames {}-{}; full search reports it {}-{}, tracking mode {}-{}; reported while not in view: "

@@ -171,8 +171,8 @@ FrameMatches DefaultRecognizer::Recognize(const ViewDetections& left, const View
 }
 
 GuidedRecognition DefaultRecognizer::RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
-                                                     const std::vector<PredictedTool>& predicted) {
-  return impl_->RecognizeGuided(left, right, predicted);
+                                                     const std::vector<PredictedTool>& predicted, bool allow_lost) {
+  return impl_->RecognizeGuided(left, right, predicted, allow_lost);
 }
 
 const std::vector<ToolDefinition>& DefaultRecognizer::tools() const { return impl_->tools; }

@@ -46,9 +46,11 @@ class DefaultRecognizer : public Recognizer {
   FrameMatches Recognize(const ViewDetections& left, const ViewDetections& right) override;
   std::string name() const override { return "default"; }
   // Verifies the predicted tools and searches only the detections none of them explains
-  // (guided_recognition.h). Reports exactly what a full search would when consistent.
+  // (guided_recognition.h). Reports exactly what a full search would when consistent. allow_lost: a
+  // prediction the frame does not bear out is not an inconsistency; that tool is searched for among
+  // the unexplained detections with the tools not tracked (for detections of the whole image only).
   GuidedRecognition RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
-                                    const std::vector<PredictedTool>& predicted);
+                                    const std::vector<PredictedTool>& predicted, bool allow_lost = false);
   const std::vector<ToolDefinition>& tools() const;
   // Where the detections that decide a tracked tool's verification lie, in the tool's frame: its own
   // markers and the markers of each look-alike placed on it (RecognizeGuided weighs detections near

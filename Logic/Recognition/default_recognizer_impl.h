@@ -170,7 +170,7 @@ struct DefaultRecognizer::Impl {
   bool look_alikes_built = false;
   void BuildLookAlikes();
   GuidedRecognition RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
-                                    const std::vector<PredictedTool>& predicted);
+                                    const std::vector<PredictedTool>& predicted, bool allow_lost);
   // The predicted tool's hypothesis from the candidates in its markers' windows; false when it fails.
   bool VerifyPrediction(const PredictedTool& predicted, default_recognition::GuidedFrame& frame, Hypothesis* out);
   // Hypotheses of the look-alikes of `h` that this frame's candidates could make as good as h.

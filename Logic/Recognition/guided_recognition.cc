@@ -259,7 +259,7 @@ void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const 
 }
 
 GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections& left, const ViewDetections& right,
-                                                           const std::vector<PredictedTool>& predicted) {
+                                                           const std::vector<PredictedTool>& predicted, bool allow_lost) {
   if (!look_alikes_built) BuildLookAlikes();
   GuidedRecognition result;
   auto inconsistent = [&](std::string why) {
@@ -282,12 +282,18 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
 
   // 1. Each prediction, verified as a seeded hypothesis is.
   std::vector<Hypothesis> hypotheses;
-  std::vector<bool> tracked(models.size(), false);
+  std::vector<bool> tracked(models.size(), false), seen(models.size(), false);
   for (const PredictedTool& p : predicted) {
-    if (p.tool < 0 || p.tool >= static_cast<int>(models.size()) || tracked[p.tool])
+    if (p.tool < 0 || p.tool >= static_cast<int>(models.size()) || seen[p.tool])
       return inconsistent("bad prediction: an unknown or repeated tool");
+    seen[p.tool] = true;
     Hypothesis h;
-    if (!VerifyPrediction(p, frame, &h)) return inconsistent("not where predicted: " + tools[p.tool].name);
+    if (!VerifyPrediction(p, frame, &h)) {
+      if (!allow_lost) return inconsistent("not where predicted: " + tools[p.tool].name);
+      // Searched for in step 2 with the tools not tracked: found there, it is an inconsistency.
+      result.lost.push_back(p.tool);
+      continue;
+    }
     tracked[p.tool] = true;
     hypotheses.push_back(std::move(h));
   }

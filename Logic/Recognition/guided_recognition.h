@@ -23,7 +23,7 @@ struct PredictedTool {
 };
 
 struct GuidedRecognition {
-  // False: a prediction failed, a look-alike explains the tracked markers as well, two tools claim one
+  // False: a prediction failed (unless lost tools are allowed), a look-alike explains the tracked markers as well, two tools claim one
   // detection, or the detections nothing explains hold a hypothesis of an untracked tool. The frame
   // must then be searched fully; `matches` is empty.
   bool consistent = false;
@@ -31,6 +31,9 @@ struct GuidedRecognition {
   FrameMatches matches;
   // Per matches.tools entry, the fitted pose.
   std::vector<Eigen::Isometry3d> tracker_from_tool;
+  // With lost tools allowed: the predicted tools the frame did not bear out. They were searched for
+  // among the detections no verified tool explains, as the tools not tracked are, and not found there.
+  std::vector<int> lost;
 };
 
 }  // namespace nir

@@ -24,6 +24,7 @@ TrackingRecognizer::TrackingRecognizer(const StereoRig& rig, const std::vector<T
 void TrackingRecognizer::Reset() {
   tracks_.assign(tracks_.size(), Track{});
   frames_since_full_ = 0;
+  retry_whole_image_ = false;
 }
 
 std::vector<PredictedTool> TrackingRecognizer::Predictions() const {
@@ -85,12 +86,18 @@ std::vector<PredictedTool> TrackingRecognizer::PlannedPredictions() const {
   return Predictions();
 }
 
-std::optional<FrameMatches> TrackingRecognizer::TryTracked(const ViewDetections& left, const ViewDetections& right) {
-  ++counts_.frames;
+std::optional<FrameMatches> TrackingRecognizer::TryTracked(const ViewDetections& left, const ViewDetections& right,
+                                                           bool whole_image) {
+  if (!retry_whole_image_) ++counts_.frames;  // a retry is the same frame
+  retry_whole_image_ = false;
   last_inconsistency_.clear();
   const std::vector<PredictedTool> predicted = PlannedPredictions();
   if (predicted.empty()) return std::nullopt;
-  GuidedRecognition guided = recognizer_.RecognizeGuided(left, right, predicted);
+  GuidedRecognition guided = recognizer_.RecognizeGuided(left, right, predicted, /*allow_lost=*/true);
+  if (guided.consistent && !guided.lost.empty() && !whole_image) {
+    retry_whole_image_ = true;
+    return std::nullopt;
+  }
   if (!guided.consistent) {
     ++counts_.inconsistencies;
     last_inconsistency_ = guided.inconsistency;
@@ -99,12 +106,14 @@ std::optional<FrameMatches> TrackingRecognizer::TryTracked(const ViewDetections&
   }
   ++frames_since_full_;
   last_full_ = false;
+  counts_.tools_lost += static_cast<int>(guided.lost.size());
   Update(guided.matches, &guided.tracker_from_tool);
   return std::move(guided.matches);
 }
 
 FrameMatches TrackingRecognizer::SearchFully(const ViewDetections& left, const ViewDetections& right) {
   ++counts_.full_searches;
+  retry_whole_image_ = false;
   frames_since_full_ = 0;
   last_full_ = true;
   FrameMatches matches = recognizer_.Recognize(left, right);

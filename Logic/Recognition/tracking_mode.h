@@ -3,8 +3,10 @@
 // with Applications to Tracking and Navigation", 2001, 6.3: the constant-velocity model), and only the
 // detections none of them explains are searched (DefaultRecognizer::RecognizeGuided). A full search
 // runs every `full_search_every` frames, on the first frame, whenever nothing is tracked, and on any
-// inconsistency (a prediction not confirmed, a marker lost, a look-alike as good, a hypothesis among
-// the unexplained detections). What is reported is always what the full search's rules accept: a
+// inconsistency (a look-alike as good, a hypothesis among the unexplained detections). A prediction the
+// frame does not bear out (the tool left the view, turned away or is hidden) is searched for among the
+// unexplained detections with the tools not tracked, on detections of the whole image; found there, it
+// is an inconsistency. What is reported is always what the full search's rules accept: a
 // prediction only seeds the match; identity never comes from the previous frame (the paper's A and B,
 // one plate seen from its two sides, are told apart by the facing test in every frame).
 #pragma once
@@ -36,6 +38,7 @@ struct TrackingModeCounts {
   int frames = 0;
   int full_searches = 0;      // of which periodic, first or nothing tracked
   int inconsistencies = 0;    // guided frames that fell back to a full search
+  int tools_lost = 0;         // predictions not borne out, searched for among the unexplained detections
   std::map<std::string, int> reasons;  // inconsistencies by reason (GuidedRecognition::inconsistency less the tool)
 };
 
@@ -57,7 +60,12 @@ class TrackingRecognizer : public Recognizer {
   // Counts the frame and verifies the predictions: the matches when consistent; nullopt when the
   // frame must be searched fully (the period is due, nothing is tracked, or an inconsistency, whose
   // reason is kept). Then call SearchFully for the same frame, on detections of the whole image.
-  std::optional<FrameMatches> TryTracked(const ViewDetections& left, const ViewDetections& right);
+  // whole_image false (detections of windows only): a tool lost from its windows may lie elsewhere,
+  // so that declines too, with needs_whole_image(): call TryTracked again for the same frame with the
+  // whole image's detections (it is counted once), then SearchFully if that declines.
+  std::optional<FrameMatches> TryTracked(const ViewDetections& left, const ViewDetections& right,
+                                         bool whole_image = true);
+  bool needs_whole_image() const { return retry_whole_image_; }
   // The full search of this frame (after TryTracked declined it).
   FrameMatches SearchFully(const ViewDetections& left, const ViewDetections& right);
   // Per tool, where the detections deciding its verification lie, tool frame
@@ -88,6 +96,7 @@ class TrackingRecognizer : public Recognizer {
   std::vector<Track> tracks_;
   int frames_since_full_ = 0;
   bool last_full_ = true;
+  bool retry_whole_image_ = false;  // TryTracked declined a windowed frame for a lost tool
   std::string last_inconsistency_;
   TrackingModeCounts counts_;
   std::vector<std::vector<Eigen::Vector3d>> evidence_points_;

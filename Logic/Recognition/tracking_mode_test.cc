@@ -312,6 +312,42 @@ TEST_F(TrackingModeTest, AWrongHypothesisFromThePreviousFrameIsDropped) {
   }
 }
 
+// A and C tracked, then C taken out of the scene (gone from view) for 10 frames, then back: while it is
+// gone, tracking mode reports A as the full search does without searching fully (C is searched for
+// among the detections A leaves and not found there); the frame C is back, it is reported as the full
+// search reports it.
+TEST_F(TrackingModeTest, AToolLeavingTheViewNeedsNoFullSearch) {
+  const Eigen::Isometry3d a = FacingPose(Eigen::Vector3d(-120.0, 30.0, 1450.0), 20.0, 10.0);
+  const Eigen::Isometry3d c = FacingPose(Eigen::Vector3d(160.0, -20.0, 1500.0), -10.0, 15.0, 30.0);
+  TrackingModeOptions options;
+  options.full_search_every = 1000;
+  TrackingRecognizer tracking(rig_, tools_, options);
+  DefaultRecognizer full(rig_, tools_);
+  std::mt19937 rng(4);
+  SyntheticOptions synthetic;
+  synthetic.noise_px = 0.02;
+  synthetic.glints_per_view = 2;
+  for (int f = 0; f < 25; ++f) {
+    const bool c_in_view = f < 5 || f >= 15;
+    SyntheticScene scene;
+    scene.tracker_from_tool = {a, std::nullopt, c_in_view ? std::optional<Eigen::Isometry3d>(c) : std::nullopt};
+    scene.loose_spheres = {Eigen::Vector3d(20.0, 90.0, 1350.0), Eigen::Vector3d(-60.0, -110.0, 1600.0)};
+    const SyntheticFrame frame = MakeSyntheticFrame(rig_, tools_, scene, synthetic, rng);
+    const FrameMatches expected = full.Recognize(frame.left, frame.right);
+    const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+    EXPECT_TRUE(SameMatches(expected, got)) << "frame " << f;
+    ASSERT_EQ(got.tools.size(), c_in_view ? 2u : 1u) << "frame " << f;
+    for (const ToolMatch& match : got.tools) EXPECT_TRUE(OwnedByTruth(match, frame)) << "frame " << f;
+    if (f == 5) {
+      EXPECT_FALSE(tracking.last_was_full_search()) << "a tool leaving is no inconsistency";
+      EXPECT_EQ(tracking.counts().tools_lost, 1);
+    }
+  }
+  // The first frame, and the frame C is back (among the unexplained detections: an inconsistency).
+  EXPECT_EQ(tracking.counts().full_searches, 2);
+  EXPECT_EQ(tracking.counts().reasons.count("a tool among the unexplained detections"), 1u);
+}
+
 TEST_F(TrackingModeTest, RejectsAPeriodBelowOne) {
   TrackingModeOptions options;
   options.full_search_every = 0;

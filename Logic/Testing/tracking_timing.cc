@@ -133,6 +133,7 @@ ModeComparison CompareRecognitionModes(const StereoRig& rig, const std::vector<T
       out.full_searches = tracker.counts().full_searches;
       out.inconsistencies = tracker.counts().inconsistencies;
       out.reasons = tracker.counts().reasons;
+      out.tools_lost = tracker.counts().tools_lost;
     }
   }
   for (TimingTally* tally : {&full, &tracking}) {

@@ -30,6 +30,7 @@ struct ModeComparison {
   int full_searches = 0;          // tracking mode's (periodic, first, or on an inconsistency)
   int inconsistencies = 0;
   std::map<std::string, int> reasons;  // of the inconsistencies (TrackingModeCounts::reasons)
+  int tools_lost = 0;             // predictions not borne out on guided frames (TrackingModeCounts)
   int frames_differing = 0;       // tracking mode's tools or detections differ from the full search's
   // Of those, frames where the only difference is markers tracking mode matched in both views and the
   // full search did not (TimingCompareMatches in tracking_timing.cc).

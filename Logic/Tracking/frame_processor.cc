@@ -118,13 +118,14 @@ ProcessedFrame FrameProcessor::Process(const StereoFrame& frame) {
   if (const std::optional<DetectionWindows> windows = impl_->Windows()) {
     detect(&left, &right, &*windows);
     const auto recognize_start = std::chrono::steady_clock::now();
-    std::optional<FrameMatches> tracked = impl_->tracking->TryTracked(left, right);
+    std::optional<FrameMatches> tracked = impl_->tracking->TryTracked(left, right, /*whole_image=*/false);
     if (!tracked) {
-      // An inconsistency: the full search needs the whole image.
+      // A tool lost from its windows, or an inconsistency: both need the whole image.
       timings.recognize_ms += MillisecondsSince(recognize_start);
       detect(&left, &right, nullptr);
       const auto search_start = std::chrono::steady_clock::now();
-      tracked = impl_->tracking->SearchFully(left, right);
+      if (impl_->tracking->needs_whole_image()) tracked = impl_->tracking->TryTracked(left, right);
+      if (!tracked) tracked = impl_->tracking->SearchFully(left, right);
       timings.recognize_ms += MillisecondsSince(search_start);
     } else {
       timings.recognize_ms += MillisecondsSince(recognize_start);

@@ -182,6 +182,39 @@ TEST(FrameProcessor, AToolEnteringIsFoundWithinTheFullSearchPeriod) {
   EXPECT_GT(windowed_frames, 40) << "ToolA was hardly tracked in windows";
 }
 
+// ToolA held still in windows, then moved 300 mm between two frames (far beyond its windows) and held
+// again, ToolC still elsewhere: on the frame of the jump the windows hold nothing of A, so the whole
+// image is detected and A is found among the detections C leaves, in that same frame, as the full
+// search finds it. Leaving its windows never costs a frame of A.
+TEST(FrameProcessor, AToolLeavingItsWindowsIsFoundInTheSameFrame) {
+  const nlohmann::json jump = {{"type", "keyframes"}, {"keyframes", {
+      {{"time_s", 0.0}, {"position", {100, 0, 1450}}}, {{"time_s", 0.3}, {"position", {100, 0, 1450}}},
+      {{"time_s", 0.301}, {"position", {400, 0, 1450}}}, {{"time_s", 1.0}, {"position", {400, 0, 1450}}}}}};
+  const nlohmann::json still = {{"type", "keyframes"}, {"keyframes", {
+      {{"time_s", 0.0}, {"position", {-150, 40, 1550}}}, {{"time_s", 1.0}, {"position", {-150, 40, 1550}}}}}};
+  nlohmann::json description = {{"rig", "paper"}, {"frames", 60}, {"frame_rate_hz", 100}, {"seed", 3u},
+                                {"tools", {{{"definition", "ToolA"}, {"motion", jump}},
+                                           {{"definition", "ToolC"}, {"motion", still}}}}};
+  const Scene scene = ParseScene(description, "", "test scene");
+  StereoSimulator simulator(scene);
+  const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B'), PaperTool('C')};
+  FrameProcessor windowed(scene.rig, tools, TrackingOptions(true));
+  FrameProcessor full(scene.rig, tools, {});
+  int windowed_frames = 0;
+  for (int i = 0; i < scene.frames; ++i) {
+    const SimulatedFrame frame = simulator.Render(i);
+    const ProcessedFrame w = windowed.Process(frame.frame);
+    const ProcessedFrame f = full.Process(frame.frame);
+    windowed_frames += !w.whole_image_detected;
+    ASSERT_TRUE(f.tracked.tools[0].visible) << "frame " << i << ": the full search must see ToolA";
+    ASSERT_TRUE(w.tracked.tools[0].visible) << "frame " << i;
+    EXPECT_LT((*w.tracked.tools[0].tip - frame.state.tracker_from_tool[0] * *tools[0].tip).norm(), 1.0) << "frame " << i;
+    EXPECT_EQ(w.tracked.tools[2].visible, f.tracked.tools[2].visible) << "frame " << i;
+    if (i == 31) EXPECT_TRUE(w.whole_image_detected) << "the jump's frame needs the whole image";
+  }
+  EXPECT_GT(windowed_frames, 40) << "ToolA was hardly tracked in windows";
+}
+
 TEST(FrameProcessor, RejectsBadConfigurationAndImages) {
   const std::vector<ToolDefinition> tools = {PaperTool('A')};
   FrameProcessorOptions options;
