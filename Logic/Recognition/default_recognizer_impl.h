@@ -173,6 +173,9 @@ struct DefaultRecognizer::Impl {
                                     const std::vector<PredictedTool>& predicted, bool allow_lost);
   // The predicted tool's hypothesis from the candidates in its markers' windows; false when it fails.
   bool VerifyPrediction(const PredictedTool& predicted, default_recognition::GuidedFrame& frame, Hypothesis* out);
+  // A tool not tracked (tracked: per tool) that the full search would find among the candidates
+  // `allowed` (its first pass, or its second against the claims already made), or -1.
+  int UntrackedToolAmong(const std::vector<bool>& tracked, const std::vector<bool>& allowed);
   // Hypotheses of the look-alikes of `h` that this frame's candidates could make as good as h.
   void AddLookAlikeHypotheses(const Hypothesis& h, const std::vector<int>& pool,
                               std::vector<Hypothesis>* hypotheses) const;

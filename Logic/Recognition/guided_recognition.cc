@@ -212,6 +212,21 @@ bool DefaultRecognizer::Impl::VerifyPrediction(const PredictedTool& predicted, G
   return Accept(model, std::move(assignment), tracker_from_tool, fit.rms_mm, count, out);
 }
 
+int DefaultRecognizer::Impl::UntrackedToolAmong(const std::vector<bool>& tracked, const std::vector<bool>& allowed) {
+  std::vector<Hypothesis> untracked;
+  for (const ToolModel& model : models)
+    if (!tracked[model.index]) Hypothesize(model, {&model.base_triples, false, &allowed}, &untracked);
+  if (!untracked.empty()) return untracked.front().tool;
+  // Also as the full search's second pass would find one there: three markers in both views, made up
+  // with markers seen by one camera (CompleteWithMonocular), against the tracked tools' claims.
+  for (const ToolModel& model : models)
+    if (!tracked[model.index] && !model.all_triples.empty())
+      Hypothesize(model, {&model.all_triples, true, &allowed}, &untracked);
+  for (const Hypothesis& h : untracked)
+    if (RefutedMarkers(models[h.tool], h) == 0) return h.tool;
+  return -1;
+}
+
 void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const std::vector<int>& pool,
                                                      std::vector<Hypothesis>* hypotheses) const {
   const double tol = options.max_marker_tolerance_mm;
@@ -320,19 +335,9 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
   }
   std::vector<bool> allowed(candidates.size(), false);
   std::fill(allowed.begin() + first_residual, allowed.end(), true);
-  std::vector<Hypothesis> untracked;
-  for (const ToolModel& model : models)
-    if (!tracked[model.index]) Hypothesize(model, {&model.base_triples, false, &allowed}, &untracked);
-  if (!untracked.empty()) return inconsistent("a tool among the unexplained detections: " + tools[untracked.front().tool].name);
-  // Also as the full search's second pass would find one there: three markers in both views, made up
-  // with markers seen by one camera (CompleteWithMonocular), against the tracked tools' claims.
   ClaimDetections(hypotheses);
-  for (const ToolModel& model : models)
-    if (!tracked[model.index] && !model.all_triples.empty())
-      Hypothesize(model, {&model.all_triples, true, &allowed}, &untracked);
-  for (const Hypothesis& h : untracked)
-    if (RefutedMarkers(models[h.tool], h) == 0)
-      return inconsistent("a tool among the unexplained detections: " + tools[h.tool].name);
+  if (const int found = UntrackedToolAmong(tracked, allowed); found >= 0)
+    return inconsistent("a tool among the unexplained detections: " + tools[found].name);
 
   // 3. Negative evidence and markers seen by one camera, as in the full search; a tracked tool must
   // not be contradicted.
