@@ -17,15 +17,15 @@ struct PredictedTool {
   int tool = -1;                                               // index into the configured tools
   Eigen::Isometry3d tracker_from_tool = Eigen::Isometry3d::Identity();  // predicted for this frame
   double window_mm = 12.0;  // how far a marker may lie from its predicted position
-  // Fewer markers matched in both views than this is an inconsistency (a marker lost since the last
-  // frame can make the tool ambiguous: the full search decides).
+  // Fewer markers matched in both views than this: the prediction is not borne out (a marker lost
+  // since the last frame can make the tool ambiguous).
   int min_markers = 3;
 };
 
 struct GuidedRecognition {
-  // False: a prediction failed (unless lost tools are allowed), a look-alike explains the tracked markers as well, two tools claim one
-  // detection, or the detections nothing explains hold a hypothesis of an untracked tool. The frame
-  // must then be searched fully; `matches` is empty.
+  // False: a prediction failed (unless lost tools are allowed), a look-alike explains the tracked
+  // markers as well, two tools claim one detection, or the detections nothing explains hold a
+  // hypothesis of an untracked tool. The frame must then be searched fully; `matches` is empty.
   bool consistent = false;
   std::string inconsistency;  // why not, "<reason>: <tool>", for tests and logs
   FrameMatches matches;
