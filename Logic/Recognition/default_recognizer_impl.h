@@ -45,6 +45,9 @@ struct SeedPass {
   const std::vector<std::array<int, 3>>* triples = nullptr;
   bool monocular_completion = false;
   const std::vector<bool>* allowed = nullptr;  // candidates it may use; null: all
+  // With monocular_completion and every triple: both passes at once, the first pass's hypotheses too
+  // (guided recognition asks only whether the unexplained detections hold either).
+  bool first_pass_too = false;
 };
 
 struct MonocularMarker {

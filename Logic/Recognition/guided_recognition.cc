@@ -213,17 +213,22 @@ bool DefaultRecognizer::Impl::VerifyPrediction(const PredictedTool& predicted, G
 }
 
 int DefaultRecognizer::Impl::UntrackedToolAmong(const std::vector<bool>& tracked, const std::vector<bool>& allowed) {
+  // As the full search's first pass would find one there, and as its second pass would: three
+  // markers in both views, made up with markers seen by one camera (CompleteWithMonocular), against the
+  // tracked tools' claims. When every well-conditioned triple is a seed (the base triples among them),
+  // one pass over them seeds both.
   std::vector<Hypothesis> untracked;
-  for (const ToolModel& model : models)
-    if (!tracked[model.index]) Hypothesize(model, {&model.base_triples, false, &allowed}, &untracked);
-  if (!untracked.empty()) return untracked.front().tool;
-  // Also as the full search's second pass would find one there: three markers in both views, made up
-  // with markers seen by one camera (CompleteWithMonocular), against the tracked tools' claims.
-  for (const ToolModel& model : models)
-    if (!tracked[model.index] && !model.all_triples.empty())
-      Hypothesize(model, {&model.all_triples, true, &allowed}, &untracked);
+  for (const ToolModel& model : models) {
+    if (tracked[model.index]) continue;
+    if (!model.all_triples.empty() && model.all_triples.size() < static_cast<std::size_t>(kMaxBaseTriples)) {
+      Hypothesize(model, {&model.all_triples, true, &allowed, /*first_pass_too=*/true}, &untracked);
+      continue;
+    }
+    Hypothesize(model, {&model.base_triples, false, &allowed}, &untracked);
+    if (!model.all_triples.empty()) Hypothesize(model, {&model.all_triples, true, &allowed}, &untracked);
+  }
   for (const Hypothesis& h : untracked)
-    if (RefutedMarkers(models[h.tool], h) == 0) return h.tool;
+    if (h.count >= models[h.tool].min_visible || RefutedMarkers(models[h.tool], h) == 0) return h.tool;
   return -1;
 }
 

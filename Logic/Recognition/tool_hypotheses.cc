@@ -270,10 +270,10 @@ bool DefaultRecognizer::Impl::Verify(const ToolModel& model, const std::array<in
       std::count_if(assignment.begin(), assignment.end(), [](int c) { return c >= 0; }));
   if (count < min_matched) return false;
   // The second pass only adds what the first could not find.
-  if (pass.monocular_completion && count >= model.min_visible) return false;
+  if (pass.monocular_completion && !pass.first_pass_too && count >= model.min_visible) return false;
   if (fit.rms_mm > options.max_rms_mm) return false;
   if (!Accept(model, std::move(assignment), tracker_from_tool, fit.rms_mm, count, out)) return false;
-  if (pass.monocular_completion) {
+  if (pass.monocular_completion && count < model.min_visible) {
     out->monocular = MonocularMarkers(model, *out);
     if (count + RayCount(out->monocular) < model.min_visible) return false;
   }

@@ -25,7 +25,7 @@ import time
 import pyigtl
 import pytest
 
-from conftest import run
+from conftest import run, sanitized
 from serve_helpers import Server, StreamReader, v2_hello
 
 LEFT, RIGHT = "NIRSUPL", "NIRSUPR"
@@ -170,7 +170,10 @@ def test_a_camera_killed_mid_stream_is_reported_and_comes_back(two_fakes, resour
         ns.kill_fake(RIGHT)
         killed = time.time()
         missing_at = lost_status = None
-        while time.time() < killed + 3.0 and not (missing_at and lost_status):
+        # The tools go MISSING at once (asserted below); the camera is examined after 0.5 s of silence
+        # and its reason reaches the next STATUS, which a loaded sanitized build can delay past 3 s.
+        lost_within = 8.0 if sanitized() else 3.0
+        while time.time() < killed + lost_within and not (missing_at and lost_status):
             m = client.next(0.5)
             if transform_status(m) == "MISSING" and missing_at is None:
                 missing_at = time.time()
