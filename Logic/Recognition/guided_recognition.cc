@@ -243,6 +243,8 @@ void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const 
   const double limit_cos = std::cos(limit), limit_sin = std::sin(limit);
   for (const LookAlike& look_alike : look_alikes[h.tool]) {
     const ToolModel& other = models[look_alike.other];
+    if (CannotFaceCameras(look_alike, h.tracker_from_tool, {Eigen::Vector3d::Zero(), right_centre}, limit_cos, limit_sin, tol))
+      continue;
     const int min_matched = completed && !other.all_triples.empty() ? 3 : other.min_visible;
     // Weaker by more than a marker, it cannot tie with h in any interpretation of these two.
     const int needed = std::max(min_matched, h.count - 1);
@@ -254,8 +256,6 @@ void DefaultRecognizer::Impl::AddLookAlikeHypotheses(const Hypothesis& h, const 
       (at >= 0 && h.assignment[at] >= 0 ? possible : open) += 1;
     }
     Eigen::Isometry3d pose = h.tracker_from_tool * look_alike.tool_from_other;
-    if (CannotFaceCameras(look_alike, h.tracker_from_tool, {Eigen::Vector3d::Zero(), right_centre}, limit_cos, limit_sin, tol))
-      continue;
     const double tol_sq = tol * tol;
     for (int k = 0; k < other.marker_count && possible < needed && possible + open >= needed; ++k) {
       const int at = look_alike.tool_marker[k];
