@@ -1,9 +1,12 @@
 // ServeConfig <-> JSON (see serve_config.h).
 #include "Tracking/serve_config.h"
 
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <type_traits>
 
 namespace nir {
 namespace {
@@ -12,13 +15,32 @@ std::string Where(const std::string& source, const std::string& key) {
   return (source.empty() ? "" : source + ": ") + "key \"" + key + "\"";
 }
 
+// An integer option must be a JSON integer that fits its type: nlohmann converts a number
+// such as 2.2e30 (or an integer literal too long for 64 bits, which it reads as a double)
+// with a plain cast, which is undefined behaviour when the value does not fit.
+template <typename T>
+bool FitsInteger(const nlohmann::json& value) {
+  if (value.is_number_unsigned()) return value.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+  if (!value.is_number_integer()) return false;
+  const std::int64_t v = value.get<std::int64_t>();
+  if (v < 0) return std::is_signed_v<T> && v >= static_cast<std::int64_t>(std::numeric_limits<T>::min());
+  return static_cast<std::uint64_t>(v) <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+}
+
 template <typename T>
 void Read(const nlohmann::json& j, const char* key, T& out, const std::string& source) {
   if (!j.contains(key)) return;
+  const nlohmann::json& value = j.at(key);
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (!value.is_number()) throw ServeConfigError(Where(source, key) + " has the wrong type (" + value.dump() + ")");
+    if (!FitsInteger<T>(value))
+      throw ServeConfigError(Where(source, key) + " must be an integer between " + std::to_string(std::numeric_limits<T>::min()) +
+                             " and " + std::to_string(std::numeric_limits<T>::max()) + " (" + value.dump() + ")");
+  }
   try {
-    out = j.at(key).get<T>();
+    out = value.get<T>();
   } catch (const nlohmann::json::exception&) {
-    throw ServeConfigError(Where(source, key) + " has the wrong type (" + j.at(key).dump() + ")");
+    throw ServeConfigError(Where(source, key) + " has the wrong type (" + value.dump() + ")");
   }
 }
 

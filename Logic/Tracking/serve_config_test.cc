@@ -83,6 +83,22 @@ TEST(ServeConfig, ErrorsNameTheKeyAndFile) {
   EXPECT_EQ(cams.cameras, (std::vector<std::string>{"L1", "R2"}));
 }
 
+TEST(ServeConfig, AnIntegerOptionOutsideItsTypeIsAConfigErrorNotACast) {
+  // A literal too long for 64 bits is read as a double; casting it to int is undefined.
+  const nlohmann::json huge = nlohmann::json::parse(R"({"port": 2222222222222222222222222222220})");
+  EXPECT_THROW(ServeConfigFromJson(huge), ServeConfigError);
+  for (const char* text : {R"({"port": 1e10})", R"({"port": 18944.5})", R"({"max_clients": -1})", R"({"full_search_every": 4294967296})",
+                           R"({"client_queue": 18446744073709551616})", R"({"port": true})"}) {
+    EXPECT_THROW(ServeConfigFromJson(nlohmann::json::parse(text)), ServeConfigError) << text;
+  }
+  try {
+    ServeConfigFromJson(nlohmann::json::parse(R"({"port": 1e10})"), "serve.json");
+  } catch (const ServeConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("serve.json: key \"port\" must be an integer"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ServeConfigFromJson(nlohmann::json::parse(R"({"port": 19000})")).port, 19000);
+}
+
 TEST(ServeConfig, ANumberBeyondDoubleRangeIsAConfigError) {
   const std::string path = std::string(NIR_TEST_TMP_DIR) + "/serve_config_overflow.json";
   std::filesystem::create_directories(NIR_TEST_TMP_DIR);
