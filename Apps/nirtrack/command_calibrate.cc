@@ -258,9 +258,14 @@ nlohmann::json RefinementToJson(const nir::RigRefinementResult& r) {
   nlohmann::json sigma = nlohmann::json::array();
   for (int i = 0; i < 6; ++i) sigma.push_back(i < 3 ? degrees(std::sqrt(r.covariance(i, i))) : std::sqrt(r.covariance(i, i)));
   std::vector<double> covariance(r.covariance.data(), r.covariance.data() + 36);
+  nlohmann::json focal;  // null unless --refine-focal
+  if (r.focal_solved || !r.focal_note.empty())
+    focal = {{"refined", r.focal_refined}, {"right_change_ppm", r.right_focal_update * 1e6},
+             {"right_sigma_ppm", r.right_focal_sigma * 1e6}, {"variance_inflation", r.focal_variance_inflation},
+             {"point_sigma_mm", r.focal_point_sigma_mm}, {"note", r.focal_note}};
   return {{"accepted", r.accepted}, {"reason", r.reason}, {"solved", r.solved},
           {"frames", r.frames}, {"fit_frames", r.fit_frames}, {"held_out_frames", r.held_out_frames},
-          {"markers", r.markers}, {"spread_mm", r.spread_mm},
+          {"markers", r.markers}, {"spread_mm", r.spread_mm}, {"depth_spread_mm", r.depth_spread_mm}, {"focal", focal},
           {"rotation_deg", {degrees(r.update(0)), degrees(r.update(1)), degrees(r.update(2))}},
           {"translation_mm", Vector(r.update.tail<3>())},
           {"sigma", sigma}, {"covariance", covariance}, {"variance_factor", r.variance_factor},
@@ -294,7 +299,7 @@ int RunRefine(const CalibrateArguments& args) {
   }
   nlohmann::json comparison;
   if (!args.truth.empty() && result.solved) {
-    nir::StereoRig proposed = rig;
+    nir::StereoRig proposed = result.focal_refined ? nir::WithRightFocalChange(rig, result.right_focal_update) : rig;
     proposed.right_from_left = result.proposed_right_from_left;
     comparison = {{"old", CompareRigs(rig, nir::LoadRig(args.truth))}, {"refined", CompareRigs(proposed, nir::LoadRig(args.truth))}};
   }
@@ -316,6 +321,12 @@ int RunRefine(const CalibrateArguments& args) {
           d(std::sqrt(result.covariance(1, 1))), d(std::sqrt(result.covariance(2, 2))), result.update(3), result.update(4),
           result.update(5), std::sqrt(result.covariance(3, 3)), std::sqrt(result.covariance(4, 4)),
           std::sqrt(result.covariance(5, 5)), result.point_sigma_mm);
+      if (args.refinement.refine_focal)
+        std::cout << (result.focal_solved
+                          ? fmt::format("right camera focal length: {:+.0f} ppm (1 sigma {:.0f} ppm, variance inflation {:.0f}){}\n",
+                                        result.right_focal_update * 1e6, result.right_focal_sigma * 1e6,
+                                        result.focal_variance_inflation, result.focal_refined ? "" : "; " + result.focal_note)
+                          : result.focal_note + "\n");
       std::cout << fmt::format("reprojection RMS: fitted frames {:.3f} -> {:.3f} px, held-out frames {:.3f} -> {:.3f} px; {} "
                                "iterations, {:.3f} s\n", result.fit_rms_before_px, result.fit_rms_after_px,
                                result.held_out_rms_before_px, result.held_out_rms_after_px, result.iterations, result.seconds);
@@ -390,6 +401,9 @@ NIR_REGISTER_COMMAND(calibrate, [](CLI::App& app) -> std::function<int()> {
   app.add_option("--min-spread", args->refinement.min_spread_mm,
                  "--refine: smallest spread of the tool positions across their second principal axis, mm")
       ->capture_default_str()->check(CLI::Range(0.0, 1e5));
+  app.add_flag("--refine-focal", args->refinement.refine_focal,
+               "--refine: also the right camera's focal length, where the window determines it (tools spread across and "
+               "in depth; docs/calibration.md, \"Refinement\")");
   app.add_option("--max-point-sigma", args->refinement.max_point_sigma_mm,
                  "--refine: most uncertainty the update may leave on a triangulated point (1 sigma), mm")
       ->capture_default_str()->check(CLI::Range(0.0, 1e3));

@@ -31,6 +31,14 @@ void RefinementToolToTracker(const T* pose, const Eigen::Vector3d& model, T* out
   for (int i = 0; i < 3; ++i) out[i] += pose[3 + i];
 }
 
+// Where a detected centre's undistorted normalized coordinates move per unit relative change of the
+// camera's focal length, to first order: the centre's distorted coordinates are K^-1 u, so a focal
+// length (1 + e) f puts them at (1 - e) x_d, and undistorted, at x - e J(x)^-1 x_d (J the lens's
+// Jacobian at x, x_d = D(x)). Second-order terms are of order e^2 x_d (below 1e-6 px for e ~ 1e-3).
+Eigen::Vector2d FocalDirection(const CameraModel& camera, const Eigen::Vector2d& normalized) {
+  return -camera.DistortJacobian(normalized).inverse() * camera.Distort(normalized);
+}
+
 // A marker of the tool model seen by the left camera (the tracker frame).
 struct LeftMarkerResidual {
   Eigen::Vector3d model;
@@ -48,16 +56,19 @@ struct LeftMarkerResidual {
 };
 
 // The same marker seen by the right camera, through the old rig and the update:
-// p_right = exp(update[0..2]) * (old_right_from_left * p_tracker) + update[3..5].
+// p_right = exp(update[0..2]) * (old_right_from_left * p_tracker) + update[3..5]; `focal` is the
+// right camera's relative focal length change (held at 0 unless it is refined), which moves the
+// observed centre along `focal_direction`.
 struct RightMarkerResidual {
   Eigen::Vector3d model;
   Eigen::Vector2d observed;
   double scale_x, scale_y;
+  Eigen::Vector2d focal_direction;  // FocalDirection at `observed`
   Eigen::Matrix3d old_rotation;
   Eigen::Vector3d old_translation;
 
   template <typename T>
-  bool operator()(const T* pose, const T* update, T* residual) const {
+  bool operator()(const T* pose, const T* update, const T* focal, T* residual) const {
     T p[3], old_right[3], right[3];
     RefinementToolToTracker(pose, model, p);
     for (int i = 0; i < 3; ++i)
@@ -65,8 +76,8 @@ struct RightMarkerResidual {
                      T(old_translation(i));
     ceres::AngleAxisRotatePoint(update, old_right, right);
     for (int i = 0; i < 3; ++i) right[i] += update[3 + i];
-    residual[0] = (right[0] / right[2] - T(observed.x())) * T(scale_x);
-    residual[1] = (right[1] / right[2] - T(observed.y())) * T(scale_y);
+    residual[0] = (right[0] / right[2] - (T(observed.x()) + focal[0] * T(focal_direction.x()))) * T(scale_x);
+    residual[1] = (right[1] / right[2] - (T(observed.y()) + focal[0] * T(focal_direction.y()))) * T(scale_y);
     return true;
   }
 };
@@ -88,12 +99,17 @@ Eigen::Isometry3d ExpUpdate(const Vector6d& update) {
   return delta;
 }
 
-// The sightings of some frames of the window with their pose blocks, and the update block.
+// The sightings of some frames of the window with their pose blocks, the update block, and the right
+// camera's relative focal length change.
 struct WindowBundle {
   std::vector<const ToolSighting*> sightings;
   std::vector<PoseBlock> poses;
   Vector6d update = Vector6d::Zero();
+  double right_focal = 0.0;
 };
+
+// What SolveBundle leaves free besides the poses.
+enum class FreeBlocks { kPosesOnly, kUpdate, kUpdateAndFocal };
 
 WindowBundle MakeBundle(const std::vector<RefinementFrame>& window, const std::vector<int>& frames) {
   WindowBundle bundle;
@@ -112,10 +128,11 @@ struct SolveOutcome {
   int residuals = 0, parameters = 0;
 };
 
-// Solves the bundle: the poses always, the update only when `free_update`. With `covariance`, also
-// the update's marginal covariance (false when it cannot be computed: the update is not determined).
-SolveOutcome SolveBundle(const StereoRig& rig, const std::vector<ToolDefinition>& tools, bool free_update,
-                         const RigRefinementOptions& options, WindowBundle* bundle, Matrix6d* covariance,
+// Solves the bundle: the poses always, the update and the focal length as `free` says. With
+// `covariance`, also the marginal covariance of the free blocks other than the poses (6x6, or 7x7:
+// update, right focal length; false when it cannot be computed: they are not determined).
+SolveOutcome SolveBundle(const StereoRig& rig, const std::vector<ToolDefinition>& tools, FreeBlocks free,
+                         const RigRefinementOptions& options, WindowBundle* bundle, Eigen::MatrixXd* covariance,
                          bool* covariance_ok) {
   ceres::Problem problem;
   SolveOutcome outcome;
@@ -127,18 +144,21 @@ SolveOutcome SolveBundle(const StereoRig& rig, const std::vector<ToolDefinition>
       auto* left = new ceres::AutoDiffCostFunction<LeftMarkerResidual, 2, 6>(new LeftMarkerResidual{
           model, s.left[k], rig.left.fx() / s.left_sigma_px[k], rig.left.fy() / s.left_sigma_px[k]});
       problem.AddResidualBlock(left, new ceres::HuberLoss(options.huber_sigma), pose);
-      auto* right = new ceres::AutoDiffCostFunction<RightMarkerResidual, 2, 6, 6>(new RightMarkerResidual{
+      auto* right = new ceres::AutoDiffCostFunction<RightMarkerResidual, 2, 6, 6, 1>(new RightMarkerResidual{
           model, s.right[k], rig.right.fx() / s.right_sigma_px[k], rig.right.fy() / s.right_sigma_px[k],
-          rig.right_from_left.linear(), rig.right_from_left.translation()});
-      problem.AddResidualBlock(right, new ceres::HuberLoss(options.huber_sigma), pose, bundle->update.data());
+          FocalDirection(rig.right, s.right[k]), rig.right_from_left.linear(), rig.right_from_left.translation()});
+      problem.AddResidualBlock(right, new ceres::HuberLoss(options.huber_sigma), pose, bundle->update.data(),
+                               &bundle->right_focal);
       outcome.residuals += 4;
     }
   }
   if (outcome.residuals == 0) return outcome;
-  if (!free_update) problem.SetParameterBlockConstant(bundle->update.data());
-  outcome.parameters = 6 * static_cast<int>(bundle->sightings.size()) + (free_update ? 6 : 0);
+  if (free == FreeBlocks::kPosesOnly) problem.SetParameterBlockConstant(bundle->update.data());
+  if (free != FreeBlocks::kUpdateAndFocal) problem.SetParameterBlockConstant(&bundle->right_focal);
+  const int free_count = free == FreeBlocks::kPosesOnly ? 0 : free == FreeBlocks::kUpdate ? 6 : 7;
+  outcome.parameters = 6 * static_cast<int>(bundle->sightings.size()) + free_count;
   ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_SCHUR;  // the poses eliminated, a 6x6 reduced system
+  solver.linear_solver_type = ceres::DENSE_SCHUR;  // the poses eliminated, a 6x6 (7x7) reduced system
   solver.max_num_iterations = options.max_iterations;
   solver.function_tolerance = 1e-10;
   solver.parameter_tolerance = 1e-10;
@@ -149,13 +169,16 @@ SolveOutcome SolveBundle(const StereoRig& rig, const std::vector<ToolDefinition>
   outcome.converged = summary.termination_type == ceres::CONVERGENCE;
   outcome.iterations = static_cast<int>(summary.iterations.size());
   outcome.cost = summary.final_cost;
-  if (covariance && covariance_ok) {
+  if (covariance && covariance_ok && free_count > 0) {
     ceres::Covariance::Options covariance_options;
     covariance_options.num_threads = 1;
     ceres::Covariance estimator(covariance_options);
-    const double* block = bundle->update.data();
-    *covariance_ok = estimator.Compute(std::vector<const double*>{block}, &problem) &&
-                     estimator.GetCovarianceBlock(block, block, covariance->data());  // symmetric: row-major is fine
+    std::vector<const double*> blocks = {bundle->update.data()};
+    if (free_count == 7) blocks.push_back(&bundle->right_focal);
+    covariance->resize(free_count, free_count);
+    // Row-major, as Ceres writes it (symmetric, so Eigen's column-major reading is the same matrix).
+    *covariance_ok = estimator.Compute(blocks, &problem) &&
+                     estimator.GetCovarianceMatrix(blocks, covariance->data());
   }
   return outcome;
 }
@@ -171,8 +194,9 @@ double BundleRmsPx(const StereoRig& rig, const std::vector<ToolDefinition>& tool
       double r[2];
       LeftMarkerResidual{model, s.left[k], rig.left.fx(), rig.left.fy()}(bundle.poses[i].data(), r);
       sum += r[0] * r[0] + r[1] * r[1];
-      RightMarkerResidual{model, s.right[k], rig.right.fx(), rig.right.fy(), rig.right_from_left.linear(),
-                          rig.right_from_left.translation()}(bundle.poses[i].data(), bundle.update.data(), r);
+      RightMarkerResidual{model, s.right[k], rig.right.fx(), rig.right.fy(), FocalDirection(rig.right, s.right[k]),
+                          rig.right_from_left.linear(), rig.right_from_left.translation()}(
+          bundle.poses[i].data(), bundle.update.data(), &bundle.right_focal, r);
       sum += r[0] * r[0] + r[1] * r[1];
       count += 4;
     }
@@ -202,13 +226,9 @@ double PositionSpreadMm(const std::vector<ToolDefinition>& tools, const std::vec
   return std::sqrt(std::max(0.0, eigenvalues(1)));  // ascending: (1) is the middle one
 }
 
-// RMS over the bundle's tool positions of the 1-sigma error the update's covariance adds to a point
-// triangulated from fixed images: J C J^T with J by central differences of the triangulation.
-double PredictedPointSigmaMm(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
-                             const WindowBundle& bundle, const Matrix6d& covariance) {
-  const Eigen::Isometry3d right_from_left = ExpUpdate(bundle.update) * rig.right_from_left;
-  double sum = 0.0;
-  int count = 0;
+// The window's tool positions (at most about 50 of them), in the tracker frame.
+std::vector<Eigen::Vector3d> WindowPoints(const std::vector<ToolDefinition>& tools, const WindowBundle& bundle) {
+  std::vector<Eigen::Vector3d> points;
   const std::size_t step = std::max<std::size_t>(1, bundle.sightings.size() / 50);
   for (std::size_t i = 0; i < bundle.sightings.size(); i += step) {
     const PoseBlock& b = bundle.poses[i];
@@ -216,23 +236,55 @@ double PredictedPointSigmaMm(const StereoRig& rig, const std::vector<ToolDefinit
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     if (r.norm() > 0) pose.linear() = Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix();
     pose.translation() = Eigen::Vector3d(b[3], b[4], b[5]);
-    const Eigen::Vector3d point = pose * ModelCentroid(tools[bundle.sightings[i]->tool]);
+    points.push_back(pose * ModelCentroid(tools[bundle.sightings[i]->tool]));
+  }
+  return points;
+}
+
+// RMS over `points` of the 1-sigma error the update's covariance (6x6, or 7x7 with the right focal
+// length) adds to a point triangulated from fixed images: J C J^T with J by central differences of the
+// triangulation (a focal length change moves the right centre along FocalDirection).
+double PredictedPointSigmaMm(const StereoRig& rig, const WindowBundle& bundle, const std::vector<Eigen::Vector3d>& points,
+                             const Eigen::MatrixXd& covariance) {
+  const Eigen::Isometry3d right_from_left = ExpUpdate(bundle.update) * rig.right_from_left;
+  double sum = 0.0;
+  for (const Eigen::Vector3d& point : points) {
     const Eigen::Vector3d right = right_from_left * point;
     const Eigen::Vector2d left_n = point.head<2>() / point.z(), right_n = right.head<2>() / right.z();
-    Eigen::Matrix<double, 3, 6> jacobian;
-    for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector2d right_focal = FocalDirection(rig.right, right_n);
+    const int n = static_cast<int>(covariance.rows());
+    Eigen::Matrix<double, 3, Eigen::Dynamic> jacobian(3, n);
+    for (int k = 0; k < n; ++k) {
       Vector6d delta = Vector6d::Zero();
-      delta(k) = k < 3 ? 1e-6 : 1e-4;
+      double focal_delta = 0.0;
+      const double h = k < 3 ? 1e-6 : k < 6 ? 1e-4 : 1e-6;
+      (k < 6 ? delta(k) : focal_delta) = h;
       const auto at = [&](double sign) {
-        return Triangulate(left_n, right_n, ExpUpdate(sign * delta) * right_from_left, TriangulationMethod::kMidpoint)
+        return Triangulate(left_n, right_n + sign * focal_delta * right_focal, ExpUpdate(sign * delta) * right_from_left,
+                           TriangulationMethod::kMidpoint)
             .point_left;
       };
-      jacobian.col(k) = (at(1.0) - at(-1.0)) / (2.0 * delta(k));
+      jacobian.col(k) = (at(1.0) - at(-1.0)) / (2.0 * h);
     }
     sum += (jacobian * covariance * jacobian.transpose()).trace();
-    ++count;
   }
-  return count ? std::sqrt(sum / count) : 0.0;
+  return points.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(points.size()));
+}
+
+// Standard deviation (mm) of the tools' depths (along the left camera's optical axis).
+double DepthSpreadMm(const std::vector<ToolDefinition>& tools, const std::vector<RefinementFrame>& window) {
+  double sum = 0.0, sum_sq = 0.0;
+  int n = 0;
+  for (const RefinementFrame& frame : window)
+    for (const ToolSighting& s : frame.sightings) {
+      const double z = (s.tracker_from_tool * ModelCentroid(tools[s.tool])).z();
+      sum += z;
+      sum_sq += z * z;
+      ++n;
+    }
+  if (n < 2) return 0.0;
+  const double mean = sum / n;
+  return std::sqrt(std::max(0.0, sum_sq / n - mean * mean));
 }
 
 void ValidateWindow(const std::vector<ToolDefinition>& tools, const std::vector<RefinementFrame>& window) {
@@ -272,7 +324,81 @@ std::string RefuseBeforeFit(const RigRefinementResult& r, const RigRefinementOpt
   return {};
 }
 
+// Solves `bundle` (its poses already fitted to the old rig) with `free` blocks and fills r's fit
+// figures (the update's 6x6 covariance, scaled by the variance factor; the 7x7 with the focal length
+// in `full_covariance`). Returns why the fit is refused, or empty.
+std::string FitUpdate(const StereoRig& rig, const std::vector<ToolDefinition>& tools, FreeBlocks free,
+                      const RigRefinementOptions& options, WindowBundle* bundle, RigRefinementResult* r,
+                      Eigen::MatrixXd* full_covariance = nullptr) {
+  bool covariance_ok = false;
+  Eigen::MatrixXd covariance;
+  const SolveOutcome outcome = SolveBundle(rig, tools, free, options, bundle, &covariance, &covariance_ok);
+  r->iterations = outcome.iterations;
+  r->fit_rms_after_px = BundleRmsPx(rig, tools, *bundle);
+  r->solved = true;
+  if (!outcome.converged) return fmt::format("the bundle adjustment did not converge in {} iterations", outcome.iterations);
+  if (!covariance_ok) return "the update is not determined by the window (its covariance is singular)";
+  const int dof = outcome.residuals - outcome.parameters;
+  r->variance_factor = dof > 0 ? 2.0 * outcome.cost / dof : 1.0;
+  covariance *= std::max(1.0, r->variance_factor);
+  r->covariance = covariance.topLeftCorner<6, 6>();
+  if (full_covariance) *full_covariance = covariance;
+  r->point_sigma_mm = PredictedPointSigmaMm(rig, *bundle, WindowPoints(tools, *bundle), covariance);
+  if (!(r->point_sigma_mm <= options.max_point_sigma_mm))
+    return fmt::format("the update is weakly constrained: it leaves {:.3f} mm of uncertainty on a triangulated "
+                       "point (at most {:.3f} mm)", r->point_sigma_mm, options.max_point_sigma_mm);
+  return {};
+}
+
+// The fit with the right focal length free, kept in `fit` and r (focal_refined) only when it is
+// determined; otherwise `fit` is left as it was and r->focal_note says why.
+void TryFocalFit(const StereoRig& rig, const std::vector<ToolDefinition>& tools, const RigRefinementOptions& options,
+                 WindowBundle* fit, RigRefinementResult* r) {
+  WindowBundle trial = *fit;
+  RigRefinementResult trial_result = *r;
+  Eigen::MatrixXd covariance;
+  std::string refusal = FitUpdate(rig, tools, FreeBlocks::kUpdateAndFocal, options, &trial, &trial_result, &covariance);
+  r->focal_solved = covariance.rows() == 7;
+  if (r->focal_solved) {
+    // A focal length change trades for a move of the camera: tools at one place leave it undetermined
+    // (thousands of ppm) while the point uncertainty at that place stays small, so, as for the pose,
+    // the spread rules guard it, here in depth as well as across. Its variance inflation factor,
+    // (C)_77 (C^-1)_77 (its variance with the pose free over that with the pose known; Kutner,
+    // Nachtsheim & Neter, "Applied Linear Regression Models", 4th ed., sec. 10.5), says how much.
+    r->right_focal_sigma = std::sqrt(std::max(0.0, covariance(6, 6)));
+    r->focal_variance_inflation = covariance(6, 6) * covariance.inverse()(6, 6);
+    if (refusal.empty() && !(r->depth_spread_mm >= options.min_spread_mm))
+      refusal = fmt::format("too little spread of the tool depths: {:.1f} mm (at least {:.0f} mm); show the tools nearer and farther",
+                            r->depth_spread_mm, options.min_spread_mm);
+  }
+  r->right_focal_update = trial.right_focal;
+  r->focal_point_sigma_mm = trial_result.point_sigma_mm;
+  if (refusal.empty()) {
+    const RigRefinementResult focal = *r;
+    *fit = std::move(trial);
+    *r = std::move(trial_result);
+    r->focal_solved = true;
+    r->right_focal_update = focal.right_focal_update;
+    r->right_focal_sigma = focal.right_focal_sigma;
+    r->focal_variance_inflation = focal.focal_variance_inflation;
+    r->focal_point_sigma_mm = focal.focal_point_sigma_mm;
+    r->focal_refined = true;
+    r->update = fit->update;
+    r->proposed_right_from_left = ExpUpdate(fit->update) * rig.right_from_left;
+  } else {
+    r->focal_note = "focal length kept: " + refusal;
+  }
+}
+
 }  // namespace
+
+StereoRig WithRightFocalChange(const StereoRig& rig, double change) {
+  StereoRig out = rig;
+  Eigen::Matrix3d k = rig.right.camera_matrix();
+  k.block<2, 2>(0, 0) *= 1.0 + change;
+  out.right = CameraModel(k, rig.right.distortion(), rig.right.width(), rig.right.height());
+  return out;
+}
 
 RefinementFrame CollectSightings(const std::vector<ToolDefinition>& tools, const FrameMatches& matches,
                                  const ViewDetections& left, const ViewDetections& right, double default_sigma_px,
@@ -332,8 +458,10 @@ RigRefinementResult RefineRig(const StereoRig& rig, const std::vector<ToolDefini
   r.fit_frames = static_cast<int>(fit_frames.size());
   r.held_out_frames = static_cast<int>(held_out_frames.size());
   r.spread_mm = PositionSpreadMm(tools, window);
+  r.depth_spread_mm = DepthSpreadMm(tools, window);
   const auto finish = [&](const std::string& refusal) {
     r.accepted = refusal.empty();
+    if (r.accepted && r.focal_refined) r.rig = WithRightFocalChange(rig, r.right_focal_update);
     if (r.accepted) r.rig.right_from_left = r.proposed_right_from_left;
     r.reason = refusal;
     if (r.accepted) r.reason = r.Summary();
@@ -342,33 +470,26 @@ RigRefinementResult RefineRig(const StereoRig& rig, const std::vector<ToolDefini
   };
   if (const std::string refusal = RefuseBeforeFit(r, options); !refusal.empty()) return finish(refusal);
 
-  // The fit frames: poses alone with the old rig (the residuals before), then with the update free.
+  // The fit frames: poses alone with the old rig (the residuals before), then with the update free
+  // (and the focal lengths, when asked and determined).
   WindowBundle fit = MakeBundle(window, fit_frames);
-  SolveBundle(rig, tools, false, options, &fit, nullptr, nullptr);
+  SolveBundle(rig, tools, FreeBlocks::kPosesOnly, options, &fit, nullptr, nullptr);
   r.fit_rms_before_px = BundleRmsPx(rig, tools, fit);
-  bool covariance_ok = false;
-  const SolveOutcome outcome = SolveBundle(rig, tools, true, options, &fit, &r.covariance, &covariance_ok);
-  r.iterations = outcome.iterations;
-  r.fit_rms_after_px = BundleRmsPx(rig, tools, fit);
-  r.update = fit.update;
-  r.proposed_right_from_left = ExpUpdate(fit.update) * rig.right_from_left;
-  r.solved = true;
-  if (!outcome.converged) return finish(fmt::format("the bundle adjustment did not converge in {} iterations", outcome.iterations));
-  if (!covariance_ok) return finish("the update is not determined by the window (its covariance is singular)");
-  const int dof = outcome.residuals - outcome.parameters;
-  r.variance_factor = dof > 0 ? 2.0 * outcome.cost / dof : 1.0;
-  r.covariance *= std::max(1.0, r.variance_factor);
-  r.point_sigma_mm = PredictedPointSigmaMm(rig, tools, fit, r.covariance);
-  if (!(r.point_sigma_mm <= options.max_point_sigma_mm))
-    return finish(fmt::format("the update is weakly constrained: it leaves {:.3f} mm of uncertainty on a triangulated "
-                              "point (at most {:.3f} mm)", r.point_sigma_mm, options.max_point_sigma_mm));
+  if (options.refine_focal) TryFocalFit(rig, tools, options, &fit, &r);
+  if (!r.focal_refined) {
+    const std::string refusal = FitUpdate(rig, tools, FreeBlocks::kUpdate, options, &fit, &r);
+    r.update = fit.update;
+    r.proposed_right_from_left = ExpUpdate(fit.update) * rig.right_from_left;
+    if (!refusal.empty()) return finish(refusal);
+  }
 
   // The held-out frames: their poses alone, with the old rig and with the new one.
   WindowBundle held_out = MakeBundle(window, held_out_frames);
-  SolveBundle(rig, tools, false, options, &held_out, nullptr, nullptr);
+  SolveBundle(rig, tools, FreeBlocks::kPosesOnly, options, &held_out, nullptr, nullptr);
   r.held_out_rms_before_px = BundleRmsPx(rig, tools, held_out);
   held_out.update = fit.update;
-  SolveBundle(rig, tools, false, options, &held_out, nullptr, nullptr);
+  held_out.right_focal = fit.right_focal;
+  SolveBundle(rig, tools, FreeBlocks::kPosesOnly, options, &held_out, nullptr, nullptr);
   r.held_out_rms_after_px = BundleRmsPx(rig, tools, held_out);
   if (!(r.held_out_rms_after_px < r.held_out_rms_before_px))
     return finish(fmt::format("the held-out frames' residuals do not fall ({:.4f} px with the old rig, {:.4f} px with the "
@@ -384,8 +505,13 @@ std::string RigRefinementResult::Summary() const {
                            LargestSigma(covariance.bottomRightCorner<3, 3>()))
              : std::string("no fit");
   if (!accepted) return fmt::format("not refined: {}", reason);
-  return fmt::format("refined: the right camera {}; held-out residuals {:.3f} -> {:.3f} px over {} frames ({} fitted)", change,
-                     held_out_rms_before_px, held_out_rms_after_px, held_out_frames, fit_frames);
+  std::string focal;
+  if (focal_refined)
+    focal = fmt::format("; its focal length changed {:+.0f} ppm (1 sigma {:.0f} ppm)", right_focal_update * 1e6, right_focal_sigma * 1e6);
+  else if (!focal_note.empty())
+    focal = "; " + focal_note;
+  return fmt::format("refined: the right camera {}{}; held-out residuals {:.3f} -> {:.3f} px over {} frames ({} fitted)", change,
+                     focal, held_out_rms_before_px, held_out_rms_after_px, held_out_frames, fit_frames);
 }
 
 }  // namespace nir

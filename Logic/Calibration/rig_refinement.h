@@ -6,7 +6,13 @@
 // frame (6 each); residuals: the tool model's markers projected into both cameras against the detected
 // centres (undistorted, normalized coordinates scaled by the focal length: pixels), each divided by the
 // centre's uncertainty, under a Huber loss. The tools' known marker distances give the metric scale.
-// The intrinsics stay fixed. The left camera is the tracker frame, so there is no gauge freedom.
+// By default the intrinsics stay fixed. With `refine_focal`, the right camera's focal length (a
+// relative change of fx, fy and skew together) is an unknown too, refined only where the window
+// determines it (Hartley & Zisserman 2004, sec. 18.1: the same bundle with the calibration free). The
+// left camera's stays: a change common to both focal lengths moves every tool along its line of
+// sight by the same fraction, which tools of known geometry barely see (only through perspective
+// across a tool's depth), so that it cannot be told from the tools' own positions.
+// The left camera is the tracker frame, so there is no gauge freedom.
 //
 // Acceptance (like OptiTrack Motive's continuous calibration, never from too little or from spurious
 // data): enough frames and markers, tool positions spread over an area of the working volume, a
@@ -61,6 +67,11 @@ struct RigRefinementOptions {
   double huber_sigma = 3.0;         // Huber loss knee, in units of a centre's uncertainty
   double default_sigma_px = 0.1;    // a centre that reports no uncertainty
   int max_iterations = 100;
+  // Also the right camera's focal length. Refined only when the tools' depths spread by min_spread_mm
+  // (standard deviation) and it leaves less than max_point_sigma_mm on a triangulated point together
+  // with the pose update; otherwise the pose alone is refined and RigRefinementResult::focal_note
+  // says why.
+  bool refine_focal = false;
 };
 
 struct RigRefinementResult {
@@ -77,9 +88,20 @@ struct RigRefinementResult {
   int frames = 0, fit_frames = 0, held_out_frames = 0;
   int markers = 0;                  // markers seen in both views, whole window
   double spread_mm = 0.0;
+  double depth_spread_mm = 0.0;     // standard deviation of the tool positions' depths; the focal length needs min_spread_mm
   double point_sigma_mm = 0.0;      // predicted extra error of a triangulated point (see options)
   double fit_rms_before_px = 0.0, fit_rms_after_px = 0.0;          // fit frames, old and new rig
   double held_out_rms_before_px = 0.0, held_out_rms_after_px = 0.0;
+  // With refine_focal: the right camera's relative focal length change (new f = (1 + change) old f)
+  // and its 1-sigma uncertainty from the fit with it free; focal_refined when it is in `rig`.
+  bool focal_solved = false, focal_refined = false;
+  double right_focal_update = 0.0, right_focal_sigma = 0.0;
+  double focal_point_sigma_mm = 0.0;  // point_sigma_mm of the fit with the focal length free
+  // Its variance with the pose free over its variance with the pose known: 1 when the window tells
+  // them apart, large when they trade for each other (tools at one depth).
+  double focal_variance_inflation = 0.0;
+
+  std::string focal_note;             // why the focal length was kept, when it was
   int iterations = 0;
   double seconds = 0.0;
   // "accepted: 0.048 deg, 0.21 mm (rotation sigma 0.002 deg, ...)" or "refused: ...".
@@ -90,6 +112,10 @@ struct RigRefinementResult {
 // Throws std::invalid_argument when a sighting names a tool or marker that does not exist.
 RigRefinementResult RefineRig(const StereoRig& rig, const std::vector<ToolDefinition>& tools,
                               const std::vector<RefinementFrame>& window, const RigRefinementOptions& options = {});
+
+// The rig with its right camera's focal length changed by (1 + change): fx, fy and skew scaled, the
+// principal point and lens kept.
+StereoRig WithRightFocalChange(const StereoRig& rig, double change);
 
 // new_right_from_old of a rig change, as RigRefinementResult::update (rotation vector, translation).
 Vector6d RightCameraUpdate(const Eigen::Isometry3d& old_right_from_left, const Eigen::Isometry3d& new_right_from_left);

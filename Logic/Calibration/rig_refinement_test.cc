@@ -30,11 +30,22 @@ struct RefinementCase {
 
 StereoRig MovedRig(const RightCameraMove& move) { return nir::MovedRig(PaperRig(), move); }
 
-// `frames` frames of the tools at random poses (or all near `fixed_position` when given), seen
+// The detector undistorts a centre with the rig file's camera, not with the true one: the same
+// unless the intrinsics changed.
+void NormalizeWithRigFile(const StereoRig& file_rig, SyntheticFrame* frame) {
+  for (auto* view : {&frame->left, &frame->right}) {
+    const CameraModel& camera = view == &frame->left ? file_rig.left : file_rig.right;
+    for (MarkerObservation& m : view->markers)
+      if (const auto normalized = camera.PixelToNormalized(m.pixel)) m.normalized = *normalized;
+  }
+}
+
+// `frames` frames of the tools at random poses at near_mm to far_mm (or all near `fixed_position`
+// when given), seen
 // through `true_rig`, recognized with the paper's rig file.
 RefinementCase MakeWindow(const StereoRig& true_rig, int frames, std::uint32_t seed, double noise_px = 0.05,
                           std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B')},
-                          const Eigen::Vector3d* fixed_position = nullptr) {
+                          const Eigen::Vector3d* fixed_position = nullptr, double near_mm = 1200, double far_mm = 1800) {
   RefinementCase c;
   c.true_rig = true_rig;
   c.tools = tools;
@@ -45,11 +56,12 @@ RefinementCase MakeWindow(const StereoRig& true_rig, int frames, std::uint32_t s
   for (int i = 0; i < frames; ++i) {
     SyntheticScene scene;
     for (const ToolDefinition& tool : c.tools) {
-      Eigen::Isometry3d pose = RandomFacingPose(true_rig, tool, 1200, 1800, 35, rng);
+      Eigen::Isometry3d pose = RandomFacingPose(true_rig, tool, near_mm, far_mm, 35, rng);
       if (fixed_position) pose.translation() = *fixed_position + Eigen::Vector3d(0, 120.0 * (&tool - &c.tools[0]), 0);
       scene.tracker_from_tool.push_back(pose);
     }
-    const SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, c.tools, scene, options, rng);
+    SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, c.tools, scene, options, rng);
+    NormalizeWithRigFile(c.file_rig, &synthetic);
     const ProcessedFrame processed = processor.ProcessDetections(synthetic.left, synthetic.right);
     RefinementFrame frame = CollectSightings(c.tools, processed.matches, processed.left, processed.right);
     frame.name = std::to_string(i);
@@ -205,7 +217,8 @@ TipFigures TipErrors(const StereoRig& true_rig, const StereoRig& used_rig, const
   for (int i = 0; i < frames; ++i) {
     SyntheticScene scene;
     for (const ToolDefinition& tool : tools) scene.tracker_from_tool.push_back(RandomFacingPose(true_rig, tool, 1200, 1800, 35, rng));
-    const SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, tools, scene, options, rng);
+    SyntheticFrame synthetic = MakeSyntheticFrame(true_rig, tools, scene, options, rng);
+    NormalizeWithRigFile(used_rig, &synthetic);
     const ProcessedFrame processed = processor.ProcessDetections(synthetic.left, synthetic.right);
     for (std::size_t t = 0; t < tools.size(); ++t) {
       ++figures.poses;
@@ -287,6 +300,77 @@ TEST(RigRefinementFigures, TipErrorsBeforeAndAfterTheBumpRefinedAndFreshlyCalibr
     EXPECT_LT(refined.rms_mm, 1.2 * before.rms_mm) << k.what;
   }
   std::printf("refinement: %.3f s per window of 60 frames (two tools, six markers each)\n", seconds / cases.size());
+}
+
+TEST(RigRefinementFocal, ARightFocalLengthThatChangedIsRefinedToWithinItsCovariance) {
+  const std::vector<ToolDefinition> tools = {PaperTool('A'), PaperTool('B')};
+  const double kNoise = 0.02;
+  for (const double change : {1e-3, -2e-3}) {
+    // A lens that warmed up, or was refocused.
+    const StereoRig moved = WithRightFocalChange(PaperRig(), change);
+    const RefinementCase c = MakeWindow(moved, 60, 300, kNoise);
+    RigRefinementOptions with_focal;
+    with_focal.refine_focal = true;
+    const RigRefinementResult pose_only = RefineRig(c.file_rig, c.tools, c.window);
+    const RigRefinementResult r = RefineRig(c.file_rig, c.tools, c.window, with_focal);
+    const TipFigures before = TipErrors(PaperRig(), PaperRig(), tools, 300, 100, kNoise);
+    const TipFigures unrefined = TipErrors(moved, PaperRig(), tools, 300, 100, kNoise);
+    const TipFigures refined_pose = TipErrors(moved, pose_only.rig, tools, 300, 100, kNoise);
+    const TipFigures refined = TipErrors(moved, r.rig, tools, 300, 100, kNoise);
+    std::printf("right focal %+.0f ppm: %s (variance inflation %.1f, point sigma %.3f mm, depth spread %.1f mm)\n  pose only: %s\n",
+                change * 1e6, r.reason.c_str(), r.focal_variance_inflation, r.point_sigma_mm, r.depth_spread_mm, pose_only.reason.c_str());
+    std::printf("  tips (valid of 600, RMS, worst): unbumped %d %.3f %.3f; old rig %d %.3f %.3f; pose refined %d %.3f %.3f; "
+                "pose and focal refined %d %.3f %.3f mm\n", before.valid, before.rms_mm, before.max_mm, unrefined.valid,
+                unrefined.rms_mm, unrefined.max_mm, refined_pose.valid, refined_pose.rms_mm, refined_pose.max_mm, refined.valid,
+                refined.rms_mm, refined.max_mm);
+    ASSERT_TRUE(r.accepted) << r.reason;
+    ASSERT_TRUE(r.focal_refined) << r.focal_note;
+    EXPECT_LT(std::abs(r.right_focal_update - change), 3.5 * r.right_focal_sigma);
+    EXPECT_LT(r.right_focal_sigma, 0.25 * std::abs(change));  // determined, not a guess
+    EXPECT_NEAR(r.rig.right.fx(), PaperRig().right.fx() * (1.0 + r.right_focal_update), 1e-9);
+    EXPECT_EQ(r.rig.left.camera_matrix(), PaperRig().left.camera_matrix());
+    EXPECT_EQ(r.rig.right.camera_matrix()(0, 2), PaperRig().right.camera_matrix()(0, 2));
+    // The held-out frames say the focal length explains what the pose alone cannot.
+    EXPECT_LT(r.held_out_rms_after_px, pose_only.held_out_rms_after_px);
+    EXPECT_GT(refined.valid, before.valid * 9 / 10);
+    EXPECT_LT(refined.rms_mm, 1.2 * before.rms_mm);
+    EXPECT_LT(refined.rms_mm, refined_pose.rms_mm);
+  }
+}
+
+TEST(RigRefinementFocal, FocalLengthsTheWindowDoesNotDetermineAreKeptAndThePoseAloneRefined) {
+  // The tools across the view, turned every way, but at one depth.
+  RightCameraMove yaw;
+  yaw.rotation_deg = {0, 0.1, 0};
+  RefinementCase c = MakeWindow(MovedRig(yaw), 60, 7, 0.05, {PaperTool('A'), PaperTool('B')}, nullptr, 1500, 1500);
+  RigRefinementOptions options;
+  options.refine_focal = true;
+  const RigRefinementResult r = RefineRig(c.file_rig, c.tools, c.window, options);
+  std::printf("one depth: %s (focal point sigma %.3f mm, focal sigma %.0f ppm, variance inflation %.1f, depth spread %.1f mm)\n",
+              r.reason.c_str(), r.focal_point_sigma_mm, r.right_focal_sigma * 1e6, r.focal_variance_inflation, r.depth_spread_mm);
+  EXPECT_TRUE(r.focal_solved);
+  EXPECT_FALSE(r.focal_refined);
+  EXPECT_LT(r.depth_spread_mm, options.min_spread_mm);
+  EXPECT_NE(r.focal_note.find("focal length kept: too little spread of the tool depths"), std::string::npos) << r.focal_note;
+  // What the spread rules guard against: the tools turned every way at one place (both spreads below
+  // the minimum, the rules relaxed to see the fit) leave the focal length many times less determined
+  // than tools at 1.2 to 1.8 m do, while the uncertainty at the window's own positions stays small.
+  const Eigen::Vector3d place(0, -60, 1500);
+  const RefinementCase one_place = MakeWindow(MovedRig(yaw), 60, 7, 0.05, {PaperTool('A'), PaperTool('B')}, &place);
+  const RefinementCase spread = MakeWindow(MovedRig(yaw), 60, 7, 0.05);
+  RigRefinementOptions relaxed = options;
+  relaxed.min_spread_mm = 0.0;
+  const RigRefinementResult p = RefineRig(one_place.file_rig, one_place.tools, one_place.window, relaxed);
+  const RigRefinementResult s = RefineRig(spread.file_rig, spread.tools, spread.window, options);
+  std::printf("one place: focal sigma %.0f ppm, variance inflation %.1f, point sigma %.3f mm; 1.2 to 1.8 m: %.0f ppm, %.1f, "
+              "%.3f mm\n", p.right_focal_sigma * 1e6, p.focal_variance_inflation, p.focal_point_sigma_mm,
+              s.right_focal_sigma * 1e6, s.focal_variance_inflation, s.focal_point_sigma_mm);
+  EXPECT_TRUE(s.focal_refined) << s.focal_note;
+  EXPECT_GT(p.right_focal_sigma, 10.0 * s.right_focal_sigma);
+  EXPECT_LT(p.focal_point_sigma_mm, options.max_point_sigma_mm);
+  // The rig's cameras are the file's whatever else is decided.
+  EXPECT_EQ(r.rig.left.camera_matrix(), c.file_rig.left.camera_matrix());
+  EXPECT_EQ(r.rig.right.camera_matrix(), c.file_rig.right.camera_matrix());
 }
 
 TEST(RigRefinement, ASightingOfAnUnknownToolOrMarkerIsAnError) {

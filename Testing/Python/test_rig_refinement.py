@@ -72,6 +72,21 @@ def test_refine_a_bumped_rig_from_a_waved_tool(nirtrack, scratch):
     versus = out["versus_truth"]
     assert versus["refined"]["rotation_deg"] < versus["old"]["rotation_deg"] / 4, versus
     assert versus["refined"]["triangulation"]["distance_100mm_rms_mm"] < 0.05, versus
+    assert out["focal"] is None  # the focal length only with --refine-focal
+
+    # With the focal length free too: the bump left it as it was, so it is refined to within its
+    # uncertainty of no change, or kept (and said why); the turn is undone as before.
+    focal_rig = scratch / "refined_focal.yml"
+    with_focal = json.loads(run(nirtrack, "calibrate", "--refine", "--refine-focal", "--input", wave, "--rig",
+                                wave / "rig.yml", "--tools", wave / "tools", "--out", focal_rig, "--json",
+                                check=True, timeout=900).stdout)
+    focal = with_focal["focal"]
+    assert with_focal["accepted"] and focal is not None, with_focal
+    if focal["refined"]:
+        assert abs(focal["right_change_ppm"]) < 4 * focal["right_sigma_ppm"], focal
+    else:
+        assert focal["note"].startswith("focal length kept"), focal
+    assert abs(with_focal["rotation_deg"][1] + 0.05) < 4 * with_focal["sigma"][1] + 0.005, with_focal
 
     # A new recording of the moved rig, tracked with the old file, with the refined one, and with the
     # true rig (rig_moved.yml): the level of an unbumped rig, to come back to.
