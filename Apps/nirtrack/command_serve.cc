@@ -269,7 +269,9 @@ int RunServe(ServeArguments& args) {
   auto processor = setup.MakeProcessor();
   std::shared_ptr<nir::RigHealthMonitor> rig_health;
   if (config.rig_check == "on") {
-    rig_health = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools);
+    nir::RigHealthOptions health_options;
+    health_options.max_position_error_mm = config.max_tip_error;  // the pose gate's bound, and off with it
+    rig_health = std::make_shared<nir::RigHealthMonitor>(setup.rig, setup.tools, health_options);
     processor->SetRigHealthMonitor(rig_health);
   }
   // Before the server: its client threads may call ApplyRigRefinement until the server is gone.

@@ -67,6 +67,7 @@ int RunTrack(const TrackArguments& args) {
   if (args.rig_check != "off") {
     nir::RigHealthOptions health_options;
     health_options.enforce = args.rig_check == "on";
+    health_options.max_position_error_mm = args.max_tip_error;  // the pose gate's bound, and off with it
     rig_health = std::make_shared<nir::RigHealthMonitor>(rig, tools, health_options);
     processor.SetRigHealthMonitor(rig_health);
   }

@@ -370,13 +370,28 @@ void RigHealthMonitor::Update(const FrameMatches& matches, const ViewDetections&
     why = fmt::format("rig {}: {}", ToString(snapshot_.state), snapshot_.reason);
   else if (!snapshot_.accepted && frame_sigma_ > options_.degraded_sigma)
     why = fmt::format("rig check failed in this frame ({:.1f} sigma)", frame_sigma_);
-  if (why.empty() || !options_.enforce) return;
+  if (!options_.enforce) return;
   for (ToolPose& pose : tracked->tools) {
     if (!pose.visible) continue;
+    std::string tool_why = why;
+    if (tool_why.empty()) tool_why = HeldBackByScale(pose);
+    if (tool_why.empty()) continue;
     pose.visible = false;
     pose.tip.reset();
-    pose.reason = why;
+    pose.reason = tool_why;
   }
+}
+
+std::string RigHealthMonitor::HeldBackByScale(const ToolPose& pose) const {
+  // DEGRADED promises poses within their error: a scale bias b of the triangulation moves a point p
+  // (from the left camera, the tracker origin) by about b |p| (a baseline error scales every point
+  // about it; a turn about the vertical axis moves depth by z d / B, the same b times z).
+  if (snapshot_.accepted || snapshot_.state != RigHealthState::kDegraded || !(options_.max_position_error_mm > 0.0)) return {};
+  const Eigen::Vector3d point = pose.tip ? *pose.tip : Eigen::Vector3d(pose.tracker_from_tool.translation());
+  const double off_mm = std::abs(snapshot_.scale_error_ppm) * 1e-6 * point.norm();
+  if (!(off_mm > options_.max_position_error_mm)) return {};
+  return fmt::format("rig DEGRADED: its scale error ({:+.0f} ppm) puts this tool about {:.2f} mm off (at most {:.2f} mm)",
+                     snapshot_.scale_error_ppm, off_mm, options_.max_position_error_mm);
 }
 
 void RigHealthMonitor::Recheck(const std::string& why) {

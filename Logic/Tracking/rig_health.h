@@ -69,6 +69,9 @@ struct RigHealthOptions {
   // epipolar line are kept for the offset test; the recognizer's own pairing tolerance is far smaller.
   double offset_band_px = 40.0;
   int min_offset_pairs_per_frame = 3;  // markers that must share the offset in each frame, on average
+  // DEGRADED: a tool is held back when the window's scale bias puts it further off than this, mm (the
+  // pose gate's bound on the predicted tip error, ServeConfig::max_tip_error); 0: never.
+  double max_position_error_mm = 0.5;
 };
 
 // The offset test over the signed epipolar offsets (px) of the detection pairs of `frames` frames
@@ -156,6 +159,8 @@ class RigHealthMonitor {
   void Evaluate();
   void UpdateOffsetTest();  // when offsets_ changes: Evaluate runs every frame, the offsets change rarely
   void SetState(RigHealthState state, const std::string& reason);
+  // Why a visible tool is held back by the scale bias of a DEGRADED rig, or empty.
+  std::string HeldBackByScale(const ToolPose& pose) const;
 
   mutable std::mutex mutex_;
   StereoRig rig_;

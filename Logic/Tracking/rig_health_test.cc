@@ -22,15 +22,18 @@ struct HealthRun {
   int valid_while_not_trusted = 0;  // valid poses while UNCHECKED or BUMPED
   int valid = 0;
   int valid_tip_over_1mm = 0;      // from the bump on
+  int degraded_frames = 0;
+  int held_back_by_scale = 0;      // tools made not visible for the scale bias of a DEGRADED rig
   double max_statistic = 0.0;
 };
 
 // Frames of `tools` at random places (a new place every frame: fast motion), projected through the
 // rig with the right camera moved by `move` from frame `bump_frame` on; tracked with `file_rig`.
 HealthRun RunHealth(const StereoRig& file_rig, const RightCameraMove& move, int bump_frame, int frames,
-                    const std::vector<ToolDefinition>& tools, std::uint32_t seed, double noise_px = 0.05) {
+                    const std::vector<ToolDefinition>& tools, std::uint32_t seed, double noise_px = 0.05,
+                    const RigHealthOptions& health_options = {}) {
   FrameProcessor processor(file_rig, tools);
-  auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools);
+  auto monitor = std::make_shared<RigHealthMonitor>(file_rig, tools, health_options);
   processor.SetRigHealthMonitor(monitor);
   StereoRig true_rig = file_rig;
   std::mt19937 rng(seed);
@@ -52,8 +55,10 @@ HealthRun RunHealth(const StereoRig& file_rig, const RightCameraMove& move, int 
     if (std::getenv("RIG_HEALTH_DEBUG") && i % 10 == 0) std::printf("%d %s\n", i, health.StatusText().c_str());
     EXPECT_EQ(processed.tracked.rig_health, ToString(health.state));
     run.max_statistic = std::max(run.max_statistic, health.statistic_sigma);
+    run.degraded_frames += health.state == RigHealthState::kDegraded;
     for (std::size_t t = 0; t < tools.size(); ++t) {
       const ToolPose& pose = processed.tracked.tools[t];
+      run.held_back_by_scale += pose.reason.find("rig DEGRADED: its scale error") != std::string::npos;
       if (!pose.visible) continue;
       ++run.valid;
       if (health.state == RigHealthState::kUnchecked || health.state == RigHealthState::kBumped)
@@ -72,6 +77,10 @@ HealthRun RunHealth(const StereoRig& file_rig, const RightCameraMove& move, int 
 }
 
 std::vector<ToolDefinition> PaperTools() { return {PaperTool('A'), PaperTool('B'), PaperTool('C')}; }
+
+int BumpedFrames(const HealthRun& run) {
+  return static_cast<int>(std::count(run.states.begin(), run.states.end(), RigHealthState::kBumped));
+}
 
 TEST(RigHealth, AnUnbumpedRigIsCheckedThenOkAndItsToolsValid) {
   const HealthRun run = RunHealth(PaperRig(), {}, 1 << 30, 600, PaperTools(), 11);
@@ -214,6 +223,29 @@ TEST(RigHealth, ABumpWhileTrackingIsCaughtAndLatched) {
   for (int i = first_bumped; i < 300; ++i) EXPECT_EQ(run.states[i], RigHealthState::kBumped) << i;
   EXPECT_EQ(run.valid_while_not_trusted, 0);
   EXPECT_EQ(run.valid_tip_over_1mm, 0);
+}
+
+// A shift of 0.2 mm along the baseline scales every point by 0.2 mm over the baseline (about 600 ppm):
+// beyond the calibration's allowance (DEGRADED) but not BUMPED. Its tools are then held back where that
+// scale puts them more than 0.5 mm off, and far fewer wrong tips are valid than with the rule off.
+TEST(RigHealth, ADegradedRigHoldsBackTheToolsItsScaleBiasPutsTooFarOff) {
+  RightCameraMove shift;
+  shift.translation_mm = {0.2, 0, 0};
+  RigHealthOptions rule_off;
+  rule_off.max_position_error_mm = 0.0;
+  const HealthRun with_rule = RunHealth(PaperRig(), shift, 100, 300, PaperTools(), 8);
+  const HealthRun without = RunHealth(PaperRig(), shift, 100, 300, PaperTools(), 8, 0.05, rule_off);
+  std::printf("0.2 mm along x, three tools, 200 frames after the shift: DEGRADED in %d frames; held back by the scale %d; "
+              "valid tips more than 1 mm off %d (rule off: %d, of %d valid)\n", with_rule.degraded_frames,
+              with_rule.held_back_by_scale, with_rule.valid_tip_over_1mm, without.valid_tip_over_1mm, without.valid);
+  EXPECT_EQ(BumpedFrames(with_rule), 0);
+  EXPECT_GT(with_rule.degraded_frames, 100);
+  EXPECT_GT(with_rule.held_back_by_scale, 100);
+  EXPECT_EQ(without.held_back_by_scale, 0);
+  EXPECT_LT(with_rule.valid_tip_over_1mm * 4, without.valid_tip_over_1mm);
+  // Unbumped, the rule holds nothing back.
+  const HealthRun still = RunHealth(PaperRig(), {}, 1 << 30, 600, PaperTools(), 11);
+  EXPECT_EQ(still.held_back_by_scale, 0);
 }
 
 TEST(RigHealth, AcceptRecheckAndANewRigChangeTheState) {

@@ -11,6 +11,7 @@ import numpy as np
 import pyigtl
 import pytest
 
+from conftest import sanitized
 from serve_helpers import (Server, StreamReader, ask, command_message, is_type, next_matching, old_command_message,
                            parse_rts_command, slicer_hello, split_body, transforms)
 
@@ -112,7 +113,9 @@ def test_v3_greeting_is_served_at_v2_and_tips_come_back_every_second(nirtrack, s
         assert server.stop() == 0, server.stderr
     assert "disconnected: sent data that is not OpenIGTLink" not in server.stderr
     frames = [m for _, m in timed if isinstance(m, pyigtl.TransformMessage) and m.device_name == "ToolAToTracker"]
-    assert len(frames) > 30
+    # 30 Hz for 3.5 s, less the rig check's first 20 frames: about 85; an AddressSanitizer build on a
+    # loaded machine serves a fraction of that.
+    assert len(frames) > (10 if sanitized() else 30)
     assert all(m.header_version == 2 for m in frames)
     tips = [t for t, m in timed if isinstance(m, pyigtl.TransformMessage) and m.device_name == "ToolATipToToolA"]
     assert len(tips) >= 3, "the tip was not re-sent"
