@@ -308,7 +308,13 @@ GuidedRecognition DefaultRecognizer::Impl::RecognizeGuided(const ViewDetections&
       return inconsistent("bad prediction: an unknown or repeated tool");
     seen[p.tool] = true;
     Hypothesis h;
-    if (!VerifyPrediction(p, frame, &h)) {
+    const auto still = [&] {
+      PredictedTool at_rest = p;
+      at_rest.tracker_from_tool = *p.still_tracker_from_tool;
+      at_rest.window_mm = p.still_window_mm;
+      return at_rest;
+    };
+    if (!VerifyPrediction(p, frame, &h) && !(p.still_tracker_from_tool && VerifyPrediction(still(), frame, &h))) {
       if (!allow_lost) return inconsistent("not where predicted: " + tools[p.tool].name);
       // Searched for in step 2 with the tools not tracked: found there, it is an inconsistency.
       result.lost.push_back(p.tool);

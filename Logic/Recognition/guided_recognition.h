@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,10 @@ struct PredictedTool {
   // Fewer markers matched in both views than this: the prediction is not borne out (a marker lost
   // since the last frame can make the tool ambiguous).
   int min_markers = 3;
+  // The last pose, verified (with still_window_mm) when the prediction above is not borne out: a tool
+  // that stopped or turned back leaves a constant-velocity prediction behind by a whole step.
+  std::optional<Eigen::Isometry3d> still_tracker_from_tool;
+  double still_window_mm = 12.0;
 };
 
 struct GuidedRecognition {

@@ -45,6 +45,8 @@ std::vector<PredictedTool> TrackingRecognizer::Predictions() const {
       for (const Eigen::Vector3d& marker : tools[t].markers)
         step = std::max(step, (p.tracker_from_tool * marker - track.pose * marker).norm());
       p.window_mm = std::min(options_.window_mm, options_.base_window_mm + 0.5 * step);
+      p.still_tracker_from_tool = track.pose;
+      p.still_window_mm = options_.window_mm;
     } else {
       p.tracker_from_tool = track.pose;
       p.window_mm = options_.window_mm;

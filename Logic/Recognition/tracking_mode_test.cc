@@ -348,6 +348,35 @@ TEST_F(TrackingModeTest, AToolLeavingTheViewNeedsNoFullSearch) {
   EXPECT_EQ(tracking.counts().reasons.count("a tool among the unexplained detections"), 1u);
 }
 
+// A tool moving 8 mm a frame (1.7 m/s at 210 Hz) that stops dead: the constant-velocity prediction is
+// then a whole step ahead, beyond its window (3 mm plus half the step), and the tool is verified at its
+// last pose instead. Then it moves off again: a step from rest lies beyond the 3 mm window of a tool
+// at rest, and within the full window of its last pose.
+TEST_F(TrackingModeTest, AToolThatStopsDeadIsVerifiedAtItsLastPoseWithoutAFullSearch) {
+  const Eigen::Isometry3d c = FacingPose(Eigen::Vector3d(160.0, -20.0, 1500.0), -10.0, 15.0, 30.0);
+  TrackingModeOptions options;
+  options.full_search_every = 1000;
+  TrackingRecognizer tracking(rig_, tools_, options);
+  std::mt19937 rng(6);
+  SyntheticOptions synthetic;
+  synthetic.noise_px = 0.02;
+  double x = -160.0;
+  for (int f = 0; f < 18; ++f) {
+    if (f < 6 || f >= 12) x += 8.0;  // moving, stopped for six frames, moving again
+    const Eigen::Isometry3d a = FacingPose(Eigen::Vector3d(x, 30.0, 1450.0), 20.0, 10.0);
+    SyntheticScene scene;
+    scene.tracker_from_tool = {a, std::nullopt, c};
+    const SyntheticFrame frame = MakeSyntheticFrame(rig_, tools_, scene, synthetic, rng);
+    const FrameMatches got = tracking.Recognize(frame.left, frame.right);
+    ASSERT_EQ(got.tools.size(), 2u) << "frame " << f;
+    for (const ToolMatch& match : got.tools) EXPECT_TRUE(OwnedByTruth(match, frame)) << "frame " << f;
+    if (f > 0) EXPECT_FALSE(tracking.last_was_full_search()) << "frame " << f << ": " << tracking.last_inconsistency();
+  }
+  EXPECT_EQ(tracking.counts().full_searches, 1);  // the first frame
+  EXPECT_EQ(tracking.counts().inconsistencies, 0);
+  EXPECT_EQ(tracking.counts().tools_lost, 0);
+}
+
 TEST_F(TrackingModeTest, RejectsAPeriodBelowOne) {
   TrackingModeOptions options;
   options.full_search_every = 0;
