@@ -259,10 +259,10 @@ nlohmann::json RefinementToJson(const nir::RigRefinementResult& r) {
   for (int i = 0; i < 6; ++i) sigma.push_back(i < 3 ? degrees(std::sqrt(r.covariance(i, i))) : std::sqrt(r.covariance(i, i)));
   std::vector<double> covariance(r.covariance.data(), r.covariance.data() + 36);
   nlohmann::json focal;  // null unless --refine-focal
-  if (r.focal_solved || !r.focal_note.empty())
-    focal = {{"refined", r.focal_refined}, {"right_change_ppm", r.right_focal_update * 1e6},
-             {"right_sigma_ppm", r.right_focal_sigma * 1e6}, {"variance_inflation", r.focal_variance_inflation},
-             {"point_sigma_mm", r.focal_point_sigma_mm}, {"note", r.focal_note}};
+  if (r.focal.solved || !r.focal.note.empty())
+    focal = {{"refined", r.focal.refined}, {"right_change_ppm", r.focal.change * 1e6},
+             {"right_sigma_ppm", r.focal.sigma * 1e6}, {"variance_inflation", r.focal.variance_inflation},
+             {"point_sigma_mm", r.focal.point_sigma_mm}, {"note", r.focal.note}};
   return {{"accepted", r.accepted}, {"reason", r.reason}, {"solved", r.solved},
           {"frames", r.frames}, {"fit_frames", r.fit_frames}, {"held_out_frames", r.held_out_frames},
           {"markers", r.markers}, {"spread_mm", r.spread_mm}, {"depth_spread_mm", r.depth_spread_mm}, {"focal", focal},
@@ -299,7 +299,7 @@ int RunRefine(const CalibrateArguments& args) {
   }
   nlohmann::json comparison;
   if (!args.truth.empty() && result.solved) {
-    nir::StereoRig proposed = result.focal_refined ? nir::WithRightFocalChange(rig, result.right_focal_update) : rig;
+    nir::StereoRig proposed = result.focal.refined ? nir::WithRightFocalChange(rig, result.focal.change) : rig;
     proposed.right_from_left = result.proposed_right_from_left;
     comparison = {{"old", CompareRigs(rig, nir::LoadRig(args.truth))}, {"refined", CompareRigs(proposed, nir::LoadRig(args.truth))}};
   }
@@ -322,11 +322,11 @@ int RunRefine(const CalibrateArguments& args) {
           result.update(5), std::sqrt(result.covariance(3, 3)), std::sqrt(result.covariance(4, 4)),
           std::sqrt(result.covariance(5, 5)), result.point_sigma_mm);
       if (args.refinement.refine_focal)
-        std::cout << (result.focal_solved
+        std::cout << (result.focal.solved
                           ? fmt::format("right camera focal length: {:+.0f} ppm (1 sigma {:.0f} ppm, variance inflation {:.0f}){}\n",
-                                        result.right_focal_update * 1e6, result.right_focal_sigma * 1e6,
-                                        result.focal_variance_inflation, result.focal_refined ? "" : "; " + result.focal_note)
-                          : result.focal_note + "\n");
+                                        result.focal.change * 1e6, result.focal.sigma * 1e6,
+                                        result.focal.variance_inflation, result.focal.refined ? "" : "; " + result.focal.note)
+                          : result.focal.note + "\n");
       std::cout << fmt::format("reprojection RMS: fitted frames {:.3f} -> {:.3f} px, held-out frames {:.3f} -> {:.3f} px; {} "
                                "iterations, {:.3f} s\n", result.fit_rms_before_px, result.fit_rms_after_px,
                                result.held_out_rms_before_px, result.held_out_rms_after_px, result.iterations, result.seconds);

@@ -210,11 +210,16 @@ Eigen::Vector3d ModelCentroid(const ToolDefinition& tool) {
   return c / static_cast<double>(tool.markers.size());
 }
 
-// Standard deviation (mm) of the tools' positions along their second principal axis.
-double PositionSpreadMm(const std::vector<ToolDefinition>& tools, const std::vector<RefinementFrame>& window) {
+// Every sighting's tool centroid at its first pose, tracker frame.
+std::vector<Eigen::Vector3d> SightingPositions(const std::vector<ToolDefinition>& tools, const std::vector<RefinementFrame>& window) {
   std::vector<Eigen::Vector3d> positions;
   for (const RefinementFrame& frame : window)
     for (const ToolSighting& s : frame.sightings) positions.push_back(s.tracker_from_tool * ModelCentroid(tools[s.tool]));
+  return positions;
+}
+
+// Standard deviation (mm) of the positions along their second principal axis.
+double PositionSpreadMm(const std::vector<Eigen::Vector3d>& positions) {
   if (positions.size() < 3) return 0.0;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& p : positions) mean += p;
@@ -271,19 +276,15 @@ double PredictedPointSigmaMm(const StereoRig& rig, const WindowBundle& bundle, c
   return points.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(points.size()));
 }
 
-// Standard deviation (mm) of the tools' depths (along the left camera's optical axis).
-double DepthSpreadMm(const std::vector<ToolDefinition>& tools, const std::vector<RefinementFrame>& window) {
+// Standard deviation (mm) of the positions' depths (along the left camera's optical axis).
+double DepthSpreadMm(const std::vector<Eigen::Vector3d>& positions) {
+  if (positions.size() < 2) return 0.0;
   double sum = 0.0, sum_sq = 0.0;
-  int n = 0;
-  for (const RefinementFrame& frame : window)
-    for (const ToolSighting& s : frame.sightings) {
-      const double z = (s.tracker_from_tool * ModelCentroid(tools[s.tool])).z();
-      sum += z;
-      sum_sq += z * z;
-      ++n;
-    }
-  if (n < 2) return 0.0;
-  const double mean = sum / n;
+  for (const Eigen::Vector3d& p : positions) {
+    sum += p.z();
+    sum_sq += p.z() * p.z();
+  }
+  const double n = static_cast<double>(positions.size()), mean = sum / n;
   return std::sqrt(std::max(0.0, sum_sq / n - mean * mean));
 }
 
@@ -350,44 +351,40 @@ std::string FitUpdate(const StereoRig& rig, const std::vector<ToolDefinition>& t
   return {};
 }
 
-// The fit with the right focal length free, kept in `fit` and r (focal_refined) only when it is
-// determined; otherwise `fit` is left as it was and r->focal_note says why.
+// The fit with the right focal length free, kept in `fit` and r (focal.refined) only when it is
+// determined; otherwise `fit` is left as it was and r->focal.note says why.
 void TryFocalFit(const StereoRig& rig, const std::vector<ToolDefinition>& tools, const RigRefinementOptions& options,
                  WindowBundle* fit, RigRefinementResult* r) {
   WindowBundle trial = *fit;
   RigRefinementResult trial_result = *r;
   Eigen::MatrixXd covariance;
   std::string refusal = FitUpdate(rig, tools, FreeBlocks::kUpdateAndFocal, options, &trial, &trial_result, &covariance);
-  r->focal_solved = covariance.rows() == 7;
-  if (r->focal_solved) {
+  RigRefinementResult::RightFocalFit focal;
+  focal.solved = covariance.rows() == 7;
+  focal.change = trial.right_focal;
+  focal.point_sigma_mm = trial_result.point_sigma_mm;
+  if (focal.solved) {
     // A focal length change trades for a move of the camera: tools at one place leave it undetermined
     // (thousands of ppm) while the point uncertainty at that place stays small, so, as for the pose,
     // the spread rules guard it, here in depth as well as across. Its variance inflation factor,
     // (C)_77 (C^-1)_77 (its variance with the pose free over that with the pose known; Kutner,
     // Nachtsheim & Neter, "Applied Linear Regression Models", 4th ed., sec. 10.5), says how much.
-    r->right_focal_sigma = std::sqrt(std::max(0.0, covariance(6, 6)));
-    r->focal_variance_inflation = covariance(6, 6) * covariance.inverse()(6, 6);
+    focal.sigma = std::sqrt(std::max(0.0, covariance(6, 6)));
+    focal.variance_inflation = covariance(6, 6) * covariance.inverse()(6, 6);
     if (refusal.empty() && !(r->depth_spread_mm >= options.min_spread_mm))
       refusal = fmt::format("too little spread of the tool depths: {:.1f} mm (at least {:.0f} mm); show the tools nearer and farther",
                             r->depth_spread_mm, options.min_spread_mm);
   }
-  r->right_focal_update = trial.right_focal;
-  r->focal_point_sigma_mm = trial_result.point_sigma_mm;
-  if (refusal.empty()) {
-    const RigRefinementResult focal = *r;
+  focal.refined = refusal.empty();
+  if (focal.refined) {
     *fit = std::move(trial);
     *r = std::move(trial_result);
-    r->focal_solved = true;
-    r->right_focal_update = focal.right_focal_update;
-    r->right_focal_sigma = focal.right_focal_sigma;
-    r->focal_variance_inflation = focal.focal_variance_inflation;
-    r->focal_point_sigma_mm = focal.focal_point_sigma_mm;
-    r->focal_refined = true;
     r->update = fit->update;
     r->proposed_right_from_left = ExpUpdate(fit->update) * rig.right_from_left;
   } else {
-    r->focal_note = "focal length kept: " + refusal;
+    focal.note = "focal length kept: " + refusal;
   }
+  r->focal = std::move(focal);
 }
 
 }  // namespace
@@ -457,11 +454,12 @@ RigRefinementResult RefineRig(const StereoRig& rig, const std::vector<ToolDefini
   }
   r.fit_frames = static_cast<int>(fit_frames.size());
   r.held_out_frames = static_cast<int>(held_out_frames.size());
-  r.spread_mm = PositionSpreadMm(tools, window);
-  r.depth_spread_mm = DepthSpreadMm(tools, window);
+  const std::vector<Eigen::Vector3d> positions = SightingPositions(tools, window);
+  r.spread_mm = PositionSpreadMm(positions);
+  r.depth_spread_mm = DepthSpreadMm(positions);
   const auto finish = [&](const std::string& refusal) {
     r.accepted = refusal.empty();
-    if (r.accepted && r.focal_refined) r.rig = WithRightFocalChange(rig, r.right_focal_update);
+    if (r.accepted && r.focal.refined) r.rig = WithRightFocalChange(rig, r.focal.change);
     if (r.accepted) r.rig.right_from_left = r.proposed_right_from_left;
     r.reason = refusal;
     if (r.accepted) r.reason = r.Summary();
@@ -476,7 +474,7 @@ RigRefinementResult RefineRig(const StereoRig& rig, const std::vector<ToolDefini
   SolveBundle(rig, tools, FreeBlocks::kPosesOnly, options, &fit, nullptr, nullptr);
   r.fit_rms_before_px = BundleRmsPx(rig, tools, fit);
   if (options.refine_focal) TryFocalFit(rig, tools, options, &fit, &r);
-  if (!r.focal_refined) {
+  if (!r.focal.refined) {
     const std::string refusal = FitUpdate(rig, tools, FreeBlocks::kUpdate, options, &fit, &r);
     r.update = fit.update;
     r.proposed_right_from_left = ExpUpdate(fit.update) * rig.right_from_left;
@@ -505,13 +503,13 @@ std::string RigRefinementResult::Summary() const {
                            LargestSigma(covariance.bottomRightCorner<3, 3>()))
              : std::string("no fit");
   if (!accepted) return fmt::format("not refined: {}", reason);
-  std::string focal;
-  if (focal_refined)
-    focal = fmt::format("; its focal length changed {:+.0f} ppm (1 sigma {:.0f} ppm)", right_focal_update * 1e6, right_focal_sigma * 1e6);
-  else if (!focal_note.empty())
-    focal = "; " + focal_note;
+  std::string focal_text;
+  if (focal.refined)
+    focal_text = fmt::format("; its focal length changed {:+.0f} ppm (1 sigma {:.0f} ppm)", focal.change * 1e6, focal.sigma * 1e6);
+  else if (!focal.note.empty())
+    focal_text = "; " + focal.note;
   return fmt::format("refined: the right camera {}{}; held-out residuals {:.3f} -> {:.3f} px over {} frames ({} fitted)", change,
-                     focal, held_out_rms_before_px, held_out_rms_after_px, held_out_frames, fit_frames);
+                     focal_text, held_out_rms_before_px, held_out_rms_after_px, held_out_frames, fit_frames);
 }
 
 }  // namespace nir

@@ -69,7 +69,7 @@ struct RigRefinementOptions {
   int max_iterations = 100;
   // Also the right camera's focal length. Refined only when the tools' depths spread by min_spread_mm
   // (standard deviation) and it leaves less than max_point_sigma_mm on a triangulated point together
-  // with the pose update; otherwise the pose alone is refined and RigRefinementResult::focal_note
+  // with the pose update; otherwise the pose alone is refined and RigRefinementResult::focal.note
   // says why.
   bool refine_focal = false;
 };
@@ -92,16 +92,18 @@ struct RigRefinementResult {
   double point_sigma_mm = 0.0;      // predicted extra error of a triangulated point (see options)
   double fit_rms_before_px = 0.0, fit_rms_after_px = 0.0;          // fit frames, old and new rig
   double held_out_rms_before_px = 0.0, held_out_rms_after_px = 0.0;
-  // With refine_focal: the right camera's relative focal length change (new f = (1 + change) old f)
-  // and its 1-sigma uncertainty from the fit with it free; focal_refined when it is in `rig`.
-  bool focal_solved = false, focal_refined = false;
-  double right_focal_update = 0.0, right_focal_sigma = 0.0;
-  double focal_point_sigma_mm = 0.0;  // point_sigma_mm of the fit with the focal length free
-  // Its variance with the pose free over its variance with the pose known: 1 when the window tells
-  // them apart, large when they trade for each other (tools at one depth).
-  double focal_variance_inflation = 0.0;
-
-  std::string focal_note;             // why the focal length was kept, when it was
+  // With refine_focal: the fit with the right camera's focal length free.
+  struct RightFocalFit {
+    bool solved = false;   // the fit was made and determined (change, sigma, variance_inflation meaningful)
+    bool refined = false;  // its change is in `rig`
+    double change = 0.0;   // relative: new f = (1 + change) old f
+    double sigma = 0.0;    // 1 sigma of `change`
+    // Its variance with the pose free over its variance with the pose known: 1 when the window tells
+    // them apart, large when they trade for each other (tools at one place: thousands).
+    double variance_inflation = 0.0;
+    double point_sigma_mm = 0.0;  // point_sigma_mm of that fit
+    std::string note;             // why the focal length was kept, when it was
+  } focal;
   int iterations = 0;
   double seconds = 0.0;
   // "accepted: 0.048 deg, 0.21 mm (rotation sigma 0.002 deg, ...)" or "refused: ...".

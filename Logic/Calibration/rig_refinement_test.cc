@@ -318,16 +318,16 @@ TEST(RigRefinementFocal, ARightFocalLengthThatChangedIsRefinedToWithinItsCovaria
     const TipFigures refined_pose = TipErrors(moved, pose_only.rig, tools, 300, 100, kNoise);
     const TipFigures refined = TipErrors(moved, r.rig, tools, 300, 100, kNoise);
     std::printf("right focal %+.0f ppm: %s (variance inflation %.1f, point sigma %.3f mm, depth spread %.1f mm)\n  pose only: %s\n",
-                change * 1e6, r.reason.c_str(), r.focal_variance_inflation, r.point_sigma_mm, r.depth_spread_mm, pose_only.reason.c_str());
+                change * 1e6, r.reason.c_str(), r.focal.variance_inflation, r.point_sigma_mm, r.depth_spread_mm, pose_only.reason.c_str());
     std::printf("  tips (valid of 600, RMS, worst): unbumped %d %.3f %.3f; old rig %d %.3f %.3f; pose refined %d %.3f %.3f; "
                 "pose and focal refined %d %.3f %.3f mm\n", before.valid, before.rms_mm, before.max_mm, unrefined.valid,
                 unrefined.rms_mm, unrefined.max_mm, refined_pose.valid, refined_pose.rms_mm, refined_pose.max_mm, refined.valid,
                 refined.rms_mm, refined.max_mm);
     ASSERT_TRUE(r.accepted) << r.reason;
-    ASSERT_TRUE(r.focal_refined) << r.focal_note;
-    EXPECT_LT(std::abs(r.right_focal_update - change), 3.5 * r.right_focal_sigma);
-    EXPECT_LT(r.right_focal_sigma, 0.25 * std::abs(change));  // determined, not a guess
-    EXPECT_NEAR(r.rig.right.fx(), PaperRig().right.fx() * (1.0 + r.right_focal_update), 1e-9);
+    ASSERT_TRUE(r.focal.refined) << r.focal.note;
+    EXPECT_LT(std::abs(r.focal.change - change), 3.5 * r.focal.sigma);
+    EXPECT_LT(r.focal.sigma, 0.25 * std::abs(change));  // determined, not a guess
+    EXPECT_NEAR(r.rig.right.fx(), PaperRig().right.fx() * (1.0 + r.focal.change), 1e-9);
     EXPECT_EQ(r.rig.left.camera_matrix(), PaperRig().left.camera_matrix());
     EXPECT_EQ(r.rig.right.camera_matrix()(0, 2), PaperRig().right.camera_matrix()(0, 2));
     // The held-out frames say the focal length explains what the pose alone cannot.
@@ -347,11 +347,11 @@ TEST(RigRefinementFocal, FocalLengthsTheWindowDoesNotDetermineAreKeptAndThePoseA
   options.refine_focal = true;
   const RigRefinementResult r = RefineRig(c.file_rig, c.tools, c.window, options);
   std::printf("one depth: %s (focal point sigma %.3f mm, focal sigma %.0f ppm, variance inflation %.1f, depth spread %.1f mm)\n",
-              r.reason.c_str(), r.focal_point_sigma_mm, r.right_focal_sigma * 1e6, r.focal_variance_inflation, r.depth_spread_mm);
-  EXPECT_TRUE(r.focal_solved);
-  EXPECT_FALSE(r.focal_refined);
+              r.reason.c_str(), r.focal.point_sigma_mm, r.focal.sigma * 1e6, r.focal.variance_inflation, r.depth_spread_mm);
+  EXPECT_TRUE(r.focal.solved);
+  EXPECT_FALSE(r.focal.refined);
   EXPECT_LT(r.depth_spread_mm, options.min_spread_mm);
-  EXPECT_NE(r.focal_note.find("focal length kept: too little spread of the tool depths"), std::string::npos) << r.focal_note;
+  EXPECT_NE(r.focal.note.find("focal length kept: too little spread of the tool depths"), std::string::npos) << r.focal.note;
   // What the spread rules guard against: the tools turned every way at one place (both spreads below
   // the minimum, the rules relaxed to see the fit) leave the focal length many times less determined
   // than tools at 1.2 to 1.8 m do, while the uncertainty at the window's own positions stays small.
@@ -363,11 +363,11 @@ TEST(RigRefinementFocal, FocalLengthsTheWindowDoesNotDetermineAreKeptAndThePoseA
   const RigRefinementResult p = RefineRig(one_place.file_rig, one_place.tools, one_place.window, relaxed);
   const RigRefinementResult s = RefineRig(spread.file_rig, spread.tools, spread.window, options);
   std::printf("one place: focal sigma %.0f ppm, variance inflation %.1f, point sigma %.3f mm; 1.2 to 1.8 m: %.0f ppm, %.1f, "
-              "%.3f mm\n", p.right_focal_sigma * 1e6, p.focal_variance_inflation, p.focal_point_sigma_mm,
-              s.right_focal_sigma * 1e6, s.focal_variance_inflation, s.focal_point_sigma_mm);
-  EXPECT_TRUE(s.focal_refined) << s.focal_note;
-  EXPECT_GT(p.right_focal_sigma, 10.0 * s.right_focal_sigma);
-  EXPECT_LT(p.focal_point_sigma_mm, options.max_point_sigma_mm);
+              "%.3f mm\n", p.focal.sigma * 1e6, p.focal.variance_inflation, p.focal.point_sigma_mm,
+              s.focal.sigma * 1e6, s.focal.variance_inflation, s.focal.point_sigma_mm);
+  EXPECT_TRUE(s.focal.refined) << s.focal.note;
+  EXPECT_GT(p.focal.sigma, 10.0 * s.focal.sigma);
+  EXPECT_LT(p.focal.point_sigma_mm, options.max_point_sigma_mm);
   // The rig's cameras are the file's whatever else is decided.
   EXPECT_EQ(r.rig.left.camera_matrix(), c.file_rig.left.camera_matrix());
   EXPECT_EQ(r.rig.right.camera_matrix(), c.file_rig.right.camera_matrix());
